@@ -1,0 +1,403 @@
+//! Cell linked list, built by a parallel counting sort of particles by cell.
+
+use crate::{check_input, NeighborList, NeighborSearch, Periodicity};
+use rayon::prelude::*;
+use sph_core::{Real, SphResult, Vector};
+
+/// Largest number of cells per axis of the neighbourhood of a cell (offsets −1, 0, +1).
+const MAX_AXIS_CELLS: usize = 3;
+
+/// Cell linked list (the lecture's linked-list algorithm; Monaghan & Lattanzio 1985) over a grid
+/// of cells of edge ≥ R: the neighbours of a particle lie in its own cell and the 3^D − 1 cells
+/// around it.
+///
+/// Build: one cell key per particle (in parallel), then a stable parallel counting sort by key
+/// (per-thread histograms, one prefix sum, per-thread scatter), then a gather of positions into
+/// cell order so the pair loop reads memory contiguously. The grid spans the bounding box of the
+/// particles (so clouds far from the origin cost nothing extra); along periodic axes it spans the
+/// periodic box and neighbour cells wrap around. When the bounding box holds far more cells than
+/// particles (strongly clustered clouds), cells are stored sparsely (sorted keys, binary search)
+/// instead of in a dense table.
+#[derive(Clone, Debug)]
+pub struct CellLinkedList<T: Real, const D: usize> {
+    radius: T,
+    periodicity: Periodicity<T, D>,
+    grid: Grid<D>,
+    /// Particle index of each sorted slot.
+    order: Vec<u32>,
+    /// Positions in sorted order.
+    sorted_pos: Vec<Vector<T, D>>,
+    /// Dense: start of every cell's slot range (length ncells + 1).
+    cell_start: Vec<u32>,
+    /// Sparse: the occupied cell keys, ascending, and their starts (length keys + 1).
+    sparse_keys: Vec<u64>,
+    sparse_start: Vec<u32>,
+    keys: Vec<u64>,
+    hist: Vec<u32>,
+    sparse_pairs: Vec<(u64, u32)>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Grid<const D: usize> {
+    origin: [f64; D],
+    inv_cell: [f64; D],
+    n: [i64; D],
+    periodic: [bool; D],
+    dense: bool,
+}
+
+impl<const D: usize> Grid<D> {
+    fn empty() -> Self {
+        Self {
+            origin: [0.0; D],
+            inv_cell: [1.0; D],
+            n: [1; D],
+            periodic: [false; D],
+            dense: true,
+        }
+    }
+
+    #[inline(always)]
+    fn coord<T: Real>(&self, x: &Vector<T, D>) -> [i64; D] {
+        let mut c = [0i64; D];
+        for k in 0..D {
+            let t = ((x[k].to_f64() - self.origin[k]) * self.inv_cell[k]).floor();
+            // Saturating float → int conversion; clamping is conservative (see module tests).
+            let ck = t as i64;
+            c[k] = if self.periodic[k] {
+                ck.rem_euclid(self.n[k])
+            } else {
+                ck.clamp(0, self.n[k] - 1)
+            };
+        }
+        c
+    }
+
+    #[inline(always)]
+    fn key(&self, c: &[i64; D]) -> u64 {
+        let mut key = 0u64;
+        for k in (0..D).rev() {
+            key = key * self.n[k] as u64 + c[k] as u64;
+        }
+        key
+    }
+
+    fn cell_count(&self) -> u128 {
+        self.n.iter().map(|&n| n as u128).product()
+    }
+
+    /// The (deduplicated) cells along each axis that can hold neighbours of cell `c`.
+    #[inline(always)]
+    fn axis_cells(&self, c: &[i64; D]) -> ([[i64; MAX_AXIS_CELLS]; D], [usize; D]) {
+        let mut cells = [[0i64; MAX_AXIS_CELLS]; D];
+        let mut counts = [0usize; D];
+        for k in 0..D {
+            let n = self.n[k];
+            if self.periodic[k] && n < 3 {
+                for (m, cell) in cells[k].iter_mut().take(n as usize).enumerate() {
+                    *cell = m as i64;
+                }
+                counts[k] = n as usize;
+            } else {
+                for o in -1..=1 {
+                    let mut ck = c[k] + o;
+                    if self.periodic[k] {
+                        ck = ck.rem_euclid(n);
+                    } else if ck < 0 || ck >= n {
+                        continue;
+                    }
+                    cells[k][counts[k]] = ck;
+                    counts[k] += 1;
+                }
+            }
+        }
+        (cells, counts)
+    }
+}
+
+impl<T: Real, const D: usize> CellLinkedList<T, D> {
+    /// An empty cell list for search radius `radius`.
+    pub fn new(radius: T, periodicity: Periodicity<T, D>) -> Self {
+        Self {
+            radius,
+            periodicity,
+            grid: Grid::empty(),
+            order: Vec::new(),
+            sorted_pos: Vec::new(),
+            cell_start: vec![0, 0],
+            sparse_keys: Vec::new(),
+            sparse_start: vec![0],
+            keys: Vec::new(),
+            hist: Vec::new(),
+            sparse_pairs: Vec::new(),
+        }
+    }
+
+    /// Change the search radius (takes effect at the next [`build`](Self::build)).
+    pub fn set_radius(&mut self, radius: T) {
+        self.radius = radius;
+    }
+
+    /// Particle indices in cell order (slot s holds particle `order()[s]`). A solver can permute
+    /// its particle arrays by this order to make pair loops cache-friendly.
+    pub fn order(&self) -> &[u32] {
+        &self.order
+    }
+
+    /// Number of particles in the last build.
+    pub fn len(&self) -> usize {
+        self.order.len()
+    }
+
+    /// Whether the last build had no particle.
+    pub fn is_empty(&self) -> bool {
+        self.order.is_empty()
+    }
+
+    /// Whether the last build used the dense cell table (false: sparse, for clustered clouds).
+    pub fn is_dense(&self) -> bool {
+        self.grid.dense
+    }
+
+    /// Build the cell structure for `pos`. Errors name a non-finite particle.
+    pub fn build(&mut self, pos: &[Vector<T, D>]) -> SphResult<()> {
+        check_input(pos, self.radius, &self.periodicity)?;
+        let n = pos.len();
+        self.grid = self.make_grid(pos);
+        let grid = self.grid;
+        self.keys.resize(n, 0);
+        self.keys
+            .par_iter_mut()
+            .zip(pos.par_iter())
+            .with_min_len(4096)
+            .for_each(|(k, x)| *k = grid.key(&grid.coord(x)));
+        self.order.resize(n, 0);
+        if grid.dense {
+            self.counting_sort(grid.cell_count() as usize);
+        } else {
+            self.sparse_sort();
+        }
+        self.sorted_pos.resize(n, Vector::zeros());
+        let order = &self.order;
+        self.sorted_pos
+            .par_iter_mut()
+            .zip(order.par_iter())
+            .with_min_len(4096)
+            .for_each(|(s, &o)| *s = pos[o as usize]);
+        Ok(())
+    }
+
+    fn make_grid(&self, pos: &[Vector<T, D>]) -> Grid<D> {
+        let r = self.radius.to_f64();
+        // Cells must not be narrower than the largest exact distance the predicate can accept:
+        // the displacement is computed in T, so allow its rounding (a few ulps of the coordinates
+        // and of the period) on top of R.
+        let mut scale = 0.0f64;
+        let mut lo = [f64::INFINITY; D];
+        let mut hi = [f64::NEG_INFINITY; D];
+        for x in pos {
+            for k in 0..D {
+                let v = x[k].to_f64();
+                lo[k] = lo[k].min(v);
+                hi[k] = hi[k].max(v);
+                scale = scale.max(v.abs());
+            }
+        }
+        for k in 0..D {
+            if self.periodicity.periodic[k] {
+                scale = scale
+                    .max(self.periodicity.length(k).to_f64().abs())
+                    .max(self.periodicity.lo[k].to_f64().abs());
+            }
+        }
+        let eps = T::EPSILON.to_f64();
+        let cell = r * (1.0 + 1e-6) + 16.0 * eps * scale;
+        let mut g = Grid::empty();
+        for k in 0..D {
+            if self.periodicity.periodic[k] {
+                let l = self.periodicity.length(k).to_f64();
+                let nk = ((l / cell).floor() as i64).max(1);
+                g.origin[k] = self.periodicity.lo[k].to_f64();
+                g.inv_cell[k] = nk as f64 / l;
+                g.n[k] = nk;
+                g.periodic[k] = true;
+            } else if pos.is_empty() {
+                g.n[k] = 1;
+            } else {
+                g.origin[k] = lo[k];
+                g.inv_cell[k] = 1.0 / cell;
+                // Cap the per-axis count so keys fit in u64 even for absurd extents; the cap
+                // only makes cells larger (still ≥ R), which keeps the search exact.
+                let span = ((hi[k] - lo[k]) / cell).floor();
+                let nk = if span >= 1.0e6 {
+                    g.inv_cell[k] = 1.0e6 / (hi[k] - lo[k]) * (1.0 - 1e-12);
+                    1_000_001
+                } else {
+                    span as i64 + 1
+                };
+                g.n[k] = nk;
+            }
+        }
+        let cells = g.cell_count();
+        g.dense = cells <= (4 * pos.len() as u128).max(1 << 16) && cells < u32::MAX as u128;
+        g
+    }
+
+    /// Stable counting sort of `keys` into `order`, cell table into `cell_start`.
+    #[allow(unsafe_code)]
+    fn counting_sort(&mut self, ncells: usize) {
+        let n = self.keys.len();
+        let threads = rayon::current_num_threads().clamp(1, 16);
+        // Per-thread histograms only pay off when each thread has many particles per cell row.
+        let parts = if n < 1 << 14 || ncells * threads > 8 * n {
+            1
+        } else {
+            threads
+        };
+        let chunk = n.div_ceil(parts).max(1);
+        self.hist.clear();
+        self.hist.resize(parts * ncells, 0);
+        let keys = &self.keys;
+        self.hist
+            .par_chunks_mut(ncells)
+            .enumerate()
+            .for_each(|(p, h)| {
+                let lo = (p * chunk).min(n);
+                let hi = ((p + 1) * chunk).min(n);
+                for &k in &keys[lo..hi] {
+                    h[k as usize] += 1;
+                }
+            });
+        // Exclusive prefix over (cell, part): part p of cell c starts after all parts of the
+        // cells before c and the parts before p of cell c, which keeps the sort stable.
+        self.cell_start.clear();
+        self.cell_start.resize(ncells + 1, 0);
+        let mut run = 0u32;
+        for c in 0..ncells {
+            self.cell_start[c] = run;
+            for p in 0..parts {
+                let slot = &mut self.hist[p * ncells + c];
+                let count = *slot;
+                *slot = run;
+                run += count;
+            }
+        }
+        self.cell_start[ncells] = run;
+        struct Out(*mut u32);
+        // SAFETY: shared across the scatter threads below; see the SAFETY note there.
+        unsafe impl Sync for Out {}
+        let out = Out(self.order.as_mut_ptr());
+        let out = &out;
+        self.hist
+            .par_chunks_mut(ncells)
+            .enumerate()
+            .for_each(|(p, cursor)| {
+                let lo = (p * chunk).min(n);
+                let hi = ((p + 1) * chunk).min(n);
+                for i in lo..hi {
+                    let c = &mut cursor[keys[i] as usize];
+                    // SAFETY: the prefix sum gives every (cell, part) a disjoint slot range of
+                    // exactly its count inside 0..n, so each slot is written by one thread once
+                    // and `order` (length n) outlives the scope.
+                    unsafe { *out.0.add(*c as usize) = i as u32 };
+                    *c += 1;
+                }
+            });
+    }
+
+    /// Sort by (key, index) for grids too large for a dense table.
+    fn sparse_sort(&mut self) {
+        self.sparse_pairs.clear();
+        self.sparse_pairs
+            .extend(self.keys.iter().enumerate().map(|(i, &k)| (k, i as u32)));
+        self.sparse_pairs.par_sort_unstable();
+        self.sparse_keys.clear();
+        self.sparse_start.clear();
+        for (s, &(k, i)) in self.sparse_pairs.iter().enumerate() {
+            self.order[s] = i;
+            if self.sparse_keys.last() != Some(&k) {
+                self.sparse_keys.push(k);
+                self.sparse_start.push(s as u32);
+            }
+        }
+        self.sparse_start.push(self.sparse_pairs.len() as u32);
+    }
+
+    #[inline(always)]
+    fn cell_range(&self, key: u64) -> (usize, usize) {
+        if self.grid.dense {
+            let k = key as usize;
+            (self.cell_start[k] as usize, self.cell_start[k + 1] as usize)
+        } else {
+            match self.sparse_keys.binary_search(&key) {
+                Ok(s) => (
+                    self.sparse_start[s] as usize,
+                    self.sparse_start[s + 1] as usize,
+                ),
+                Err(_) => (0, 0),
+            }
+        }
+    }
+
+    /// Call `f(j, d_ij, r²)` for every particle j ≠ `skip` of the last build with
+    /// |d_ij|² ≤ R², where d_ij = x − x_j (minimum image). `x` may be any point (a probe), in
+    /// which case pass `usize::MAX` as `skip`. Visits in cell order; allocation-free.
+    #[inline]
+    pub fn for_each_neighbor<F>(&self, x: &Vector<T, D>, skip: usize, mut f: F)
+    where
+        F: FnMut(usize, Vector<T, D>, T),
+    {
+        if self.order.is_empty() {
+            return;
+        }
+        let r2 = self.radius * self.radius;
+        let c = self.grid.coord(x);
+        let (cells, counts) = self.grid.axis_cells(&c);
+        let mut idx = [0usize; D];
+        'outer: loop {
+            let mut cc = [0i64; D];
+            for k in 0..D {
+                cc[k] = cells[k][idx[k]];
+            }
+            let (lo, hi) = self.cell_range(self.grid.key(&cc));
+            for s in lo..hi {
+                let j = self.order[s] as usize;
+                if j == skip {
+                    continue;
+                }
+                if let Some((d, rr)) = self.periodicity.within(x, &self.sorted_pos[s], r2) {
+                    f(j, d, rr);
+                }
+            }
+            // next combination of per-axis cells
+            for k in 0..D {
+                idx[k] += 1;
+                if idx[k] < counts[k] {
+                    continue 'outer;
+                }
+                idx[k] = 0;
+            }
+            break;
+        }
+    }
+}
+
+impl<T: Real, const D: usize> NeighborSearch<T, D> for CellLinkedList<T, D> {
+    fn name(&self) -> &'static str {
+        "cell-list"
+    }
+    fn radius(&self) -> T {
+        self.radius
+    }
+    fn periodicity(&self) -> &Periodicity<T, D> {
+        &self.periodicity
+    }
+    fn search(&mut self, pos: &[Vector<T, D>], list: &mut NeighborList) -> SphResult<()> {
+        self.build(pos)?;
+        let this = &*self;
+        list.fill_with(pos.len(), |i, out| {
+            this.for_each_neighbor(&pos[i], i, |j, _, _| out.push(j as u32));
+        });
+        Ok(())
+    }
+}
