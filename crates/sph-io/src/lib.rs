@@ -1,0 +1,1 @@
+//! Output for SPH runs (work in progress).

@@ -1,0 +1,1 @@
+//! Discrete SPH operators (work in progress).

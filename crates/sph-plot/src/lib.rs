@@ -1,0 +1,1 @@
+//! PNG plots of SPH results (work in progress).
