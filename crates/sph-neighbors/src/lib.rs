@@ -23,7 +23,7 @@
 //! use sph_neighbors::{CellLinkedList, NeighborList, NeighborSearch, Periodicity};
 //! use sph_core::Vector;
 //!
-//! let pos: Vec<Vector<f64, 2>> = (0..10).map(|i| Vector::new(i as f64 * 0.1, 0.0)).collect();
+//! let pos: Vec<Vector<f64, 2>> = (0..10).map(|i| Vector::<f64, 2>::new(i as f64 * 0.1, 0.0)).collect();
 //! let mut cll = CellLinkedList::new(0.1, Periodicity::none());
 //! let mut list = NeighborList::new();
 //! cll.search(&pos, &mut list).unwrap();

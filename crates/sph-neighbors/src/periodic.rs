@@ -117,17 +117,20 @@ impl<T: Real, const D: usize> Periodicity<T, D> {
 mod tests {
     use super::*;
 
+type V1 = Vector<f64, 1>;
+type V2 = Vector<f64, 2>;
+
     #[test]
     fn minimum_image_and_wrap() {
-        let p = Periodicity::<f64, 2>::new([true, false], Vector::new(0.0, 0.0), Vector::new(1.0, 1.0))
+        let p = Periodicity::<f64, 2>::new([true, false], V2::new(0.0, 0.0), V2::new(1.0, 1.0))
             .unwrap();
-        let d = p.displacement(&Vector::new(0.95, 0.5), &Vector::new(0.05, 0.5));
+        let d = p.displacement(&V2::new(0.95, 0.5), &V2::new(0.05, 0.5));
         assert!((d.x + 0.1).abs() < 1e-12 && d.y == 0.0);
-        let d = p.displacement(&Vector::new(0.5, 0.95), &Vector::new(0.5, 0.05));
+        let d = p.displacement(&V2::new(0.5, 0.95), &V2::new(0.5, 0.05));
         assert!((d.y - 0.9).abs() < 1e-12, "y is not periodic");
-        assert!((p.wrap(&Vector::new(-0.25, 3.0)).x - 0.75).abs() < 1e-12);
+        assert!((p.wrap(&V2::new(-0.25, 3.0)).x - 0.75).abs() < 1e-12);
         assert!(p.check_radius(0.5).is_err());
         assert!(p.check_radius(0.49).is_ok());
-        assert!(Periodicity::<f64, 1>::new([true], Vector::new(1.0), Vector::new(1.0)).is_err());
+        assert!(Periodicity::<f64, 1>::new([true], V1::new(1.0), V1::new(1.0)).is_err());
     }
 }
