@@ -17,10 +17,6 @@ pub trait Real: RealField + Copy + Default + Send + Sync + std::fmt::Display + '
     fn lit(x: f64) -> Self;
     /// Convert to `f64` (exact for both implementations).
     fn to_f64(self) -> f64;
-    /// Convert a count or an index.
-    fn from_usize(n: usize) -> Self {
-        Self::lit(n as f64)
-    }
     /// Whether the value is neither infinite nor NaN.
     fn is_finite(self) -> bool;
 }

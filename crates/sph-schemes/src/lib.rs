@@ -1,0 +1,47 @@
+//! SPH fluid schemes written as per-pair physics, assembled from small model types.
+//!
+//! A scheme answers one question: what does neighbour j contribute to the density rate and the
+//! acceleration of particle i? The solver owns the loop; the scheme owns the formula. Models are
+//! type parameters, and an absent model is a zero-sized `No…` type whose contribution is a
+//! compile-time zero, so a scene without viscosity or diffusion pays nothing for them (no
+//! per-pair branch, no trait-object call).
+//!
+//! Lecture sections "WCSPH" and "diffusive terms, δ-SPH":
+//!
+//! - continuity Dρ_i/Dt = Σ_j m_j v_ij·∇_iW_ij + δ h c0 𝒟_i,
+//!   𝒟_i = 2 Σ_j ψ_ij (x_ij·∇_jW_ij)/|x_ij|² V_j = 2 Σ_j ψ_ij F_ij V_j;
+//! - momentum Dv_i/Dt = −Σ_j m_j (P_ij + Π_ij) ∇_iW_ij + viscous terms + f_i, with
+//!   P_ij = p_i/ρ_i² + p_j/ρ_j² (q = 2) or (p_i + p_j)/(ρ_iρ_j) (q = 1);
+//! - Tait equation of state p = b[(ρ/ρ0)^γ − 1] + p0.
+//!
+//! ```
+//! use sph_schemes::{ArtificialViscosity, EquationOfState, FluidScheme, Molteni, PairData};
+//! use sph_schemes::{ParticleData, Q2, Tait, Wcsph};
+//! use sph_core::Vector;
+//!
+//! let eos = Tait::new(1000.0_f64, 20.0, 7, 0.0);
+//! let scheme = Wcsph::<f64, 2, _, Q2, _, _>::new(
+//!     eos,
+//!     ArtificialViscosity::new(0.02, 0.0, 0.01),
+//!     Molteni::new(0.1),
+//!     0.01,
+//! );
+//! let a = ParticleData { vel: Vector::<f64, 2>::zeros(), rho: 1001.0, p: eos.pressure(1001.0), mass: 0.1, c: 20.0 };
+//! let b = ParticleData { rho: 1000.0, p: 0.0, ..a };
+//! let pair = PairData { x_ij: Vector::<f64, 2>::new(0.01, 0.0), r2: 1e-4, f: 1.0e5, z_ij: 0.0 };
+//! let r = scheme.fluid_pair(&a, &b, &pair);
+//! // the compressed particle is pushed away from its neighbour (+x) ...
+//! assert!(r.acc.x > 0.0);
+//! // ... and density diffusion lowers its density toward the neighbour's
+//! assert!(r.drho < 0.0);
+//! ```
+
+mod diffusion;
+mod eos;
+mod viscosity;
+mod wcsph;
+
+pub use diffusion::{DensityDiffusion, Fourtakas, Molteni, NoDiffusion};
+pub use eos::{EquationOfState, LinearEos, Tait};
+pub use viscosity::{ArtificialViscosity, LaminarViscosity, NoViscosity, Viscosity};
+pub use wcsph::{FluidScheme, PairData, PairRates, ParticleData, PressureGradient, Wcsph, Q1, Q2};

@@ -1,0 +1,127 @@
+//! Viscous terms: artificial viscosity and Morris laminar viscosity.
+
+use crate::wcsph::{PairData, ParticleData};
+use sph_core::{Real, Vector};
+
+/// A viscous contribution to the acceleration of particle i from neighbour j.
+pub trait Viscosity<T: Real, const D: usize>: Copy + Send + Sync + std::fmt::Debug {
+    /// Acceleration of i due to j, and the |μ_ij| entering the viscous time-step bound.
+    fn accel(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+        h: T,
+    ) -> (Vector<T, D>, T);
+    /// Time-step bound from the viscosity alone (e.g. 0.125 h²/ν), or infinity.
+    fn dt_limit(&self, h: T) -> T;
+}
+
+/// No viscous term.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct NoViscosity;
+
+impl<T: Real, const D: usize> Viscosity<T, D> for NoViscosity {
+    #[inline(always)]
+    fn accel(
+        &self,
+        _: &ParticleData<T, D>,
+        _: &ParticleData<T, D>,
+        _: &PairData<T, D>,
+        _: T,
+    ) -> (Vector<T, D>, T) {
+        (Vector::zeros(), T::zero())
+    }
+    fn dt_limit(&self, _h: T) -> T {
+        T::lit(f64::INFINITY)
+    }
+}
+
+/// Monaghan's artificial viscosity (lecture, "WCSPH scheme"):
+/// Π_ij = (−α c̄_ij μ_ij + β μ_ij²)/ρ̄_ij for v_ij·x_ij < 0, else 0, with
+/// μ_ij = h v_ij·x_ij / (|x_ij|² + ε h²); acceleration −m_j Π_ij ∇_iW_ij.
+/// With β = 0 it models ν = α h c0 / (d (d + 2)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArtificialViscosity<T: Real> {
+    /// α.
+    pub alpha: T,
+    /// β.
+    pub beta: T,
+    /// ε (regularisation, usually 0.01).
+    pub epsilon: T,
+}
+
+impl<T: Real> ArtificialViscosity<T> {
+    /// Artificial viscosity with α, β, ε.
+    pub fn new(alpha: T, beta: T, epsilon: T) -> Self {
+        Self {
+            alpha,
+            beta,
+            epsilon,
+        }
+    }
+}
+
+impl<T: Real, const D: usize> Viscosity<T, D> for ArtificialViscosity<T> {
+    #[inline(always)]
+    fn accel(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+        h: T,
+    ) -> (Vector<T, D>, T) {
+        let v_ij = i.vel - j.vel;
+        let vx = v_ij.dot(&pair.x_ij);
+        let mu = h * vx / (pair.r2 + self.epsilon * h * h);
+        if vx >= T::zero() {
+            return (Vector::zeros(), mu.abs());
+        }
+        let half = T::lit(0.5);
+        let c_bar = half * (i.c + j.c);
+        let rho_bar = half * (i.rho + j.rho);
+        let pi_ij = (-self.alpha * c_bar * mu + self.beta * mu * mu) / rho_bar;
+        // −m_j Π ∇W with ∇_iW = −x_ij F
+        (pair.x_ij * (j.mass * pi_ij * pair.f), mu.abs())
+    }
+    fn dt_limit(&self, _h: T) -> T {
+        T::lit(f64::INFINITY)
+    }
+}
+
+/// Laminar viscosity of Morris, Fox & Zhu (1997):
+/// Σ_j m_j (μ_i + μ_j)/(ρ_iρ_j) · (x_ij·∇_iW_ij)/(|x_ij|² + ε h²) · v_ij, μ = ρν.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LaminarViscosity<T: Real> {
+    /// Kinematic viscosity ν (m²/s).
+    pub nu: T,
+    /// ε (regularisation, usually 0.01).
+    pub epsilon: T,
+}
+
+impl<T: Real> LaminarViscosity<T> {
+    /// Morris viscosity with kinematic viscosity ν.
+    pub fn new(nu: T, epsilon: T) -> Self {
+        Self { nu, epsilon }
+    }
+}
+
+impl<T: Real, const D: usize> Viscosity<T, D> for LaminarViscosity<T> {
+    #[inline(always)]
+    fn accel(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+        h: T,
+    ) -> (Vector<T, D>, T) {
+        let v_ij = i.vel - j.vel;
+        // (μ_i + μ_j)/(ρ_iρ_j) = ν (1/ρ_j + 1/ρ_i); x·∇_iW = −F r²
+        let coef = self.nu * (i.rho + j.rho) / (i.rho * j.rho);
+        let x_grad = -pair.f * pair.r2 / (pair.r2 + self.epsilon * h * h);
+        (v_ij * (j.mass * coef * x_grad), T::zero())
+    }
+    fn dt_limit(&self, h: T) -> T {
+        T::lit(0.125) * h * h / self.nu
+    }
+}

@@ -1,0 +1,325 @@
+//! WCSPH and δ-SPH pair physics, and the scheme seam the solver calls.
+
+use crate::{DensityDiffusion, EquationOfState, Viscosity};
+use sph_core::{Real, Vector};
+use std::marker::PhantomData;
+
+/// What the pair physics reads of one particle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParticleData<T: Real, const D: usize> {
+    /// Velocity.
+    pub vel: Vector<T, D>,
+    /// Density.
+    pub rho: T,
+    /// Pressure.
+    pub p: T,
+    /// Mass.
+    pub mass: T,
+    /// Local speed of sound.
+    pub c: T,
+}
+
+/// Geometry of one pair (i, j), computed once by the solver's neighbour loop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairData<T: Real, const D: usize> {
+    /// x_ij = x_i − x_j (minimum image).
+    pub x_ij: Vector<T, D>,
+    /// |x_ij|².
+    pub r2: T,
+    /// F(r) with ∇_iW_ij = −x_ij F (see `sph_kernels::Kernel::f`).
+    pub f: T,
+    /// Height of i above j along the direction opposite to gravity (for hydrostatic terms).
+    pub z_ij: T,
+}
+
+impl<T: Real, const D: usize> PairData<T, D> {
+    /// ∇_iW_ij.
+    #[inline(always)]
+    pub fn grad_w(&self) -> Vector<T, D> {
+        self.x_ij * (-self.f)
+    }
+}
+
+/// Contributions of one neighbour to particle i.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairRates<T: Real, const D: usize> {
+    /// To Dρ_i/Dt.
+    pub drho: T,
+    /// To Dv_i/Dt.
+    pub acc: Vector<T, D>,
+    /// |μ_ij| for the viscous time-step criterion.
+    pub mu: T,
+}
+
+impl<T: Real, const D: usize> Default for PairRates<T, D> {
+    fn default() -> Self {
+        Self {
+            drho: T::zero(),
+            acc: Vector::zeros(),
+            mu: T::zero(),
+        }
+    }
+}
+
+/// The pressure term P_ij of the momentum equation (lecture, q-form of ⟨∇p/ρ⟩).
+pub trait PressureGradient: Copy + Send + Sync + std::fmt::Debug + Default {
+    /// The q of the form.
+    const Q: u32;
+    /// P_ij.
+    fn coefficient<T: Real>(p_i: T, rho_i: T, p_j: T, rho_j: T) -> T;
+}
+
+/// q = 1: P_ij = (p_i + p_j)/(ρ_i ρ_j).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Q1;
+/// q = 2: P_ij = p_i/ρ_i² + p_j/ρ_j² (the variational form of the lecture's WCSPH scheme).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Q2;
+
+impl PressureGradient for Q1 {
+    const Q: u32 = 1;
+    #[inline(always)]
+    fn coefficient<T: Real>(p_i: T, rho_i: T, p_j: T, rho_j: T) -> T {
+        (p_i + p_j) / (rho_i * rho_j)
+    }
+}
+
+impl PressureGradient for Q2 {
+    const Q: u32 = 2;
+    #[inline(always)]
+    fn coefficient<T: Real>(p_i: T, rho_i: T, p_j: T, rho_j: T) -> T {
+        p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j)
+    }
+}
+
+/// The seam between the solver's neighbour loop and a scheme's physics.
+///
+/// The solver calls [`fluid_pair`](Self::fluid_pair) for every fluid–fluid pair,
+/// [`wall_pair`](Self::wall_pair) for fluid particle i and wall particle j, and
+/// [`wall_density_rate`](Self::wall_density_rate) for wall particle i and fluid particle j (DBC
+/// evolves wall densities by continuity). A Riemann-based scheme (R-SPH) implements the same
+/// three functions with interface states p*, v* in place of P_ij and Π_ij.
+pub trait FluidScheme<T: Real, const D: usize>: Send + Sync {
+    /// The equation of state.
+    type Eos: EquationOfState<T>;
+    /// Scheme name (`wcsph`, `delta-sph`, …).
+    fn name(&self) -> &'static str;
+    /// The equation of state.
+    fn eos(&self) -> &Self::Eos;
+    /// Smoothing length h.
+    fn h(&self) -> T;
+    /// Contribution of fluid neighbour j to fluid particle i.
+    fn fluid_pair(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+    ) -> PairRates<T, D>;
+    /// Contribution of wall particle j to fluid particle i.
+    fn wall_pair(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+    ) -> PairRates<T, D>;
+    /// Density rate of wall particle i due to fluid particle j.
+    fn wall_density_rate(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+    ) -> T;
+    /// Time-step bound of the scheme's own terms (viscous), or infinity.
+    fn dt_limit(&self) -> T;
+}
+
+/// Weakly compressible SPH with a choice of pressure form `P`, viscosity `V` and density
+/// diffusion `Dd`. With [`NoDiffusion`](crate::NoDiffusion) this is the lecture's WCSPH scheme;
+/// with a diffusion term it is δ-SPH.
+#[derive(Clone, Copy, Debug)]
+pub struct Wcsph<T: Real, const D: usize, E, P, V, Dd> {
+    eos: E,
+    visc: V,
+    diffusion: Dd,
+    h: T,
+    /// 2 δ h c0, the diffusion prefactor.
+    diff_coef: T,
+    _p: PhantomData<P>,
+}
+
+impl<T, const D: usize, E, P, V, Dd> Wcsph<T, D, E, P, V, Dd>
+where
+    T: Real,
+    E: EquationOfState<T>,
+    P: PressureGradient,
+    V: Viscosity<T, D>,
+    Dd: DensityDiffusion<T>,
+{
+    /// Assemble the scheme at smoothing length `h`.
+    pub fn new(eos: E, visc: V, diffusion: Dd, h: T) -> Self {
+        let diff_coef = T::lit(2.0) * diffusion.delta() * h * eos.c0();
+        Self {
+            eos,
+            visc,
+            diffusion,
+            h,
+            diff_coef,
+            _p: PhantomData,
+        }
+    }
+
+    /// The viscosity model.
+    pub fn viscosity(&self) -> &V {
+        &self.visc
+    }
+
+    /// The diffusion model.
+    pub fn diffusion(&self) -> &Dd {
+        &self.diffusion
+    }
+}
+
+impl<T, const D: usize, E, P, V, Dd> FluidScheme<T, D> for Wcsph<T, D, E, P, V, Dd>
+where
+    T: Real,
+    E: EquationOfState<T>,
+    P: PressureGradient,
+    V: Viscosity<T, D>,
+    Dd: DensityDiffusion<T>,
+{
+    type Eos = E;
+
+    fn name(&self) -> &'static str {
+        if Dd::ACTIVE {
+            "delta-sph"
+        } else {
+            "wcsph"
+        }
+    }
+    fn eos(&self) -> &E {
+        &self.eos
+    }
+    fn h(&self) -> T {
+        self.h
+    }
+
+    #[inline(always)]
+    fn fluid_pair(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+    ) -> PairRates<T, D> {
+        let mut r = self.wall_pair(i, j, pair);
+        if Dd::ACTIVE {
+            // δ h c0 · 2 ψ_ij F_ij V_j (x_ij·∇_jW/|x_ij|² = F exactly)
+            let psi = self.diffusion.psi(i.rho, j.rho, pair.z_ij);
+            r.drho += self.diff_coef * psi * pair.f * j.mass / j.rho;
+        }
+        r
+    }
+
+    #[inline(always)]
+    fn wall_pair(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+    ) -> PairRates<T, D> {
+        let v_ij = i.vel - j.vel;
+        // Σ m_j v_ij·∇_iW = −m_j F (v_ij·x_ij)
+        let drho = -j.mass * pair.f * v_ij.dot(&pair.x_ij);
+        // −m_j P_ij ∇_iW = m_j P_ij F x_ij
+        let p_ij = P::coefficient(i.p, i.rho, j.p, j.rho);
+        let mut acc = pair.x_ij * (j.mass * p_ij * pair.f);
+        let (visc, mu) = self.visc.accel(i, j, pair, self.h);
+        acc += visc;
+        PairRates { drho, acc, mu }
+    }
+
+    #[inline(always)]
+    fn wall_density_rate(
+        &self,
+        _i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+    ) -> T {
+        -j.mass * pair.f * (_i.vel - j.vel).dot(&pair.x_ij)
+    }
+
+    fn dt_limit(&self) -> T {
+        self.visc.dt_limit(self.h)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{ArtificialViscosity, Fourtakas, LaminarViscosity, Molteni, NoDiffusion, Tait};
+
+    fn data(v: [f64; 2], rho: f64, eos: &Tait<f64>) -> ParticleData<f64, 2> {
+        ParticleData {
+            vel: Vector::<f64, 2>::new(v[0], v[1]),
+            rho,
+            p: eos.pressure(rho),
+            mass: 0.4 + rho * 1e-4,
+            c: eos.sound_speed(rho),
+        }
+    }
+
+    /// Newton's third law per pair: m_i a_ij = −m_j a_ji for pressure, artificial and laminar
+    /// viscosity, for both q-forms; density diffusion is antisymmetric in ψ with V_j weights.
+    fn check_antisymmetry<P: PressureGradient, V: Viscosity<f64, 2>>(visc: V) {
+        let eos = Tait::new(1000.0, 30.0, 7, 0.0);
+        let s = Wcsph::<f64, 2, _, P, _, _>::new(eos, visc, NoDiffusion, 0.02);
+        let a = data([0.3, -0.1], 1003.0, &eos);
+        let b = data([-0.2, 0.4], 998.0, &eos);
+        let x = Vector::<f64, 2>::new(0.011, -0.007);
+        let pij = PairData { x_ij: x, r2: x.norm_squared(), f: 3.0e5, z_ij: x.y };
+        let pji = PairData { x_ij: -x, r2: x.norm_squared(), f: 3.0e5, z_ij: -x.y };
+        let rij = s.fluid_pair(&a, &b, &pij);
+        let rji = s.fluid_pair(&b, &a, &pji);
+        let net = rij.acc * a.mass + rji.acc * b.mass;
+        assert!(net.norm() < 1e-12 * (rij.acc * a.mass).norm(), "net pair force {net:?}");
+    }
+
+    #[test]
+    fn pair_forces_are_antisymmetric() {
+        check_antisymmetry::<Q1, _>(ArtificialViscosity::new(0.1, 0.2, 0.01));
+        check_antisymmetry::<Q2, _>(ArtificialViscosity::new(0.1, 0.2, 0.01));
+        check_antisymmetry::<Q2, _>(LaminarViscosity::new(1e-3, 0.01));
+    }
+
+    #[test]
+    fn diffusion_conserves_mass_pairwise_and_names_the_scheme() {
+        let eos = Tait::new(1000.0, 30.0, 7, 0.0);
+        let visc = ArtificialViscosity::new(0.0, 0.0, 0.01);
+        let m = Wcsph::<f64, 2, _, Q2, _, _>::new(eos, visc, Molteni::new(0.1), 0.02);
+        let f = Wcsph::<f64, 2, _, Q2, _, _>::new(
+            eos,
+            visc,
+            Fourtakas::new(0.1, 1000.0, 9.81, 30.0),
+            0.02,
+        );
+        assert_eq!(FluidScheme::<f64, 2>::name(&m), "delta-sph");
+        let a = ParticleData { vel: Vector::<f64, 2>::zeros(), ..data([0.0, 0.0], 1004.0, &eos) };
+        let b = ParticleData { mass: a.mass, ..data([0.0, 0.0], 1000.0, &eos) };
+        let x = Vector::<f64, 2>::new(0.0, 0.012);
+        let pij = PairData { x_ij: x, r2: x.norm_squared(), f: 2.0e5, z_ij: x.y };
+        let pji = PairData { x_ij: -x, r2: x.norm_squared(), f: 2.0e5, z_ij: -x.y };
+        for (rij, rji) in [
+            (m.fluid_pair(&a, &b, &pij).drho, m.fluid_pair(&b, &a, &pji).drho),
+            (f.fluid_pair(&a, &b, &pij).drho, f.fluid_pair(&b, &a, &pji).drho),
+        ] {
+            // m_i dρ_i V_i + m_j dρ_j V_j: with equal masses the volume-weighted rates cancel
+            let net = rij / a.rho + rji / b.rho;
+            assert!(net.abs() < 1e-9 * rij.abs(), "net {net}");
+            assert!(rij < 0.0, "the denser particle loses density");
+        }
+        let plain = Wcsph::<f64, 2, _, Q2, _, _>::new(eos, NoViscosity, NoDiffusion, 0.02);
+        assert_eq!(FluidScheme::<f64, 2>::name(&plain), "wcsph");
+        assert_eq!(plain.fluid_pair(&a, &b, &pij).drho, 0.0);
+    }
+
+    use crate::NoViscosity;
+}
