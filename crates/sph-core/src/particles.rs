@@ -346,7 +346,11 @@ mod tests {
         p.pos[2].x = f64::INFINITY;
         assert!(matches!(
             p.check_finite(),
-            Err(SphError::NonFinite { index: 2, field: "position", .. })
+            Err(SphError::NonFinite {
+                index: 2,
+                field: "position",
+                ..
+            })
         ));
     }
 }

@@ -42,7 +42,7 @@ fn value(c: u8) -> Option<u32> {
 /// concatenated encodings (VTK writes the header and the data as two) decode as one.
 pub(crate) fn decode(text: &str) -> Result<Vec<u8>, String> {
     let chars: Vec<u8> = text.bytes().filter(|c| !c.is_ascii_whitespace()).collect();
-    if chars.len() % 4 != 0 {
+    if !chars.len().is_multiple_of(4) {
         return Err(format!(
             "base64 text has {} characters, not a multiple of 4",
             chars.len()

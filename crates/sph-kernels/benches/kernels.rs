@@ -1,8 +1,13 @@
 //! Kernel evaluation throughput: W and F (∇W = −x F) over 1e5 distances, f32 and f64.
 
+// criterion's macros generate undocumented items.
+#![allow(missing_docs)]
+
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use sph_core::Real;
-use sph_kernels::{CubicSpline, Gaussian, Kernel, QuinticSpline, ScaledKernel, WendlandC2, WendlandC4};
+use sph_kernels::{
+    CubicSpline, Gaussian, Kernel, QuinticSpline, ScaledKernel, WendlandC2, WendlandC4,
+};
 
 const N: usize = 100_000;
 
@@ -19,7 +24,10 @@ fn bench_kernel<K: Kernel, T: Real>(c: &mut Criterion, ty: &str) {
         b.iter(|| rs.iter().fold(T::zero(), |a, &r| a + k.w(black_box(r))))
     });
     g.bench_function("w+f", |b| {
-        b.iter(|| rs.iter().fold(T::zero(), |a, &r| a + k.w(black_box(r)) + k.f(r)))
+        b.iter(|| {
+            rs.iter()
+                .fold(T::zero(), |a, &r| a + k.w(black_box(r)) + k.f(r))
+        })
     });
     g.finish();
 }

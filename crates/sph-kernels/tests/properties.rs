@@ -6,7 +6,9 @@
 
 use proptest::prelude::*;
 use sph_core::{Real, Vector};
-use sph_kernels::{CubicSpline, Gaussian, Kernel, QuinticSpline, ScaledKernel, WendlandC2, WendlandC4};
+use sph_kernels::{
+    CubicSpline, Gaussian, Kernel, QuinticSpline, ScaledKernel, WendlandC2, WendlandC4,
+};
 use std::f64::consts::PI;
 
 /// Surface of the unit sphere in d dimensions (the radial measure of ∫ dV).
@@ -22,10 +24,10 @@ fn sphere(d: usize) -> f64 {
 const GL8: [(f64, f64); 8] = [
     (-0.960_289_856_497_536_3, 0.101_228_536_290_376_26),
     (-0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
-    (-0.525_532_409_916_329_0, 0.313_706_645_877_887_3),
-    (-0.183_434_642_495_649_8, 0.362_683_783_378_362_0),
-    (0.183_434_642_495_649_8, 0.362_683_783_378_362_0),
-    (0.525_532_409_916_329_0, 0.313_706_645_877_887_3),
+    (-0.525_532_409_916_329, 0.313_706_645_877_887_3),
+    (-0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.525_532_409_916_329, 0.313_706_645_877_887_3),
     (0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
     (0.960_289_856_497_536_3, 0.101_228_536_290_376_26),
 ];
@@ -153,7 +155,12 @@ fn check_kernel<K: Kernel, const D: usize>() {
     // The published shape integrates to 1/(α_d S_d) exactly: checks α_d against algebra, not
     // against quadrature of the code.
     let exact = K::norm(D) * sphere(D) * exact_shape_moment(K::NAME, D as i32 - 1);
-    assert!((exact - 1.0).abs() < 1e-12, "{} {}D: α_d S_d ∫ q^(d−1) f = {exact}", K::NAME, D);
+    assert!(
+        (exact - 1.0).abs() < 1e-12,
+        "{} {}D: α_d S_d ∫ q^(d−1) f = {exact}",
+        K::NAME,
+        D
+    );
 
     // Second moment ∫ r² W dV = h² α_d S_d ∫ q^(d+1) f(q) dq.
     let m2 = radial_integral::<K>(D, h, |r| r * r * k.w::<f64, D>(r, h));
@@ -173,7 +180,11 @@ fn check_kernel<K: Kernel, const D: usize>() {
     }
     for q in joins {
         let (l, r) = (q * (1.0 - 1e-9), q * (1.0 + 1e-9));
-        assert!((K::shape(l) - K::shape(r)).abs() < 1e-6, "{} f jumps at q = {q}", K::NAME);
+        assert!(
+            (K::shape(l) - K::shape(r)).abs() < 1e-6,
+            "{} f jumps at q = {q}",
+            K::NAME
+        );
         assert!(
             (K::shape_dq(l) - K::shape_dq(r)).abs() < 1e-6,
             "{} f' jumps at q = {q}",
@@ -184,7 +195,10 @@ fn check_kernel<K: Kernel, const D: usize>() {
     // F(0) is finite and positive: coincident particles give a zero gradient, never a NaN.
     let f0 = k.f::<f64, D>(0.0, h);
     assert!(f0.is_finite() && f0 > 0.0);
-    assert_eq!(k.grad_w::<f64, D>(&Vector::<f64, D>::zeros(), h), Vector::<f64, D>::zeros());
+    assert_eq!(
+        k.grad_w::<f64, D>(&Vector::<f64, D>::zeros(), h),
+        Vector::<f64, D>::zeros()
+    );
 }
 
 macro_rules! kernel_suite {

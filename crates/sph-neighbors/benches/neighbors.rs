@@ -6,6 +6,9 @@
 //! h = 1.3 dp (≈ 21 neighbours in 2D, ≈ 57 in 3D), in random order (a solver that sorts by
 //! cell would be faster still).
 
+// criterion's macros generate undocumented items.
+#![allow(missing_docs)]
+
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rand::{rngs::StdRng, seq::SliceRandom, Rng, SeedableRng};
 use sph_core::Vector;
@@ -47,31 +50,41 @@ fn bench_dim<const D: usize>(c: &mut Criterion, sizes: &[usize]) {
         let keys: Vec<u32> = (0..pos.len())
             .map(|_| rng.gen_range(0..(pos.len() as u32 / 4).max(1)))
             .collect();
-        g.bench_with_input(BenchmarkId::new("sort_unstable u32 keys", n), &keys, |b, keys| {
-            b.iter_batched_ref(
-                || keys.clone(),
-                |k| k.sort_unstable(),
-                criterion::BatchSize::LargeInput,
-            )
-        });
+        g.bench_with_input(
+            BenchmarkId::new("sort_unstable u32 keys", n),
+            &keys,
+            |b, keys| {
+                b.iter_batched_ref(
+                    || keys.clone(),
+                    |k| k.sort_unstable(),
+                    criterion::BatchSize::LargeInput,
+                )
+            },
+        );
         cll.build(&pos).unwrap();
-        g.bench_with_input(BenchmarkId::new("cell-list traversal", n), &pos, |b, pos| {
-            use rayon::prelude::*;
-            b.iter(|| {
-                pos.par_iter()
-                    .enumerate()
-                    .map(|(i, x)| {
-                        let mut cnt = 0usize;
-                        cll.for_each_neighbor(x, i, |_, _, _| cnt += 1);
-                        cnt
-                    })
-                    .sum::<usize>()
-            })
-        });
+        g.bench_with_input(
+            BenchmarkId::new("cell-list traversal", n),
+            &pos,
+            |b, pos| {
+                use rayon::prelude::*;
+                b.iter(|| {
+                    pos.par_iter()
+                        .enumerate()
+                        .map(|(i, x)| {
+                            let mut cnt = 0usize;
+                            cll.for_each_neighbor(x, i, |_, _, _| cnt += 1);
+                            cnt
+                        })
+                        .sum::<usize>()
+                })
+            },
+        );
         let mut list = NeighborList::new();
-        g.bench_with_input(BenchmarkId::new("cell-list build+CSR", n), &pos, |b, pos| {
-            b.iter(|| cll.search(black_box(pos), &mut list).unwrap())
-        });
+        g.bench_with_input(
+            BenchmarkId::new("cell-list build+CSR", n),
+            &pos,
+            |b, pos| b.iter(|| cll.search(black_box(pos), &mut list).unwrap()),
+        );
         let mut tree = Octree::new(r, Periodicity::none());
         g.bench_with_input(BenchmarkId::new("octree build+CSR", n), &pos, |b, pos| {
             b.iter(|| tree.search(black_box(pos), &mut list).unwrap())

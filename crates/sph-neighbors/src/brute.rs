@@ -34,7 +34,11 @@ impl<T: Real, const D: usize> BruteForce<T, D> {
             });
         }
         let rmax = radii.iter().fold(T::zero(), |a, r| a.max(*r));
-        check_input(pos, if pos.is_empty() { T::one() } else { rmax }, &self.periodicity)?;
+        check_input(
+            pos,
+            if pos.is_empty() { T::one() } else { rmax },
+            &self.periodicity,
+        )?;
         let p = &self.periodicity;
         list.fill_with(pos.len(), |i, out| {
             let r2 = radii[i] * radii[i];

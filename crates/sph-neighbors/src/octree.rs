@@ -99,7 +99,10 @@ impl<T: Real, const D: usize> Octree<T, D> {
         let mut stack = vec![(0usize, 0usize)];
         let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); 1 << D];
         while let Some((node, depth)) = stack.pop() {
-            let (s, e) = (self.nodes[node].start as usize, self.nodes[node].end as usize);
+            let (s, e) = (
+                self.nodes[node].start as usize,
+                self.nodes[node].end as usize,
+            );
             let (mut lo, mut hi) = ([f64::INFINITY; D], [f64::NEG_INFINITY; D]);
             for &i in &self.order[s..e] {
                 let x = &self.wrapped[i as usize];
@@ -233,14 +236,24 @@ impl<T: Real, const D: usize> Octree<T, D> {
                 expected: pos.len(),
             });
         }
-        if let Some(i) = radii.iter().position(|r| !(*r > T::zero()) || !r.is_finite()) {
+        if let Some(i) = radii
+            .iter()
+            .position(|r| !(*r > T::zero()) || !r.is_finite())
+        {
             return Err(SphError::invalid(
                 "radii",
-                format!("particle {i}: radius {} must be positive and finite", radii[i]),
+                format!(
+                    "particle {i}: radius {} must be positive and finite",
+                    radii[i]
+                ),
             ));
         }
         let rmax = radii.iter().fold(T::zero(), |a, r| a.max(*r));
-        check_input(pos, if pos.is_empty() { T::one() } else { rmax }, &self.periodicity)?;
+        check_input(
+            pos,
+            if pos.is_empty() { T::one() } else { rmax },
+            &self.periodicity,
+        )?;
         self.build_unchecked(pos);
         let this = &*self;
         list.fill_with(pos.len(), |i, out| {

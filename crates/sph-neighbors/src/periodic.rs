@@ -33,7 +33,10 @@ impl<T: Real, const D: usize> Periodicity<T, D> {
             if periodic[k] && !(hi[k] > lo[k]) {
                 return Err(SphError::invalid(
                     "periodic",
-                    format!("axis {k}: periodic box needs hi > lo, got [{}, {})", lo[k], hi[k]),
+                    format!(
+                        "axis {k}: periodic box needs hi > lo, got [{}, {})",
+                        lo[k], hi[k]
+                    ),
                 ));
             }
         }
@@ -117,8 +120,8 @@ impl<T: Real, const D: usize> Periodicity<T, D> {
 mod tests {
     use super::*;
 
-type V1 = Vector<f64, 1>;
-type V2 = Vector<f64, 2>;
+    type V1 = Vector<f64, 1>;
+    type V2 = Vector<f64, 2>;
 
     #[test]
     fn minimum_image_and_wrap() {

@@ -5,7 +5,9 @@
 use proptest::prelude::*;
 use rand::{rngs::StdRng, Rng, SeedableRng};
 use sph_core::{Real, SphError, Vector};
-use sph_neighbors::{BruteForce, CellLinkedList, NeighborList, NeighborSearch, Octree, Periodicity};
+use sph_neighbors::{
+    BruteForce, CellLinkedList, NeighborList, NeighborSearch, Octree, Periodicity,
+};
 
 type V2 = Vector<f64, 2>;
 type V3 = Vector<f64, 3>;
@@ -26,11 +28,17 @@ fn reference<T: Real, const D: usize>(
 }
 
 fn as_rows(list: &NeighborList) -> Vec<Vec<u32>> {
-    (0..list.len()).map(|i| list.neighbors(i).to_vec()).collect()
+    (0..list.len())
+        .map(|i| list.neighbors(i).to_vec())
+        .collect()
 }
 
 /// Run all three methods and compare with the reference; returns the number of pairs found.
-fn conform<T: Real, const D: usize>(pos: &[Vector<T, D>], radius: T, p: Periodicity<T, D>) -> usize {
+fn conform<T: Real, const D: usize>(
+    pos: &[Vector<T, D>],
+    radius: T,
+    p: Periodicity<T, D>,
+) -> usize {
     let expect = reference(pos, radius, &p);
     let mut methods: Vec<Box<dyn NeighborSearch<T, D>>> = vec![
         Box::new(BruteForce::new(radius, p)),
@@ -144,7 +152,10 @@ proptest! {
 #[test]
 fn empty_and_single() {
     assert_eq!(conform::<f64, 2>(&[], 0.1, Periodicity::none()), 0);
-    assert_eq!(conform::<f64, 3>(&[V3::new(1.0, 2.0, 3.0)], 0.1, Periodicity::none()), 0);
+    assert_eq!(
+        conform::<f64, 3>(&[V3::new(1.0, 2.0, 3.0)], 0.1, Periodicity::none()),
+        0
+    );
 }
 
 #[test]
@@ -169,7 +180,9 @@ fn particles_on_cell_faces_and_at_the_radius() {
     // interior lattice nodes have exactly 4 neighbours at distance R: count 2·(2·12·11) pairs
     assert_eq!(pairs, 2 * 2 * 12 * 11);
     let mut list = NeighborList::new();
-    CellLinkedList::new(dx, Periodicity::none()).search(&pos, &mut list).unwrap();
+    CellLinkedList::new(dx, Periodicity::none())
+        .search(&pos, &mut list)
+        .unwrap();
     assert_eq!(list.neighbors(13), &[1, 12, 14, 25]);
     // 3D, diagonal at exactly the radius: (1,1,0)·d with R = √2·d is not exact in floats, so
     // use a 3-4-5 triangle instead: distance 5·0.25 = 1.25 exactly.
@@ -227,7 +240,10 @@ fn non_finite_positions_are_named() {
     ));
     assert!(CellLinkedList::new(f64::NAN, p).build(&pos).is_err());
     let pp = Periodicity::new([true, false], Vector::zeros(), V2::new(1.0, 1.0)).unwrap();
-    assert!(CellLinkedList::new(0.6, pp).build(&pos).is_err(), "R ≥ L/2 must be rejected");
+    assert!(
+        CellLinkedList::new(0.6, pp).build(&pos).is_err(),
+        "R ≥ L/2 must be rejected"
+    );
 }
 
 #[test]
@@ -249,11 +265,18 @@ fn probe_queries_match_reference() {
     let mut cll = CellLinkedList::new(0.1, Periodicity::none());
     cll.build(&pos).unwrap();
     let p = Periodicity::<f64, 2>::none();
-    for probe in [V2::new(0.5, 0.5), V2::new(-0.05, 0.3), V2::new(1.08, 1.02), V2::new(5.0, 5.0)] {
+    for probe in [
+        V2::new(0.5, 0.5),
+        V2::new(-0.05, 0.3),
+        V2::new(1.08, 1.02),
+        V2::new(5.0, 5.0),
+    ] {
         let mut got = Vec::new();
         cll.for_each_neighbor(&probe, usize::MAX, |j, _, _| got.push(j));
         got.sort_unstable();
-        let expect: Vec<usize> = (0..pos.len()).filter(|&j| p.within(&probe, &pos[j], 0.01).is_some()).collect();
+        let expect: Vec<usize> = (0..pos.len())
+            .filter(|&j| p.within(&probe, &pos[j], 0.01).is_some())
+            .collect();
         assert_eq!(got, expect);
     }
 }

@@ -116,7 +116,10 @@ mod tests {
                 // Molteni's ψ is the full first-order difference ρ0 k z_ij / γ
                 let first = rho0 * k * (zi - zj) / 7.0;
                 assert!((psi_m.abs() - first.abs()).abs() < 0.05 * first.abs());
-                assert!(psi_f.abs() < 0.05 * psi_m.abs(), "Fourtakas removes ≥ 95% of it");
+                assert!(
+                    psi_f.abs() < 0.05 * psi_m.abs(),
+                    "Fourtakas removes ≥ 95% of it"
+                );
             }
         }
     }

@@ -56,8 +56,7 @@ impl<T: Real> EquationOfState<T> for Tait<T> {
         self.b * ((rho * self.inv_rho0).powi(self.gamma) - T::one()) + self.p0
     }
     fn density(&self, p: T) -> T {
-        self.rho0
-            * ((p - self.p0) / self.b + T::one()).powf(T::one() / T::lit(self.gamma as f64))
+        self.rho0 * ((p - self.p0) / self.b + T::one()).powf(T::one() / T::lit(self.gamma as f64))
     }
     fn c0(&self) -> T {
         self.c0

@@ -275,12 +275,25 @@ mod tests {
         let a = data([0.3, -0.1], 1003.0, &eos);
         let b = data([-0.2, 0.4], 998.0, &eos);
         let x = Vector::<f64, 2>::new(0.011, -0.007);
-        let pij = PairData { x_ij: x, r2: x.norm_squared(), f: 3.0e5, z_ij: x.y };
-        let pji = PairData { x_ij: -x, r2: x.norm_squared(), f: 3.0e5, z_ij: -x.y };
+        let pij = PairData {
+            x_ij: x,
+            r2: x.norm_squared(),
+            f: 3.0e5,
+            z_ij: x.y,
+        };
+        let pji = PairData {
+            x_ij: -x,
+            r2: x.norm_squared(),
+            f: 3.0e5,
+            z_ij: -x.y,
+        };
         let rij = s.fluid_pair(&a, &b, &pij);
         let rji = s.fluid_pair(&b, &a, &pji);
         let net = rij.acc * a.mass + rji.acc * b.mass;
-        assert!(net.norm() < 1e-12 * (rij.acc * a.mass).norm(), "net pair force {net:?}");
+        assert!(
+            net.norm() < 1e-12 * (rij.acc * a.mass).norm(),
+            "net pair force {net:?}"
+        );
     }
 
     #[test]
@@ -302,14 +315,36 @@ mod tests {
             0.02,
         );
         assert_eq!(FluidScheme::<f64, 2>::name(&m), "delta-sph");
-        let a = ParticleData { vel: Vector::<f64, 2>::zeros(), ..data([0.0, 0.0], 1004.0, &eos) };
-        let b = ParticleData { mass: a.mass, ..data([0.0, 0.0], 1000.0, &eos) };
+        let a = ParticleData {
+            vel: Vector::<f64, 2>::zeros(),
+            ..data([0.0, 0.0], 1004.0, &eos)
+        };
+        let b = ParticleData {
+            mass: a.mass,
+            ..data([0.0, 0.0], 1000.0, &eos)
+        };
         let x = Vector::<f64, 2>::new(0.0, 0.012);
-        let pij = PairData { x_ij: x, r2: x.norm_squared(), f: 2.0e5, z_ij: x.y };
-        let pji = PairData { x_ij: -x, r2: x.norm_squared(), f: 2.0e5, z_ij: -x.y };
+        let pij = PairData {
+            x_ij: x,
+            r2: x.norm_squared(),
+            f: 2.0e5,
+            z_ij: x.y,
+        };
+        let pji = PairData {
+            x_ij: -x,
+            r2: x.norm_squared(),
+            f: 2.0e5,
+            z_ij: -x.y,
+        };
         for (rij, rji) in [
-            (m.fluid_pair(&a, &b, &pij).drho, m.fluid_pair(&b, &a, &pji).drho),
-            (f.fluid_pair(&a, &b, &pij).drho, f.fluid_pair(&b, &a, &pji).drho),
+            (
+                m.fluid_pair(&a, &b, &pij).drho,
+                m.fluid_pair(&b, &a, &pji).drho,
+            ),
+            (
+                f.fluid_pair(&a, &b, &pij).drho,
+                f.fluid_pair(&b, &a, &pji).drho,
+            ),
         ] {
             // m_i dρ_i V_i + m_j dρ_j V_j: with equal masses the volume-weighted rates cancel
             let net = rij / a.rho + rji / b.rho;

@@ -1,0 +1,26 @@
+//! SPH solvers assembled from the building blocks, scene files, and runs with output.
+//!
+//! [`Solver`] is generic over float type, dimension, kernel, scheme and boundary model; it owns
+//! the neighbour loop (a cell linked list visited in place, particles reordered by cell), the
+//! integrators and the time-step control. [`Scene`] is the TOML description a user writes, and
+//! [`run_scene`] turns one into a monomorphised solver, runs it and writes VTK frames, CSV
+//! observables and `summary.json`.
+//!
+//! ```
+//! use sph_solver::{run_scene, RunOptions, Scene};
+//!
+//! // The built-in dam break at a very coarse spacing, for a few milliseconds.
+//! let scene = Scene::load("dam_break_2d", &["dp=0.1".into(), "t_end=0.01".into()]).unwrap();
+//! let dir = std::env::temp_dir().join("sph_solver_doctest");
+//! let summary = run_scene(&scene, RunOptions::new(&dir)).unwrap();
+//! assert_eq!(summary.status, sph_io::RunStatus::Completed);
+//! assert!(summary.steps > 0 && summary.fluid_particles == 200);
+//! ```
+
+mod run;
+pub mod scene;
+mod solver;
+
+pub use run::{build_particles, run_scene, Progress, RunOptions};
+pub use scene::{Scene, BUILTIN_SCENES};
+pub use solver::{DensityMode, Integrator, Solver, SolverParams};

@@ -1,0 +1,441 @@
+//! Running a scene: build particles, choose the monomorphised solver, write output.
+
+use crate::scene::Scene;
+use crate::solver::{DensityMode, Integrator, Solver, SolverParams};
+use sph_boundary::{lattice_box, tank_walls, BoundaryModel, Dbc};
+use sph_core::{ParticleKind, Particles, SphError, SphResult, Vector};
+use sph_io::{CsvWriter, Frame, FrameWriter, RunStatus, Summary};
+use sph_kernels::{Kernel, KernelName, KernelVisitor};
+use sph_neighbors::Periodicity;
+use sph_schemes::{
+    ArtificialViscosity, EquationOfState, FluidScheme, Fourtakas, LaminarViscosity, Molteni,
+    NoDiffusion, NoViscosity, Tait, Wcsph, Q1, Q2,
+};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Progress of a running simulation, for progress bars.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    /// Simulated time (s).
+    pub time: f64,
+    /// End time (s).
+    pub t_end: f64,
+    /// Steps so far.
+    pub steps: u64,
+    /// Particles (fluid + walls).
+    pub particles: usize,
+    /// Particle-steps per second of wall time so far.
+    pub particle_steps_per_second: f64,
+}
+
+/// Where and how to run.
+pub struct RunOptions<'a> {
+    /// Output directory (created).
+    pub out_dir: PathBuf,
+    /// Called after every observation interval.
+    pub progress: Option<&'a mut dyn FnMut(&Progress)>,
+    /// Write VTK frames (the scene's `output.frame_interval` sets how often).
+    pub write_frames: bool,
+}
+
+impl RunOptions<'_> {
+    /// Options writing everything into `out_dir`, without progress reporting.
+    pub fn new(out_dir: impl AsRef<Path>) -> Self {
+        Self {
+            out_dir: out_dir.as_ref().to_path_buf(),
+            progress: None,
+            write_frames: true,
+        }
+    }
+}
+
+/// Run a validated scene. Set-up problems (bad geometry, unwritable directory) are returned as
+/// errors before anything runs; a run that starts always ends with `summary.json` written, with
+/// `status: failed` and the error if it diverged.
+pub fn run_scene(scene: &Scene, opts: RunOptions<'_>) -> SphResult<Summary> {
+    scene.validate()?;
+    std::fs::create_dir_all(&opts.out_dir).map_err(|e| {
+        SphError::Other(format!(
+            "cannot create output directory {}: {e}",
+            opts.out_dir.display()
+        ))
+    })?;
+    let kernel = KernelName::parse(&scene.kernel)?;
+    match scene.dimension {
+        2 => kernel.visit(Dispatch::<2> { scene, opts }),
+        3 => kernel.visit(Dispatch::<3> { scene, opts }),
+        d => Err(SphError::invalid(
+            "dimension",
+            format!("must be 2 or 3, got {d}"),
+        )),
+    }
+}
+
+struct Dispatch<'a, 'b, const D: usize> {
+    scene: &'a Scene,
+    opts: RunOptions<'b>,
+}
+
+impl<const D: usize> KernelVisitor for Dispatch<'_, '_, D> {
+    type Output = SphResult<Summary>;
+    fn visit<K: Kernel>(self, _kernel: K) -> SphResult<Summary> {
+        choose_models::<K, D>(self.scene, self.opts)
+    }
+}
+
+fn vec_of<const D: usize>(v: &[f64]) -> Vector<f64, D> {
+    Vector::<f64, D>::from_fn(|k, _| v[k])
+}
+
+/// Particles of the scene: fluid blocks (hydrostatic density if asked) and tank walls.
+pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64, D>> {
+    let dp = scene.dp;
+    let rho0 = scene.physics.rho0;
+    let mass = rho0 * dp.powi(D as i32);
+    let g = scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
+    let eos = eos_of(scene);
+    let hydro = scene
+        .physics
+        .hydrostatic_init
+        .unwrap_or(scene.physics.gravity_ramp.is_none());
+    let top = scene
+        .fluid
+        .iter()
+        .map(|b| b.max[D - 1])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let mut p = Particles::<f64, D>::new();
+    for b in &scene.fluid {
+        let v = b
+            .velocity
+            .as_ref()
+            .map(|v| vec_of::<D>(v))
+            .unwrap_or_else(Vector::zeros);
+        for x in lattice_box(vec_of::<D>(&b.min), vec_of::<D>(&b.max), dp) {
+            let rho = if hydro {
+                eos.density(rho0 * g * (top - x[D - 1]))
+            } else {
+                rho0
+            };
+            p.push(x, v, rho, mass, ParticleKind::Fluid);
+        }
+    }
+    if let Some(t) = &scene.tank {
+        for x in tank_walls(vec_of::<D>(&t.min), vec_of::<D>(&t.max), dp, t.layers) {
+            p.push(x, Vector::zeros(), rho0, mass, ParticleKind::Boundary);
+        }
+    }
+    if p.count(ParticleKind::Fluid) == 0 {
+        return Err(SphError::invalid(
+            "fluid",
+            "the fluid blocks hold no particle at this dp",
+        ));
+    }
+    Ok(p)
+}
+
+fn eos_of(scene: &Scene) -> Tait<f64> {
+    let gamma = if scene.physics.eos == "linear" {
+        1
+    } else {
+        scene.physics.gamma
+    };
+    Tait::new(scene.physics.rho0, scene.c0(), gamma, scene.physics.p0)
+}
+
+macro_rules! with_pressure {
+    ($scene:expr, $opts:expr, $K:ty, $D:expr, $visc:expr, $diff:expr) => {
+        match $scene.physics.pressure_q {
+            1 => drive::<$K, $D, _>(
+                $scene,
+                $opts,
+                Wcsph::<f64, $D, _, Q1, _, _>::new(eos_of($scene), $visc, $diff, $scene.h()),
+            ),
+            _ => drive::<$K, $D, _>(
+                $scene,
+                $opts,
+                Wcsph::<f64, $D, _, Q2, _, _>::new(eos_of($scene), $visc, $diff, $scene.h()),
+            ),
+        }
+    };
+}
+
+macro_rules! with_diffusion {
+    ($scene:expr, $opts:expr, $K:ty, $D:expr, $visc:expr) => {{
+        let p = &$scene.physics;
+        let g = $scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
+        match p.diffusion.as_str() {
+            "molteni" => with_pressure!($scene, $opts, $K, $D, $visc, Molteni::new(p.delta)),
+            "fourtakas" => with_pressure!(
+                $scene,
+                $opts,
+                $K,
+                $D,
+                $visc,
+                Fourtakas::new(p.delta, p.rho0, g, $scene.c0())
+            ),
+            _ => with_pressure!($scene, $opts, $K, $D, $visc, NoDiffusion),
+        }
+    }};
+}
+
+fn choose_models<K: Kernel, const D: usize>(
+    scene: &Scene,
+    opts: RunOptions<'_>,
+) -> SphResult<Summary> {
+    let p = &scene.physics;
+    match p.viscosity.as_str() {
+        "artificial" => with_diffusion!(
+            scene,
+            opts,
+            K,
+            D,
+            ArtificialViscosity::new(p.alpha, p.beta, 0.01)
+        ),
+        "laminar" => with_diffusion!(scene, opts, K, D, LaminarViscosity::new(p.nu, 0.01)),
+        _ => with_diffusion!(scene, opts, K, D, NoViscosity),
+    }
+}
+
+/// Build the particles and the solver for one combination of models, and run it.
+fn drive<K, const D: usize, S>(scene: &Scene, opts: RunOptions<'_>, scheme: S) -> SphResult<Summary>
+where
+    K: Kernel,
+    S: FluidScheme<f64, D>,
+{
+    let particles = build_particles::<D>(scene)?;
+    let params = SolverParams {
+        gravity: vec_of::<D>(&scene.gravity()),
+        gravity_ramp: scene.physics.gravity_ramp,
+        cfl: scene.time.cfl,
+        integrator: Integrator::parse(&scene.time.integrator)?,
+        verlet_interval: scene.time.verlet_interval,
+        dt_fixed: scene.time.dt_fixed,
+        density: if scene.physics.density == "summation" {
+            DensityMode::Summation
+        } else {
+            DensityMode::Continuity
+        },
+        periodicity: Periodicity::none(),
+        resort_interval: scene.time.resort_interval,
+    };
+    let solver = Solver::<f64, D, K, S, Dbc>::new(particles, params, scheme, Dbc)?;
+    run_loop(scene, opts, solver)
+}
+
+/// Observables recorded while the solver runs.
+struct Observer<const D: usize> {
+    front: Option<CsvWriter>,
+    hydro: Option<CsvWriter>,
+    x_wall: f64,
+    centre: f64,
+    y_floor: f64,
+}
+
+fn kinetic_energy<const D: usize>(p: &Particles<f64, D>) -> f64 {
+    p.vel
+        .iter()
+        .zip(&p.mass)
+        .zip(&p.kind)
+        .filter(|(_, k)| **k == ParticleKind::Fluid)
+        .map(|((v, m), _)| 0.5 * m * v.norm_squared())
+        .sum()
+}
+
+impl<const D: usize> Observer<D> {
+    fn observe<K: Kernel, S: FluidScheme<f64, D>, B: BoundaryModel>(
+        &mut self,
+        s: &Solver<f64, D, K, S, B>,
+        scene: &Scene,
+    ) -> SphResult<()> {
+        let p = &s.particles;
+        let t = s.time();
+        let io = |e: sph_io::IoError| SphError::Other(e.to_string());
+        if let Some(w) = &mut self.front {
+            // Leading edge: the farthest fluid particle plus half a spacing (its own extent), so
+            // that the front is exactly the column width a at t = 0.
+            let xmax = p
+                .pos
+                .iter()
+                .zip(&p.kind)
+                .filter(|(_, k)| **k == ParticleKind::Fluid)
+                .map(|(x, _)| x[0])
+                .fold(f64::NEG_INFINITY, f64::max);
+            w.write_row(&[t, xmax + 0.5 * scene.dp - self.x_wall])
+                .map_err(io)?;
+        }
+        if let Some(w) = &mut self.hydro {
+            let h = s.kernel().h();
+            let g = scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
+            let rho0 = scene.physics.rho0;
+            // Bottom pressure: Shepard average of p and of y over fluid particles around the
+            // probe at the floor centre, extrapolated to the floor with the hydrostatic gradient
+            // p(y_floor) ≈ p̄ + ρ0 g (ȳ − y_floor).
+            let mut probe = Vector::<f64, D>::zeros();
+            probe[0] = self.centre;
+            probe[D - 1] = self.y_floor;
+            let (mut sw, mut sp, mut sy) = (0.0, 0.0, 0.0);
+            s.cell_list()
+                .for_each_neighbor(&probe, usize::MAX, |j, _, r2| {
+                    if p.kind[j] == ParticleKind::Fluid {
+                        let w = s.kernel().w(r2.sqrt()) * p.mass[j] / p.rho[j];
+                        sw += w;
+                        sp += w * p.pressure[j];
+                        sy += w * p.pos[j][D - 1];
+                    }
+                });
+            let p_bottom = if sw > 0.0 {
+                sp / sw + rho0 * g * (sy / sw - self.y_floor)
+            } else {
+                f64::NAN
+            };
+            let level = p
+                .pos
+                .iter()
+                .zip(&p.kind)
+                .filter(|(x, k)| **k == ParticleKind::Fluid && (x[0] - self.centre).abs() < 2.0 * h)
+                .map(|(x, _)| x[D - 1])
+                .fold(f64::NEG_INFINITY, f64::max)
+                + 0.5 * scene.dp
+                - self.y_floor;
+            w.write_row(&[t, p_bottom, level, kinetic_energy(p)])
+                .map_err(io)?;
+        }
+        Ok(())
+    }
+}
+
+fn run_loop<K, const D: usize, S>(
+    scene: &Scene,
+    mut opts: RunOptions<'_>,
+    mut solver: Solver<f64, D, K, S, Dbc>,
+) -> SphResult<Summary>
+where
+    K: Kernel,
+    S: FluidScheme<f64, D>,
+{
+    let out = opts.out_dir.clone();
+    let io = |e: sph_io::IoError| SphError::Other(e.to_string());
+    let tank = scene.tank.as_ref().expect("validated");
+    let mut observer = Observer::<D> {
+        front: None,
+        hydro: None,
+        x_wall: tank.min[0],
+        centre: 0.5 * (tank.min[0] + tank.max[0]),
+        y_floor: tank.min[D - 1],
+    };
+    if scene.observables.front {
+        observer.front =
+            Some(CsvWriter::create(out.join("front.csv"), &["t", "front"]).map_err(io)?);
+    }
+    if scene.observables.hydrostatic {
+        observer.hydro = Some(
+            CsvWriter::create(
+                out.join("hydrostatic.csv"),
+                &["t", "p_bottom", "level", "kinetic_energy"],
+            )
+            .map_err(io)?,
+        );
+    }
+    let mut frames = if opts.write_frames && scene.output.frame_interval > 0.0 {
+        Some(FrameWriter::create(&out).map_err(io)?)
+    } else {
+        None
+    };
+    let fluid = solver.particles.count(ParticleKind::Fluid);
+    let walls = solver.particles.len() - fluid;
+    let mass0 = solver.particles.total_mass(ParticleKind::Fluid);
+    let mut summary = Summary {
+        scene: scene.name.clone(),
+        scheme: FluidScheme::<f64, D>::name(solver.scheme()).to_string(),
+        kernel: K::NAME.to_string(),
+        boundary: Dbc::NAME.to_string(),
+        device: scene.device.clone(),
+        dimension: D,
+        dp: scene.dp,
+        h: scene.h(),
+        fluid_particles: fluid,
+        boundary_particles: walls,
+        t_end: scene.t_end,
+        ..Summary::default()
+    };
+    summary.set_extra("c0", scene.c0());
+    summary.set_extra("rho0", scene.physics.rho0);
+    summary.set_extra(
+        "gravity",
+        scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt(),
+    );
+    summary.set_extra("integrator", scene.time.integrator.clone());
+    summary.set_extra("diffusion", scene.physics.diffusion.clone());
+    summary.set_extra("viscosity", scene.physics.viscosity.clone());
+    if scene.observables.front {
+        let b = &scene.fluid[0];
+        summary.set_extra("column_width", b.max[0] - b.min[0]);
+        summary.set_extra("column_height", b.max[D - 1] - b.min[D - 1]);
+    }
+    if scene.observables.hydrostatic {
+        summary.set_extra("water_depth", scene.fluid_height());
+    }
+
+    let start = Instant::now();
+    let mut next_frame = 0.0;
+    let mut next_obs = 0.0;
+    let write_frame = |s: &Solver<f64, D, K, S, Dbc>, fw: &mut FrameWriter| -> SphResult<()> {
+        let mut f = Frame::from_particles(&s.particles, s.time());
+        f.add_scalar("id", s.ids.iter().map(|&i| i as f64).collect())
+            .map_err(io)?;
+        fw.write(&f).map_err(io)?;
+        Ok(())
+    };
+    let result: SphResult<()> = (|| {
+        loop {
+            let t = solver.time();
+            if t >= next_obs - 1e-12 {
+                observer.observe(&solver, scene)?;
+                next_obs += scene.output.observe_interval;
+                if let Some(cb) = opts.progress.as_mut() {
+                    let wall = start.elapsed().as_secs_f64().max(1e-9);
+                    cb(&Progress {
+                        time: t,
+                        t_end: scene.t_end,
+                        steps: solver.steps(),
+                        particles: solver.particles.len(),
+                        particle_steps_per_second: solver.particles.len() as f64
+                            * solver.steps() as f64
+                            / wall,
+                    });
+                }
+            }
+            if let Some(fw) = frames.as_mut() {
+                if t >= next_frame - 1e-12 {
+                    write_frame(&solver, fw)?;
+                    next_frame += scene.output.frame_interval;
+                }
+            }
+            if t >= scene.t_end {
+                break;
+            }
+            solver.step()?;
+        }
+        Ok(())
+    })();
+    let wall = start.elapsed().as_secs_f64();
+    let n = solver.particles.len() as f64;
+    summary.steps = solver.steps();
+    summary.force_evaluations = solver.force_evaluations();
+    summary.t_reached = solver.time();
+    summary.wall_seconds = wall;
+    summary.particle_steps_per_second = n * solver.steps() as f64 / wall.max(1e-9);
+    summary.force_evaluations_per_second = n * solver.force_evaluations() as f64 / wall.max(1e-9);
+    let mass = solver.particles.total_mass(ParticleKind::Fluid);
+    summary.mass_error = ((mass - mass0) / mass0).abs();
+    match result {
+        Ok(()) => summary.status = RunStatus::Completed,
+        Err(e) => {
+            summary.status = RunStatus::Failed;
+            summary.error = Some(e.to_string());
+        }
+    }
+    summary.write(&out).map_err(io)?;
+    Ok(summary)
+}

@@ -1,0 +1,628 @@
+//! Scene files: TOML descriptions of geometry and models, with strict validation.
+//!
+//! Every scene has the top-level keys `dp`, `t_end`, `scheme`, `kernel` and `boundary`; tables
+//! hold the rest and have documented defaults. Unknown keys are errors (serde
+//! `deny_unknown_fields`), so a typo never silently falls back to a default.
+
+use serde::{Deserialize, Serialize};
+use sph_core::SphError;
+use sph_kernels::KernelName;
+
+/// Built-in scenes: name and TOML text (the same files as in `scenes/`).
+pub const BUILTIN_SCENES: &[(&str, &str)] = &[
+    (
+        "dam_break_2d",
+        include_str!("../../../scenes/dam_break_2d.toml"),
+    ),
+    (
+        "dam_break_3d",
+        include_str!("../../../scenes/dam_break_3d.toml"),
+    ),
+    (
+        "hydrostatic_2d",
+        include_str!("../../../scenes/hydrostatic_2d.toml"),
+    ),
+];
+
+/// A whole scene.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Scene name (output directory `out/<name>` by default).
+    pub name: String,
+    /// 2 or 3.
+    pub dimension: usize,
+    /// Initial particle spacing (m).
+    pub dp: f64,
+    /// Simulated end time (s).
+    pub t_end: f64,
+    /// `wcsph` | `delta-sph` (`rsph`, `rale-sph` are recognised but not available yet).
+    pub scheme: String,
+    /// Kernel name, e.g. `wendland-c2`.
+    pub kernel: String,
+    /// `dbc` (`mdbc` is recognised but not available yet).
+    pub boundary: String,
+    /// `cpu` (default) or `gpu`.
+    #[serde(default = "default_device")]
+    pub device: String,
+    /// Physical and model parameters.
+    #[serde(default)]
+    pub physics: Physics,
+    /// Time integration.
+    #[serde(default)]
+    pub time: TimeParams,
+    /// Output control.
+    #[serde(default)]
+    pub output: OutputParams,
+    /// Fluid blocks, each filled on a lattice of spacing dp.
+    #[serde(default)]
+    pub fluid: Vec<BoxSpec>,
+    /// The tank (inner faces; open at the top).
+    pub tank: Option<TankSpec>,
+    /// Which observables to record.
+    #[serde(default)]
+    pub observables: Observables,
+}
+
+fn default_device() -> String {
+    "cpu".into()
+}
+
+/// Physical parameters and model choices.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Physics {
+    /// Reference density ρ0 (kg/m³).
+    pub rho0: f64,
+    /// Gravity vector (m/s²); default (0, −9.81) or (0, 0, −9.81).
+    pub gravity: Option<Vec<f64>>,
+    /// Gravity ramp time t_damp (s): g(t) = g ½[sin((−½ + t/t_damp)π) + 1] (Adami et al. 2012).
+    pub gravity_ramp: Option<f64>,
+    /// h / dp.
+    pub h_over_dp: f64,
+    /// Speed of sound c0 (m/s); if absent, `c0_coefficient · sqrt(g H)` with H the fluid height.
+    pub c0: Option<f64>,
+    /// Coefficient of sqrt(g H) for c0.
+    pub c0_coefficient: f64,
+    /// `tait` | `linear`.
+    pub eos: String,
+    /// Tait exponent γ.
+    pub gamma: i32,
+    /// Background pressure p0 (Pa).
+    pub p0: f64,
+    /// `artificial` | `laminar` | `none`.
+    pub viscosity: String,
+    /// Artificial viscosity α.
+    pub alpha: f64,
+    /// Artificial viscosity β.
+    pub beta: f64,
+    /// Kinematic viscosity ν (m²/s) for `laminar`.
+    pub nu: f64,
+    /// `none` | `molteni` | `fourtakas` (δ-SPH density diffusion).
+    pub diffusion: String,
+    /// Diffusion coefficient δ.
+    pub delta: f64,
+    /// q of the pressure gradient form: 1 or 2.
+    pub pressure_q: u32,
+    /// `continuity` | `summation`.
+    pub density: String,
+    /// Initialise the fluid density from the hydrostatic pressure (default true unless a
+    /// gravity ramp is set).
+    pub hydrostatic_init: Option<bool>,
+}
+
+impl Default for Physics {
+    fn default() -> Self {
+        Self {
+            rho0: 1000.0,
+            gravity: None,
+            gravity_ramp: None,
+            h_over_dp: 1.414,
+            c0: None,
+            c0_coefficient: 20.0,
+            eos: "tait".into(),
+            gamma: 7,
+            p0: 0.0,
+            viscosity: "artificial".into(),
+            alpha: 0.02,
+            beta: 0.0,
+            nu: 1e-6,
+            diffusion: "none".into(),
+            delta: 0.1,
+            pressure_q: 2,
+            density: "continuity".into(),
+            hydrostatic_init: None,
+        }
+    }
+}
+
+/// Time integration parameters.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct TimeParams {
+    /// `verlet` | `symplectic` | `predictor-corrector`.
+    pub integrator: String,
+    /// CFL number.
+    pub cfl: f64,
+    /// Verlet: every N steps an Euler step decouples the two leapfrog chains.
+    pub verlet_interval: u32,
+    /// Fixed time step (s) instead of the CFL-based one.
+    pub dt_fixed: Option<f64>,
+    /// Reorder particles by cell every N steps (cache locality).
+    pub resort_interval: u32,
+}
+
+impl Default for TimeParams {
+    fn default() -> Self {
+        Self {
+            integrator: "verlet".into(),
+            cfl: 0.2,
+            verlet_interval: 40,
+            dt_fixed: None,
+            resort_interval: 10,
+        }
+    }
+}
+
+/// Output parameters.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputParams {
+    /// Time between VTK frames (s); 0 disables frames.
+    pub frame_interval: f64,
+    /// Time between observable rows (s).
+    pub observe_interval: f64,
+}
+
+impl Default for OutputParams {
+    fn default() -> Self {
+        Self {
+            frame_interval: 0.05,
+            observe_interval: 0.01,
+        }
+    }
+}
+
+/// An axis-aligned box of fluid.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    /// Lower corner.
+    pub min: Vec<f64>,
+    /// Upper corner.
+    pub max: Vec<f64>,
+    /// Initial velocity (default zero).
+    #[serde(default)]
+    pub velocity: Option<Vec<f64>>,
+}
+
+/// An open-topped tank: inner faces at `min`/`max`, walls of `layers` particle layers.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TankSpec {
+    /// Inner lower corner.
+    pub min: Vec<f64>,
+    /// Inner upper corner (the top face along the last axis is open).
+    pub max: Vec<f64>,
+    /// Number of wall layers.
+    #[serde(default = "one")]
+    pub layers: usize,
+}
+
+fn one() -> usize {
+    1
+}
+
+/// Observables to record.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Observables {
+    /// Dam-break surge front → `front.csv` (`t,front`).
+    pub front: bool,
+    /// Hydrostatic tank → `hydrostatic.csv` (`t,p_bottom,level,kinetic_energy`).
+    pub hydrostatic: bool,
+}
+
+fn bad(name: &str, reason: impl Into<String>) -> SphError {
+    SphError::invalid(name, reason)
+}
+
+impl Scene {
+    /// Parse a scene from TOML text, applying `--set KEY=VALUE` overrides, and validate it.
+    pub fn parse(text: &str, overrides: &[String]) -> Result<Scene, SphError> {
+        let mut value: toml::Value = toml::from_str(text)
+            .map_err(|e| SphError::Other(format!("scene file: {}", e.message())))?;
+        for o in overrides {
+            apply_override(&mut value, o)?;
+        }
+        let scene: Scene = value
+            .try_into()
+            .map_err(|e: toml::de::Error| SphError::Other(format!("scene: {}", e.message())))?;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// Load a scene by built-in name or file path.
+    pub fn load(name_or_path: &str, overrides: &[String]) -> Result<Scene, SphError> {
+        if let Some((_, text)) = BUILTIN_SCENES.iter().find(|(n, _)| *n == name_or_path) {
+            return Scene::parse(text, overrides);
+        }
+        let text = std::fs::read_to_string(name_or_path).map_err(|e| {
+            SphError::Other(format!(
+                "cannot read scene `{name_or_path}` ({e}); built-in scenes: {}",
+                BUILTIN_SCENES
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))
+        })?;
+        Scene::parse(&text, overrides)
+    }
+
+    /// Gravity vector (defaulted by dimension).
+    pub fn gravity(&self) -> Vec<f64> {
+        self.physics.gravity.clone().unwrap_or_else(|| {
+            let mut g = vec![0.0; self.dimension];
+            if let Some(last) = g.last_mut() {
+                *last = -9.81;
+            }
+            g
+        })
+    }
+
+    /// Height of the fluid (extent along the last axis over all blocks).
+    pub fn fluid_height(&self) -> f64 {
+        let d = self.dimension;
+        let lo = self
+            .fluid
+            .iter()
+            .map(|b| b.min[d - 1])
+            .fold(f64::INFINITY, f64::min);
+        let hi = self
+            .fluid
+            .iter()
+            .map(|b| b.max[d - 1])
+            .fold(f64::NEG_INFINITY, f64::max);
+        (hi - lo).max(0.0)
+    }
+
+    /// Speed of sound c0.
+    pub fn c0(&self) -> f64 {
+        self.physics.c0.unwrap_or_else(|| {
+            let g = self.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
+            self.physics.c0_coefficient * (g * self.fluid_height()).sqrt()
+        })
+    }
+
+    /// Smoothing length h = (h/dp) dp.
+    pub fn h(&self) -> f64 {
+        self.physics.h_over_dp * self.dp
+    }
+
+    /// Check every field; errors name the key.
+    pub fn validate(&self) -> Result<(), SphError> {
+        let d = self.dimension;
+        if d != 2 && d != 3 {
+            return Err(bad("dimension", format!("must be 2 or 3, got {d}")));
+        }
+        if !(self.dp > 0.0 && self.dp.is_finite()) {
+            return Err(bad(
+                "dp",
+                format!("must be a positive length, got {}", self.dp),
+            ));
+        }
+        if !(self.t_end > 0.0 && self.t_end.is_finite()) {
+            return Err(bad(
+                "t_end",
+                format!("must be positive, got {}", self.t_end),
+            ));
+        }
+        match self.scheme.as_str() {
+            "wcsph" | "delta-sph" => {}
+            "rsph" | "rale-sph" => {
+                return Err(bad(
+                    "scheme",
+                    format!(
+                        "`{}` is not available yet in this build (wcsph, delta-sph are)",
+                        self.scheme
+                    ),
+                ))
+            }
+            s => {
+                return Err(bad(
+                    "scheme",
+                    format!("unknown scheme `{s}`; expected wcsph, delta-sph, rsph or rale-sph"),
+                ))
+            }
+        }
+        KernelName::parse(&self.kernel)?;
+        match self.boundary.as_str() {
+            "dbc" => {}
+            "mdbc" => {
+                return Err(bad(
+                    "boundary",
+                    "`mdbc` is not available yet in this build (dbc is)",
+                ))
+            }
+            b => {
+                return Err(bad(
+                    "boundary",
+                    format!("unknown boundary model `{b}`; expected dbc"),
+                ))
+            }
+        }
+        match self.device.as_str() {
+            "cpu" => {}
+            "gpu" => {
+                return Err(bad(
+                    "device",
+                    "`gpu` is not available in this build; use device = \"cpu\"",
+                ))
+            }
+            x => {
+                return Err(bad(
+                    "device",
+                    format!("unknown device `{x}`; expected cpu or gpu"),
+                ))
+            }
+        }
+        let p = &self.physics;
+        let positive = |name: &str, v: f64| {
+            if v > 0.0 && v.is_finite() {
+                Ok(())
+            } else {
+                Err(bad(name, format!("must be positive, got {v}")))
+            }
+        };
+        positive("physics.rho0", p.rho0)?;
+        positive("physics.h_over_dp", p.h_over_dp)?;
+        if let Some(c0) = p.c0 {
+            positive("physics.c0", c0)?;
+        } else {
+            positive("physics.c0_coefficient", p.c0_coefficient)?;
+        }
+        if self.gravity().len() != d {
+            return Err(bad("physics.gravity", format!("needs {d} components")));
+        }
+        if let Some(t) = p.gravity_ramp {
+            positive("physics.gravity_ramp", t)?;
+        }
+        match p.eos.as_str() {
+            "tait" => {
+                if !(1..=15).contains(&p.gamma) {
+                    return Err(bad(
+                        "physics.gamma",
+                        format!("must be 1..=15, got {}", p.gamma),
+                    ));
+                }
+            }
+            "linear" => {}
+            e => {
+                return Err(bad(
+                    "physics.eos",
+                    format!("unknown `{e}`; expected tait or linear"),
+                ))
+            }
+        }
+        match p.viscosity.as_str() {
+            "artificial" => {
+                if p.alpha < 0.0 || p.beta < 0.0 {
+                    return Err(bad("physics.alpha", "α and β must be ≥ 0"));
+                }
+            }
+            "laminar" => positive("physics.nu", p.nu)?,
+            "none" => {}
+            v => {
+                return Err(bad(
+                    "physics.viscosity",
+                    format!("unknown `{v}`; expected artificial, laminar or none"),
+                ))
+            }
+        }
+        match (self.scheme.as_str(), p.diffusion.as_str()) {
+            ("wcsph", "none") => {}
+            ("wcsph", x) => {
+                return Err(bad(
+                    "physics.diffusion",
+                    format!("`{x}` needs scheme = \"delta-sph\" (wcsph has no density diffusion)"),
+                ))
+            }
+            ("delta-sph", "molteni" | "fourtakas") => positive("physics.delta", p.delta)?,
+            ("delta-sph", "antuono") => {
+                return Err(bad(
+                    "physics.diffusion",
+                    "`antuono` is not available yet in the solver",
+                ))
+            }
+            ("delta-sph", x) => {
+                return Err(bad(
+                    "physics.diffusion",
+                    format!("delta-sph needs molteni or fourtakas, got `{x}`"),
+                ))
+            }
+            _ => {}
+        }
+        if p.pressure_q != 1 && p.pressure_q != 2 {
+            return Err(bad(
+                "physics.pressure_q",
+                format!("must be 1 or 2, got {}", p.pressure_q),
+            ));
+        }
+        if p.density != "continuity" && p.density != "summation" {
+            return Err(bad(
+                "physics.density",
+                format!("unknown `{}`; expected continuity or summation", p.density),
+            ));
+        }
+        let t = &self.time;
+        match t.integrator.as_str() {
+            "verlet" | "symplectic" | "predictor-corrector" => {}
+            x => {
+                return Err(bad(
+                    "time.integrator",
+                    format!("unknown `{x}`; expected verlet, symplectic or predictor-corrector"),
+                ))
+            }
+        }
+        if !(t.cfl > 0.0 && t.cfl <= 2.0) {
+            return Err(bad("time.cfl", format!("must be in (0, 2], got {}", t.cfl)));
+        }
+        if let Some(dt) = t.dt_fixed {
+            positive("time.dt_fixed", dt)?;
+        }
+        if t.verlet_interval == 0 || t.resort_interval == 0 {
+            return Err(bad("time.verlet_interval", "intervals must be ≥ 1"));
+        }
+        if self.output.frame_interval < 0.0 || !(self.output.observe_interval > 0.0) {
+            return Err(bad(
+                "output.observe_interval",
+                "frame_interval must be ≥ 0 and observe_interval > 0",
+            ));
+        }
+        if self.fluid.is_empty() {
+            return Err(bad("fluid", "the scene needs at least one [[fluid]] block"));
+        }
+        let tank = self
+            .tank
+            .as_ref()
+            .ok_or_else(|| bad("tank", "the scene needs a [tank] (min, max)"))?;
+        if tank.min.len() != d || tank.max.len() != d {
+            return Err(bad("tank", format!("min and max need {d} components")));
+        }
+        if (0..d).any(|k| tank.max[k] <= tank.min[k]) {
+            return Err(bad("tank", "max must exceed min on every axis"));
+        }
+        if tank.layers == 0 {
+            return Err(bad("tank.layers", "at least one wall layer"));
+        }
+        for (n, b) in self.fluid.iter().enumerate() {
+            let key = format!("fluid[{n}]");
+            if b.min.len() != d || b.max.len() != d {
+                return Err(bad(&key, format!("min and max need {d} components")));
+            }
+            if (0..d).any(|k| b.max[k] - b.min[k] < self.dp) {
+                return Err(bad(
+                    &key,
+                    "block thinner than dp on some axis (no particle fits)",
+                ));
+            }
+            let eps = 1e-9 * self.dp;
+            if (0..d).any(|k| {
+                b.min[k] < tank.min[k] - eps || (b.max[k] > tank.max[k] + eps && k + 1 < d)
+            }) {
+                return Err(bad(
+                    &key,
+                    format!(
+                        "block {:?}–{:?} lies outside the tank {:?}–{:?}",
+                        b.min, b.max, tank.min, tank.max
+                    ),
+                ));
+            }
+            if let Some(v) = &b.velocity {
+                if v.len() != d {
+                    return Err(bad(
+                        &format!("{key}.velocity"),
+                        format!("needs {d} components"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Apply one `KEY=VALUE` override (dotted path for nested keys) to the TOML tree.
+fn apply_override(root: &mut toml::Value, spec: &str) -> Result<(), SphError> {
+    let (key, raw) = spec
+        .split_once('=')
+        .ok_or_else(|| bad("--set", format!("`{spec}` is not KEY=VALUE")))?;
+    let key = key.trim();
+    if key.is_empty() {
+        return Err(bad("--set", format!("`{spec}` names no key")));
+    }
+    // TOML literal if it parses as one (numbers, booleans, arrays), else a plain string.
+    let value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.trim().to_string()));
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut cur = root;
+    for (n, part) in parts.iter().enumerate() {
+        let table = cur
+            .as_table_mut()
+            .ok_or_else(|| bad(key, format!("`{}` is not a table", parts[..n].join("."))))?;
+        if n + 1 == parts.len() {
+            table.insert(part.to_string(), value);
+            return Ok(());
+        }
+        cur = table
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn err(text: &str, sets: &[&str]) -> String {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        Scene::parse(text, &sets).unwrap_err().to_string()
+    }
+
+    const DAM: &str = include_str!("../../../scenes/dam_break_2d.toml");
+
+    #[test]
+    fn builtins_parse() {
+        for (name, text) in BUILTIN_SCENES {
+            let s = Scene::parse(text, &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(&s.name, name);
+        }
+    }
+
+    #[test]
+    fn bad_input_names_the_key() {
+        assert!(err(DAM, &["dp=0"]).contains("dp"));
+        assert!(err(DAM, &["dp=-0.1"]).contains("dp"));
+        assert!(err(DAM, &["kernel=wendland"]).contains("kernel"));
+        assert!(err(DAM, &["scheme=sph"]).contains("scheme"));
+        assert!(err(DAM, &["physics.alpah=0.1"]).contains("alpah"));
+        assert!(err(DAM, &["nonsense=1"]).contains("nonsense"));
+        assert!(err(DAM, &["=1"]).contains("--set"));
+        assert!(err(DAM, &["physics.viscosity=magic"]).contains("physics.viscosity"));
+        assert!(err(DAM, &["physics.diffusion=molteni"]).contains("delta-sph"));
+        assert!(err(DAM, &["time.integrator=euler"]).contains("time.integrator"));
+        let missing = DAM.replace("t_end", "# t_end");
+        assert!(
+            err(&missing, &[]).contains("t_end"),
+            "{}",
+            err(&missing, &[])
+        );
+        // a fluid block outside the tank
+        let outside = DAM.replace(
+            "min = [0.0, 0.0]\nmax = [1.0, 2.0]",
+            "min = [-1.0, 0.0]\nmax = [1.0, 2.0]",
+        );
+        assert_ne!(outside, DAM, "test edit must apply");
+        assert!(err(&outside, &[]).contains("fluid[0]"));
+    }
+
+    #[test]
+    fn overrides_apply() {
+        let s = Scene::parse(
+            DAM,
+            &[
+                "dp=0.05".into(),
+                "physics.alpha=0.1".into(),
+                "scheme=delta-sph".into(),
+                "physics.diffusion=fourtakas".into(),
+            ],
+        )
+        .unwrap();
+        assert_eq!(s.dp, 0.05);
+        assert_eq!(s.physics.alpha, 0.1);
+        assert_eq!(s.scheme, "delta-sph");
+    }
+}

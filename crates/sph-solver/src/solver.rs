@@ -1,0 +1,595 @@
+//! The generic solver: neighbour search, pair loop, integrator, time-step control.
+
+use rayon::prelude::*;
+use sph_boundary::BoundaryModel;
+use sph_core::{ParticleKind, Particles, PermuteScratch, Real, SphError, SphResult, Vector};
+use sph_kernels::{Kernel, ScaledKernel};
+use sph_neighbors::{CellLinkedList, Periodicity};
+use sph_schemes::{EquationOfState, FluidScheme, PairData, ParticleData};
+
+/// Time integrators (lecture, "WCSPH scheme"; DualSPHysics' Verlet).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Integrator {
+    /// Verlet (Verlet 1967, as in DualSPHysics): v^{n+1} = v^{n−1} + 2Δt a^n, with an Euler step
+    /// every `verlet_interval` steps to couple the two leapfrog chains. One force evaluation.
+    Verlet,
+    /// Kick–drift–kick leapfrog: half kick, drift, forces at the new positions, half kick. One
+    /// force evaluation per step (the last one is reused).
+    Symplectic,
+    /// Midpoint predictor–corrector (Monaghan 1989): forces at t^n, predictor to t^{n+½},
+    /// forces there, corrector. Two force evaluations per step.
+    PredictorCorrector,
+}
+
+impl Integrator {
+    /// Parse a scene name.
+    pub fn parse(name: &str) -> SphResult<Self> {
+        match name {
+            "verlet" => Ok(Self::Verlet),
+            "symplectic" => Ok(Self::Symplectic),
+            "predictor-corrector" => Ok(Self::PredictorCorrector),
+            x => Err(SphError::invalid(
+                "time.integrator",
+                format!("unknown `{x}`"),
+            )),
+        }
+    }
+}
+
+/// How fluid density is obtained.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DensityMode {
+    /// Dρ/Dt by the continuity equation (with the scheme's diffusion term).
+    Continuity,
+    /// ρ_i = Σ_j m_j W_ij, recomputed before every force evaluation.
+    Summation,
+}
+
+/// Solver parameters (plain data, documented defaults in the scene module).
+#[derive(Clone, Copy, Debug)]
+pub struct SolverParams<T: Real, const D: usize> {
+    /// Gravity vector.
+    pub gravity: Vector<T, D>,
+    /// Gravity ramp time (Adami et al. 2012), if any.
+    pub gravity_ramp: Option<T>,
+    /// CFL number.
+    pub cfl: T,
+    /// Integrator.
+    pub integrator: Integrator,
+    /// Verlet correction interval.
+    pub verlet_interval: u32,
+    /// Fixed Δt instead of the CFL-based one.
+    pub dt_fixed: Option<T>,
+    /// Density evaluation.
+    pub density: DensityMode,
+    /// Periodic directions.
+    pub periodicity: Periodicity<T, D>,
+    /// Reorder particles by cell every N steps.
+    pub resort_interval: u32,
+}
+
+/// One force evaluation's rates and the time-step information it yields.
+#[derive(Clone, Debug, Default)]
+struct Rates<T: Real, const D: usize> {
+    acc: Vec<Vector<T, D>>,
+    drho: Vec<T>,
+}
+
+/// A WCSPH-family solver generic over float `T`, dimension `D`, kernel `K`, scheme `S` and
+/// boundary model `B`. The step reads like the algorithm: search, pressure, pair loop, integrate.
+pub struct Solver<T: Real, const D: usize, K: Kernel, S: FluidScheme<T, D>, B: BoundaryModel> {
+    /// Particle state (fluid and walls).
+    pub particles: Particles<T, D>,
+    /// Original index of each particle (particles are reordered by cell).
+    pub ids: Vec<u32>,
+    params: SolverParams<T, D>,
+    kernel: ScaledKernel<K, T, D>,
+    scheme: S,
+    boundary: B,
+    cll: CellLinkedList<T, D>,
+    sound: Vec<T>,
+    rates: Rates<T, D>,
+    // integrator state
+    vel_prev: Vec<Vector<T, D>>,
+    rho_prev: Vec<T>,
+    pos0: Vec<Vector<T, D>>,
+    vel0: Vec<Vector<T, D>>,
+    rho0_state: Vec<T>,
+    have_rates: bool,
+    up: Vector<T, D>,
+    time: T,
+    steps: u64,
+    force_evaluations: u64,
+    last_dt: T,
+    scratch: PermuteScratch<T, D>,
+    tmp_vec: Vec<Vector<T, D>>,
+    tmp_scalar: Vec<T>,
+    tmp_ids: Vec<u32>,
+    order: Vec<u32>,
+}
+
+impl<T, const D: usize, K, S, B> Solver<T, D, K, S, B>
+where
+    T: Real,
+    K: Kernel,
+    S: FluidScheme<T, D>,
+    B: BoundaryModel,
+{
+    /// Assemble a solver. Validates the particle arrays and the parameters.
+    pub fn new(
+        particles: Particles<T, D>,
+        params: SolverParams<T, D>,
+        scheme: S,
+        boundary: B,
+    ) -> SphResult<Self> {
+        particles.validate()?;
+        particles.check_finite()?;
+        if !(params.cfl > T::zero()) {
+            return Err(SphError::invalid("time.cfl", "must be positive"));
+        }
+        let h = scheme.h();
+        if !(h > T::zero()) {
+            return Err(SphError::invalid("h", "smoothing length must be positive"));
+        }
+        let kernel = ScaledKernel::<K, T, D>::new(h);
+        let n = particles.len();
+        let gnorm = params.gravity.norm();
+        let up = if gnorm > T::zero() {
+            -params.gravity / gnorm
+        } else {
+            Vector::zeros()
+        };
+        let mut s = Self {
+            ids: (0..n as u32).collect(),
+            cll: CellLinkedList::new(kernel.radius(), params.periodicity),
+            kernel,
+            params,
+            scheme,
+            boundary,
+            sound: vec![T::zero(); n],
+            rates: Rates {
+                acc: vec![Vector::zeros(); n],
+                drho: vec![T::zero(); n],
+            },
+            vel_prev: particles.vel.clone(),
+            rho_prev: particles.rho.clone(),
+            pos0: Vec::new(),
+            vel0: Vec::new(),
+            rho0_state: Vec::new(),
+            have_rates: false,
+            up,
+            time: T::zero(),
+            steps: 0,
+            force_evaluations: 0,
+            last_dt: T::zero(),
+            scratch: PermuteScratch::default(),
+            tmp_vec: Vec::new(),
+            tmp_scalar: Vec::new(),
+            tmp_ids: Vec::new(),
+            order: Vec::new(),
+            particles,
+        };
+        s.update_pressure();
+        Ok(s)
+    }
+
+    /// Simulated time.
+    pub fn time(&self) -> T {
+        self.time
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    /// Force evaluations so far (two per step for the predictor–corrector).
+    pub fn force_evaluations(&self) -> u64 {
+        self.force_evaluations
+    }
+    /// The last Δt.
+    pub fn last_dt(&self) -> T {
+        self.last_dt
+    }
+    /// The scheme.
+    pub fn scheme(&self) -> &S {
+        &self.scheme
+    }
+    /// The smoothing kernel at h.
+    pub fn kernel(&self) -> &ScaledKernel<K, T, D> {
+        &self.kernel
+    }
+    /// The cell list of the last force evaluation (for probes).
+    pub fn cell_list(&self) -> &CellLinkedList<T, D> {
+        &self.cll
+    }
+
+    fn gravity_at(&self, t: T) -> Vector<T, D> {
+        match self.params.gravity_ramp {
+            Some(td) if t < td => {
+                let pi = T::lit(std::f64::consts::PI);
+                let s = T::lit(0.5) * (((t / td) - T::lit(0.5)) * pi).sin() + T::lit(0.5);
+                self.params.gravity * s
+            }
+            _ => self.params.gravity,
+        }
+    }
+
+    fn update_pressure(&mut self) {
+        let eos = *self.scheme.eos();
+        let p = &mut self.particles;
+        p.pressure
+            .par_iter_mut()
+            .zip(self.sound.par_iter_mut())
+            .zip(p.rho.par_iter())
+            .with_min_len(1024)
+            .for_each(|((pr, c), &rho)| {
+                *pr = eos.pressure(rho);
+                *c = eos.sound_speed(rho);
+            });
+    }
+
+    /// Reorder every per-particle array by cell (cache locality of the pair loop).
+    fn resort(&mut self) -> SphResult<()> {
+        self.cll
+            .build(&self.particles.pos)
+            .map_err(|e| self.name_error(e))?;
+        self.order.clear();
+        self.order.extend_from_slice(self.cll.order());
+        let order = &self.order;
+        self.particles.permute(order, &mut self.scratch)?;
+        fn gather<X: Copy>(v: &mut Vec<X>, order: &[u32], tmp: &mut Vec<X>) {
+            if v.len() == order.len() {
+                tmp.clear();
+                tmp.extend(order.iter().map(|&o| v[o as usize]));
+                std::mem::swap(v, tmp);
+            }
+        }
+        gather(&mut self.ids, order, &mut self.tmp_ids);
+        gather(&mut self.vel_prev, order, &mut self.tmp_vec);
+        gather(&mut self.rates.acc, order, &mut self.tmp_vec);
+        gather(&mut self.rho_prev, order, &mut self.tmp_scalar);
+        gather(&mut self.rates.drho, order, &mut self.tmp_scalar);
+        gather(&mut self.sound, order, &mut self.tmp_scalar);
+        Ok(())
+    }
+
+    fn name_error(&self, e: SphError) -> SphError {
+        match e {
+            SphError::NonFinite {
+                index,
+                field,
+                value,
+            } => SphError::Diverged {
+                step: self.steps,
+                time: self.time.to_f64(),
+                index: self.ids.get(index).copied().unwrap_or(index as u32) as usize,
+                reason: format!("{field} is not finite ({value})"),
+            },
+            e => e,
+        }
+    }
+
+    /// Summation density ρ_i = Σ_j m_j W_ij (self term included) for fluid particles.
+    fn summation_density(&mut self) {
+        let k = self.kernel;
+        let cll = &self.cll;
+        let p = &self.particles;
+        let w0 = k.w(T::zero());
+        let (pos, mass, kind) = (&p.pos, &p.mass, &p.kind);
+        self.tmp_scalar.clear();
+        self.tmp_scalar.resize(p.len(), T::zero());
+        self.tmp_scalar
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(i, out)| {
+                if kind[i] != ParticleKind::Fluid {
+                    return;
+                }
+                let mut rho = mass[i] * w0;
+                cll.for_each_neighbor(&pos[i], i, |j, _, r2| rho += mass[j] * k.w(r2.sqrt()));
+                *out = rho;
+            });
+        let p = &mut self.particles;
+        for (i, r) in self.tmp_scalar.iter().enumerate() {
+            if p.kind[i] == ParticleKind::Fluid {
+                p.rho[i] = *r;
+            }
+        }
+    }
+
+    /// One force evaluation at time `t`: neighbour search, pressure, pair loop. Returns the
+    /// CFL time step (DualSPHysics' criteria: force sqrt(h/|a|) and acoustic–viscous
+    /// h/(c + max|μ_ij|)).
+    fn evaluate(&mut self, t: T) -> SphResult<T> {
+        self.cll
+            .build(&self.particles.pos)
+            .map_err(|e| self.name_error(e))?;
+        if self.params.density == DensityMode::Summation {
+            self.summation_density();
+        }
+        self.update_pressure();
+        let gravity = self.gravity_at(t);
+        let kernel = self.kernel;
+        let scheme = &self.scheme;
+        let cll = &self.cll;
+        let p = &self.particles;
+        let sound = &self.sound;
+        let up = self.up;
+        let walls_evolve = self.boundary.evolves_wall_density();
+        let (pos, vel, rho, pr, mass, kind) =
+            (&p.pos, &p.vel, &p.rho, &p.pressure, &p.mass, &p.kind);
+        let data = |i: usize| ParticleData {
+            vel: vel[i],
+            rho: rho[i],
+            p: pr[i],
+            mass: mass[i],
+            c: sound[i],
+        };
+        let (acc_max, mu_max, c_max) = self
+            .rates
+            .acc
+            .par_iter_mut()
+            .zip(self.rates.drho.par_iter_mut())
+            .enumerate()
+            .with_min_len(128)
+            .map(|(i, (acc, drho))| {
+                let pi = data(i);
+                let mut a = Vector::<T, D>::zeros();
+                let mut d = T::zero();
+                let mut mu = T::zero();
+                if kind[i] == ParticleKind::Fluid {
+                    cll.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
+                        let pair = PairData {
+                            x_ij,
+                            r2,
+                            f: kernel.f(r2.sqrt()),
+                            z_ij: x_ij.dot(&up),
+                        };
+                        let pj = data(j);
+                        let r = if kind[j] == ParticleKind::Fluid {
+                            scheme.fluid_pair(&pi, &pj, &pair)
+                        } else {
+                            scheme.wall_pair(&pi, &pj, &pair)
+                        };
+                        a += r.acc;
+                        d += r.drho;
+                        mu = mu.max(r.mu);
+                    });
+                    a += gravity;
+                } else if walls_evolve {
+                    cll.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
+                        if kind[j] == ParticleKind::Fluid {
+                            let pair = PairData {
+                                x_ij,
+                                r2,
+                                f: kernel.f(r2.sqrt()),
+                                z_ij: x_ij.dot(&up),
+                            };
+                            d += scheme.wall_density_rate(&pi, &data(j), &pair);
+                        }
+                    });
+                }
+                *acc = a;
+                *drho = d;
+                let amag = if kind[i] == ParticleKind::Fluid {
+                    a.norm()
+                } else {
+                    T::zero()
+                };
+                (amag, mu, pi.c)
+            })
+            .reduce(
+                || (T::zero(), T::zero(), T::zero()),
+                |x, y| (x.0.max(y.0), x.1.max(y.1), x.2.max(y.2)),
+            );
+        self.force_evaluations += 1;
+        self.have_rates = true;
+        let h = self.kernel.h();
+        let dt_f = if acc_max > T::zero() {
+            (h / acc_max).sqrt()
+        } else {
+            T::lit(f64::INFINITY)
+        };
+        let dt_cv = h / (c_max + mu_max);
+        let dt = self.params.cfl * dt_f.min(dt_cv).min(self.scheme.dt_limit());
+        Ok(self.params.dt_fixed.unwrap_or(dt))
+    }
+
+    /// Advance one time step; returns Δt. On instability the error names step, time and particle.
+    pub fn step(&mut self) -> SphResult<T> {
+        if self
+            .steps
+            .is_multiple_of(self.params.resort_interval as u64)
+        {
+            self.resort()?;
+        }
+        let rho0 = self.scheme.eos().rho0();
+        let dt = match self.params.integrator {
+            Integrator::Verlet => self.step_verlet(rho0)?,
+            Integrator::Symplectic => self.step_symplectic(rho0)?,
+            Integrator::PredictorCorrector => self.step_predictor_corrector(rho0)?,
+        };
+        self.time += dt;
+        self.steps += 1;
+        self.last_dt = dt;
+        self.check_state(rho0)?;
+        Ok(dt)
+    }
+
+    fn step_verlet(&mut self, rho0: T) -> SphResult<T> {
+        let dt = self.evaluate(self.time)?;
+        let euler = self
+            .steps
+            .is_multiple_of(self.params.verlet_interval as u64);
+        let two_dt = dt + dt;
+        let half_dt2 = T::lit(0.5) * dt * dt;
+        let b = self.boundary;
+        let p = &mut self.particles;
+        let rates = &self.rates;
+        p.pos
+            .par_iter_mut()
+            .zip(p.vel.par_iter_mut())
+            .zip(p.rho.par_iter_mut())
+            .zip(self.vel_prev.par_iter_mut())
+            .zip(self.rho_prev.par_iter_mut())
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, ((((x, v), rho), vp), rp))| {
+                let (a, d) = (rates.acc[i], rates.drho[i]);
+                let (v_old, rho_old) = (*v, *rho);
+                if p.kind[i] == ParticleKind::Fluid {
+                    *x += *v * dt + a * half_dt2;
+                    *v = if euler { *v + a * dt } else { *vp + a * two_dt };
+                    *rho = if euler {
+                        *rho + d * dt
+                    } else {
+                        *rp + d * two_dt
+                    };
+                } else {
+                    let r = if euler {
+                        *rho + d * dt
+                    } else {
+                        *rp + d * two_dt
+                    };
+                    *rho = b.correct_wall_density(r, rho0);
+                }
+                *vp = v_old;
+                *rp = rho_old;
+            });
+        Ok(dt)
+    }
+
+    fn step_symplectic(&mut self, rho0: T) -> SphResult<T> {
+        if !self.have_rates {
+            self.last_dt = self.evaluate(self.time)?;
+        }
+        let dt = self.last_dt;
+        let half = T::lit(0.5) * dt;
+        let b = self.boundary;
+        // half kick + drift
+        {
+            let p = &mut self.particles;
+            let rates = &self.rates;
+            p.pos
+                .par_iter_mut()
+                .zip(p.vel.par_iter_mut())
+                .zip(p.rho.par_iter_mut())
+                .enumerate()
+                .with_min_len(1024)
+                .for_each(|(i, ((x, v), rho))| {
+                    if p.kind[i] == ParticleKind::Fluid {
+                        *v += rates.acc[i] * half;
+                        *x += *v * dt;
+                        *rho += rates.drho[i] * half;
+                    } else {
+                        *rho = b.correct_wall_density(*rho + rates.drho[i] * half, rho0);
+                    }
+                });
+        }
+        let dt_next = self.evaluate(self.time + dt)?;
+        // second half kick
+        let p = &mut self.particles;
+        let rates = &self.rates;
+        p.vel
+            .par_iter_mut()
+            .zip(p.rho.par_iter_mut())
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, (v, rho))| {
+                if p.kind[i] == ParticleKind::Fluid {
+                    *v += rates.acc[i] * half;
+                    *rho += rates.drho[i] * half;
+                } else {
+                    *rho = b.correct_wall_density(*rho + rates.drho[i] * half, rho0);
+                }
+            });
+        // the rates now belong to the half-kicked state; the next step's Δt comes from them
+        self.last_dt = dt_next;
+        Ok(dt)
+    }
+
+    fn step_predictor_corrector(&mut self, rho0: T) -> SphResult<T> {
+        let dt = self.evaluate(self.time)?;
+        let half = T::lit(0.5) * dt;
+        let b = self.boundary;
+        self.pos0.clone_from(&self.particles.pos);
+        self.vel0.clone_from(&self.particles.vel);
+        self.rho0_state.clone_from(&self.particles.rho);
+        {
+            let p = &mut self.particles;
+            let rates = &self.rates;
+            p.pos
+                .par_iter_mut()
+                .zip(p.vel.par_iter_mut())
+                .zip(p.rho.par_iter_mut())
+                .enumerate()
+                .with_min_len(1024)
+                .for_each(|(i, ((x, v), rho))| {
+                    if p.kind[i] == ParticleKind::Fluid {
+                        *x += *v * half;
+                        *v += rates.acc[i] * half;
+                        *rho += rates.drho[i] * half;
+                    } else {
+                        *rho = b.correct_wall_density(*rho + rates.drho[i] * half, rho0);
+                    }
+                });
+        }
+        self.evaluate(self.time + half)?;
+        let p = &mut self.particles;
+        let rates = &self.rates;
+        let (x0, v0, r0) = (&self.pos0, &self.vel0, &self.rho0_state);
+        p.pos
+            .par_iter_mut()
+            .zip(p.vel.par_iter_mut())
+            .zip(p.rho.par_iter_mut())
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, ((x, v), rho))| {
+                if p.kind[i] == ParticleKind::Fluid {
+                    *v = v0[i] + rates.acc[i] * dt;
+                    *x = x0[i] + (v0[i] + *v) * half;
+                    *rho = r0[i] + rates.drho[i] * dt;
+                } else {
+                    *rho = b.correct_wall_density(r0[i] + rates.drho[i] * dt, rho0);
+                }
+            });
+        Ok(dt)
+    }
+
+    /// Stop with a named particle when the state is no longer physical: non-finite values, or a
+    /// density outside [ρ0/2, 2ρ0] (a weakly compressible run keeps |Δρ/ρ0| near 1%).
+    fn check_state(&self, rho0: T) -> SphResult<()> {
+        let p = &self.particles;
+        let lo = rho0 * T::lit(0.5);
+        let hi = rho0 * T::lit(2.0);
+        let bad = (0..p.len()).into_par_iter().find_first(|&i| {
+            let finite = p.pos[i]
+                .iter()
+                .chain(p.vel[i].iter())
+                .all(|c| c.is_finite());
+            !(finite && p.rho[i] >= lo && p.rho[i] <= hi)
+        });
+        if let Some(i) = bad {
+            let reason = if !p.rho[i].is_finite() || !p.pos[i].iter().all(|c| c.is_finite()) {
+                format!(
+                    "non-finite state (density {}, position {:?})",
+                    p.rho[i],
+                    p.pos[i].as_slice()
+                )
+            } else {
+                format!(
+                    "density {} outside [{lo}, {hi}] (ρ0 = {rho0}): the run is unstable, reduce \
+                     time.cfl or dp",
+                    p.rho[i]
+                )
+            };
+            return Err(SphError::Diverged {
+                step: self.steps,
+                time: self.time.to_f64(),
+                index: self.ids[i] as usize,
+                reason,
+            });
+        }
+        Ok(())
+    }
+}

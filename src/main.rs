@@ -1,0 +1,173 @@
+//! The `sph` command-line program: `sph run SCENE`, `sph plot DIR`, `sph scenes`.
+
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use sph_io::RunStatus;
+use sph_solver::{run_scene, RunOptions, Scene, BUILTIN_SCENES};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "sph",
+    version,
+    about = "Smoothed Particle Hydrodynamics simulations"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene (a TOML file or a built-in name; default: the 2D dam break).
+    Run {
+        /// Scene file or built-in scene name.
+        #[arg(default_value = "dam_break_2d")]
+        scene: String,
+        /// Output directory (default out/<scene name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scene key: --set dp=0.01 --set physics.alpha=0.05
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Render PNG plots of a finished run directory into DIR/plots.
+    Plot {
+        /// The run's output directory.
+        dir: PathBuf,
+    },
+    /// List the built-in scenes.
+    Scenes,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let command = cli.command.unwrap_or(Command::Run {
+        scene: "dam_break_2d".into(),
+        out: None,
+        set: Vec::new(),
+        threads: None,
+        quiet: false,
+    });
+    match command {
+        Command::Run {
+            scene,
+            out,
+            set,
+            threads,
+            quiet,
+        } => run(&scene, out, &set, threads, quiet),
+        Command::Plot { dir } => plot(&dir),
+        Command::Scenes => {
+            for (name, _) in BUILTIN_SCENES {
+                println!("{name}");
+            }
+            ExitCode::SUCCESS
+        }
+    }
+}
+
+fn run(
+    scene: &str,
+    out: Option<PathBuf>,
+    set: &[String],
+    threads: Option<usize>,
+    quiet: bool,
+) -> ExitCode {
+    if let Some(n) = threads {
+        if n == 0
+            || rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build_global()
+                .is_err()
+        {
+            eprintln!("error: --threads must be a positive number");
+            return ExitCode::from(2);
+        }
+    }
+    let scene = match Scene::load(scene, set) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(1000)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} t = {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let mut report = |p: &sph_solver::Progress| {
+        bar.set_position((p.time / p.t_end * 1000.0).min(1000.0) as u64);
+        bar.set_message(format!(
+            "{:.4} / {} s, {} steps, {:.2e} particle-steps/s",
+            p.time, p.t_end, p.steps, p.particle_steps_per_second
+        ));
+    };
+    let opts = RunOptions {
+        out_dir: out.clone(),
+        progress: Some(&mut report),
+        write_frames: true,
+    };
+    let result = run_scene(&scene, opts);
+    bar.finish_and_clear();
+    match result {
+        Ok(s) => {
+            println!(
+                "{}: {} in {:.1} s wall, {} steps to t = {:.4} s, {} fluid + {} wall particles, {:.3e} particle-steps/s",
+                s.scene,
+                if s.status == RunStatus::Completed { "completed" } else { "FAILED" },
+                s.wall_seconds,
+                s.steps,
+                s.t_reached,
+                s.fluid_particles,
+                s.boundary_particles,
+                s.particle_steps_per_second
+            );
+            println!("output: {}", out.display());
+            if let Some(e) = s.error {
+                eprintln!("error: {e}");
+                return ExitCode::from(1);
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+#[cfg(feature = "plot")]
+fn plot(dir: &std::path::Path) -> ExitCode {
+    match sph_plot::plot_run_dir(dir) {
+        Ok(files) => {
+            for f in files {
+                println!("{}", f.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+#[cfg(not(feature = "plot"))]
+fn plot(_dir: &std::path::Path) -> ExitCode {
+    eprintln!("error: this build has no plotting (enable the `plot` feature)");
+    ExitCode::from(2)
+}
