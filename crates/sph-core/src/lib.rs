@@ -22,7 +22,7 @@
 //! assert_eq!(p.count(ParticleKind::Fluid), 4);
 //! p.check_finite().unwrap();
 //! let view = p.as_ref();
-//! assert_eq!(view.pos[3], Vector::new(0.1, 0.1));
+//! assert_eq!(view.pos[3], Vector::<f64, 2>::new(0.1, 0.1));
 //! ```
 
 mod error;

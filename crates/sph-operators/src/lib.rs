@@ -41,12 +41,13 @@
 //! CellLinkedList::new(kernel.radius(), Periodicity::none()).search(&pos, &mut list).unwrap();
 //! let ops = Operators::new(kernel, ListNeighborhood::new(&list, &pos, Periodicity::none()));
 //!
-//! // symmetric gradient of f = 3 + 2x − y at an interior particle
+//! // symmetric gradient of f = 3 + 2x − y at an interior particle: exact up to the lattice
+//! // quadrature error of Wendland C2 at h/dx = 1.3 (≈ 2.6 %, see docs/operators.md)
 //! let f: Vec<f64> = pos.iter().map(|x| 3.0 + 2.0 * x.x - x.y).collect();
 //! let mut g = vec![Vector::zeros(); pos.len()];
 //! ops.gradient_difference(Uniform(dx * dx), &f, &mut g).unwrap();
 //! let i = 10 * 20 + 10;
-//! assert!((g[i] - Vector::<f64, 2>::new(2.0, -1.0)).norm() < 0.01);
+//! assert!((g[i] - Vector::<f64, 2>::new(2.0, -1.0)).norm() < 0.03 * 5f64.sqrt());
 //! ```
 
 mod corrections;

@@ -14,6 +14,18 @@
 //!   P_ij = p_i/ρ_i² + p_j/ρ_j² (q = 2) or (p_i + p_j)/(ρ_iρ_j) (q = 1);
 //! - Tait equation of state p = b[(ρ/ρ0)^γ − 1] + p0.
 //!
+//! Lecture section "R-SPH variant" ([`RiemannSph`], scheme name `rsph`): pair Riemann problems
+//! on the axis n_ij = −x_ij/|x_ij| (from i to j, left state i, right state j; see [`riemann`])
+//! give an interface velocity v* and pressure p*, and
+//!
+//! - continuity Dρ_i/Dt = 2ρ_i Σ_j (v_i − v*)·∇_iW_ij m_j/ρ_j;
+//! - momentum Dv_i/Dt = −2 Σ_j p*/(ρ_iρ_j) ∇_iW_ij m_j + f_i, without artificial viscosity.
+//!
+//! Solvers: [`LinearisedRiemann`] (acoustic), [`LowDissipationRiemann`] (Zhang, Hu & Adams
+//! 2017) and [`Hllc`]; [`hllc_ale_flux`] is the moving-interface flux G_E of R-ALE-SPH. States
+//! are first order by default; [`reconstruct`] has MUSCL reconstruction with slope limiters for
+//! a solver that provides gradients.
+//!
 //! ```
 //! use sph_schemes::{ArtificialViscosity, EquationOfState, FluidScheme, Molteni, PairData};
 //! use sph_schemes::{ParticleData, Q2, Tait, Wcsph};
@@ -38,10 +50,22 @@
 
 mod diffusion;
 mod eos;
+pub mod reconstruct;
+pub mod riemann;
+mod rsph;
 mod viscosity;
 mod wcsph;
 
 pub use diffusion::{DensityDiffusion, Fourtakas, Molteni, NoDiffusion};
 pub use eos::{EquationOfState, LinearEos, Tait};
+pub use reconstruct::{
+    muscl_normal_velocity, muscl_scalar, reconstruct_pair, FirstOrder, Minmod, SlopeLimiter,
+    VanLeer,
+};
+pub use riemann::{
+    davis_wave_speeds, euler_flux, hllc_ale_flux, EulerState, EulerVector, Hllc, InterfaceState,
+    LinearisedRiemann, LowDissipationRiemann, RiemannSolver, RiemannState,
+};
+pub use rsph::{first_order_states, interface_velocity, pair_axis, RiemannSph};
 pub use viscosity::{ArtificialViscosity, LaminarViscosity, NoViscosity, Viscosity};
 pub use wcsph::{FluidScheme, PairData, PairRates, ParticleData, PressureGradient, Wcsph, Q1, Q2};

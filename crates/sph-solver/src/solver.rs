@@ -101,6 +101,8 @@ pub struct Solver<T: Real, const D: usize, K: Kernel, S: FluidScheme<T, D>, B: B
     steps: u64,
     force_evaluations: u64,
     last_dt: T,
+    /// Symplectic: Δt for the next step, from the evaluation that ended this one.
+    next_dt: T,
     scratch: PermuteScratch<T, D>,
     tmp_vec: Vec<Vector<T, D>>,
     tmp_scalar: Vec<T>,
@@ -162,6 +164,7 @@ where
             steps: 0,
             force_evaluations: 0,
             last_dt: T::zero(),
+            next_dt: T::zero(),
             scratch: PermuteScratch::default(),
             tmp_vec: Vec::new(),
             tmp_scalar: Vec::new(),
@@ -170,6 +173,8 @@ where
             particles,
         };
         s.update_pressure();
+        // Probes and observers may query the neighbour structure before the first step.
+        s.cll.build(&s.particles.pos)?;
         Ok(s)
     }
 
@@ -304,6 +309,59 @@ where
         self.cll
             .build(&self.particles.pos)
             .map_err(|e| self.name_error(e))?;
+        self.force_pass(t)
+    }
+
+    /// Density rates Dρ/Dt only, at the current positions and velocities (the cell list must be
+    /// current). Used by the kick–drift–kick integrator to drift ρ with the half-step velocity.
+    fn density_pass(&mut self) {
+        let kernel = self.kernel;
+        let scheme = &self.scheme;
+        let cll = &self.cll;
+        let p = &self.particles;
+        let sound = &self.sound;
+        let up = self.up;
+        let walls_evolve = self.boundary.evolves_wall_density();
+        let (pos, vel, rho, pr, mass, kind) = (&p.pos, &p.vel, &p.rho, &p.pressure, &p.mass, &p.kind);
+        let data = |i: usize| ParticleData {
+            vel: vel[i],
+            rho: rho[i],
+            p: pr[i],
+            mass: mass[i],
+            c: sound[i],
+        };
+        self.rates
+            .drho
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(128)
+            .for_each(|(i, drho)| {
+                let pi = data(i);
+                let mut d = T::zero();
+                if kind[i] == ParticleKind::Fluid || walls_evolve {
+                    cll.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
+                        let pair = PairData {
+                            x_ij,
+                            r2,
+                            f: kernel.f(r2.sqrt()),
+                            z_ij: x_ij.dot(&up),
+                        };
+                        let pj = data(j);
+                        d += match (kind[i] == ParticleKind::Fluid, kind[j] == ParticleKind::Fluid) {
+                            (true, true) => scheme.fluid_pair(&pi, &pj, &pair).drho,
+                            (true, false) => scheme.wall_pair(&pi, &pj, &pair).drho,
+                            (false, true) => scheme.wall_density_rate(&pi, &pj, &pair),
+                            (false, false) => T::zero(),
+                        };
+                    });
+                }
+                *drho = d;
+            });
+    }
+
+    /// Pressure, then the fused pair loop for accelerations and density rates (the cell list must
+    /// be current). Returns the CFL time step.
+    fn force_pass(&mut self, t: T) -> SphResult<T> {
         if self.params.density == DensityMode::Summation {
             self.summation_density();
         }
@@ -459,52 +517,66 @@ where
         Ok(dt)
     }
 
+    /// Kick–drift–kick: v^{n+½} = v^n + ½Δt a^n; x^{n+1} = x^n + Δt v^{n+½};
+    /// ρ^{n+1} = ρ^n + Δt Dρ(x^{n+1}, v^{n+½}); a^{n+1} at (x^{n+1}, ρ^{n+1});
+    /// v^{n+1} = v^{n+½} + ½Δt a^{n+1}. Density is drifted like a position, with the half-step
+    /// velocity, so that the acoustic coupling of v and ρ stays staggered (drifting ρ with rates
+    /// from the force evaluation instead made the dam break unstable at CFL 0.2). Costs one force
+    /// evaluation plus one density-rate pass per step.
     fn step_symplectic(&mut self, rho0: T) -> SphResult<T> {
         if !self.have_rates {
-            self.last_dt = self.evaluate(self.time)?;
+            self.next_dt = self.evaluate(self.time)?;
         }
-        let dt = self.last_dt;
+        let dt = self.next_dt;
         let half = T::lit(0.5) * dt;
         let b = self.boundary;
-        // half kick + drift
         {
             let p = &mut self.particles;
             let rates = &self.rates;
             p.pos
                 .par_iter_mut()
                 .zip(p.vel.par_iter_mut())
-                .zip(p.rho.par_iter_mut())
                 .enumerate()
                 .with_min_len(1024)
-                .for_each(|(i, ((x, v), rho))| {
+                .for_each(|(i, (x, v))| {
                     if p.kind[i] == ParticleKind::Fluid {
                         *v += rates.acc[i] * half;
                         *x += *v * dt;
-                        *rho += rates.drho[i] * half;
-                    } else {
-                        *rho = b.correct_wall_density(*rho + rates.drho[i] * half, rho0);
                     }
                 });
         }
-        let dt_next = self.evaluate(self.time + dt)?;
-        // second half kick
+        self.cll
+            .build(&self.particles.pos)
+            .map_err(|e| self.name_error(e))?;
+        self.density_pass();
+        {
+            let p = &mut self.particles;
+            let rates = &self.rates;
+            p.rho
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(1024)
+                .for_each(|(i, rho)| {
+                    let r = *rho + rates.drho[i] * dt;
+                    *rho = if p.kind[i] == ParticleKind::Fluid {
+                        r
+                    } else {
+                        b.correct_wall_density(r, rho0)
+                    };
+                });
+        }
+        self.next_dt = self.force_pass(self.time + dt)?;
         let p = &mut self.particles;
         let rates = &self.rates;
         p.vel
             .par_iter_mut()
-            .zip(p.rho.par_iter_mut())
             .enumerate()
             .with_min_len(1024)
-            .for_each(|(i, (v, rho))| {
+            .for_each(|(i, v)| {
                 if p.kind[i] == ParticleKind::Fluid {
                     *v += rates.acc[i] * half;
-                    *rho += rates.drho[i] * half;
-                } else {
-                    *rho = b.correct_wall_density(*rho + rates.drho[i] * half, rho0);
                 }
             });
-        // the rates now belong to the half-kicked state; the next step's Δt comes from them
-        self.last_dt = dt_next;
         Ok(dt)
     }
 

@@ -1,0 +1,244 @@
+//! R-SPH: the classical SPH equations with Riemann interface states in place of the pair
+//! pressure and artificial viscosity (lecture, "R-SPH variant"; Vila 1999; Zhang, Hu & Adams
+//! 2017).
+
+use crate::riemann::{InterfaceState, RiemannSolver, RiemannState};
+use crate::wcsph::{FluidScheme, PairData, PairRates, ParticleData};
+use crate::{EquationOfState, NoViscosity, Viscosity};
+use sph_core::{Real, Vector};
+
+/// The pair axis n_ij = −x_ij/|x_ij|, pointing from i to j (zero for coincident particles,
+/// where ∇W = 0 anyway).
+#[inline(always)]
+pub fn pair_axis<T: Real, const D: usize>(pair: &PairData<T, D>) -> Vector<T, D> {
+    if pair.r2 > T::zero() {
+        pair.x_ij * (-T::one() / pair.r2.sqrt())
+    } else {
+        Vector::zeros()
+    }
+}
+
+/// First-order left/right states on the axis `n` (from i to j): the particle values with
+/// u_L = v_i·n, u_R = v_j·n.
+#[inline(always)]
+pub fn first_order_states<T: Real, const D: usize>(
+    i: &ParticleData<T, D>,
+    j: &ParticleData<T, D>,
+    n: &Vector<T, D>,
+) -> (RiemannState<T>, RiemannState<T>) {
+    let side = |a: &ParticleData<T, D>| RiemannState {
+        rho: a.rho,
+        u: a.vel.dot(n),
+        p: a.p,
+        c: a.c,
+    };
+    (side(i), side(j))
+}
+
+/// The interface velocity v* = u* n + (v̄ − (v̄·n) n): the Riemann normal component along the
+/// axis `n` and the tangential part of the mean velocity v̄ = (v_i + v_j)/2 (Zhang, Hu & Adams
+/// 2017, eq. (9), with ū = v̄·n).
+#[inline(always)]
+pub fn interface_velocity<T: Real, const D: usize>(
+    v_i: &Vector<T, D>,
+    v_j: &Vector<T, D>,
+    n: &Vector<T, D>,
+    u_star: T,
+) -> Vector<T, D> {
+    let v_bar = (v_i + v_j) * T::lit(0.5);
+    v_bar + n * (u_star - v_bar.dot(n))
+}
+
+/// The R-SPH scheme (name `rsph`) with Riemann solver `R` and optional physical viscosity `V`
+/// (default [`NoViscosity`]; e.g. [`LaminarViscosity`](crate::LaminarViscosity) for
+/// Taylor–Green). For the pair (i, j), with the interface state (u*, p*) of `R` on the axis
+/// n_ij = −x_ij/|x_ij| (L = i, R = j, see [`crate::riemann`]) and v* from
+/// [`interface_velocity`] (lecture, "R-SPH variant"):
+///
+/// - continuity Dρ_i/Dt = 2 ρ_i Σ_j (v_i − v*)·∇_iW_ij m_j/ρ_j;
+/// - momentum Dv_i/Dt = −2 Σ_j p*/(ρ_iρ_j) ∇_iW_ij m_j + viscous terms (+ body force, added by
+///   the solver).
+///
+/// There is no artificial viscosity: the Riemann solver's dissipation replaces it. For equal
+/// pressures the linearised solver gives v* = v̄ and the continuity term becomes
+/// ρ_i v_ij·∇_iW_ij m_j/ρ_j, which is the WCSPH term m_j v_ij·∇_iW_ij when ρ_i = ρ_j.
+///
+/// Walls (dynamic boundary particles, whose density and pressure evolve by continuity): for
+/// fluid i and wall j [`wall_pair`](FluidScheme::wall_pair) uses the same formulas with the wall
+/// particle's density, pressure, sound speed and (prescribed) velocity as the right state; the
+/// wall density rate is the WCSPH one, Σ_j m_j v_ij·∇_iW_ij.
+///
+/// Time step: `mu` of the returned rates is |μ_ij| = h |v_ij·x_ij|/(|x_ij|² + 0.01 h²) (the
+/// quantity of the acoustic–viscous CFL bound h/(c + max|μ_ij|), as for artificial viscosity),
+/// or the viscosity's own value if larger.
+///
+/// The solver calls [`fluid_pair`](FluidScheme::fluid_pair), which is first order;
+/// [`rates_from_states`](Self::rates_from_states) takes reconstructed states (e.g. from
+/// [`muscl_scalar`](crate::muscl_scalar)) for a second-order solver that has gradients.
+///
+/// ```
+/// use sph_core::Vector;
+/// use sph_schemes::{FluidScheme, LinearEos, LowDissipationRiemann, NoViscosity, PairData};
+/// use sph_schemes::{ParticleData, RiemannSph};
+///
+/// let eos = LinearEos::new(1000.0_f64, 20.0, 0.0);
+/// let rsph = RiemannSph::<f64, 2, _, _, _>::new(eos, LowDissipationRiemann::default(), NoViscosity, 0.01);
+/// assert_eq!(rsph.name(), "rsph");
+/// // i sits at +x of j and moves towards it
+/// let i = ParticleData { vel: Vector::<f64, 2>::new(-1.0, 0.0), rho: 1000.0, p: 0.0, mass: 0.1, c: 20.0 };
+/// let j = ParticleData { vel: Vector::<f64, 2>::zeros(), ..i };
+/// let pair = PairData { x_ij: Vector::<f64, 2>::new(0.01, 0.0), r2: 1e-4, f: 1.0e5, z_ij: 0.0 };
+/// let r = rsph.fluid_pair(&i, &j, &pair);
+/// // compression: p* > 0 pushes i back (+x) and raises its density
+/// assert!(r.acc.x > 0.0 && r.drho > 0.0);
+/// // separating particles see no Riemann dissipation with the low-dissipation limiter
+/// let away = ParticleData { vel: -i.vel, ..i };
+/// assert_eq!(rsph.interface(&away, &j, &pair).p, 0.0);
+/// ```
+#[derive(Clone, Copy, Debug)]
+pub struct RiemannSph<T: Real, const D: usize, E, R, V = NoViscosity> {
+    eos: E,
+    riemann: R,
+    visc: V,
+    h: T,
+}
+
+impl<T, const D: usize, E, R, V> RiemannSph<T, D, E, R, V>
+where
+    T: Real,
+    E: EquationOfState<T>,
+    R: RiemannSolver<T>,
+    V: Viscosity<T, D>,
+{
+    /// Assemble the scheme at smoothing length `h`.
+    pub fn new(eos: E, riemann: R, visc: V, h: T) -> Self {
+        Self {
+            eos,
+            riemann,
+            visc,
+            h,
+        }
+    }
+
+    /// The Riemann solver.
+    pub fn riemann(&self) -> &R {
+        &self.riemann
+    }
+
+    /// The viscosity model.
+    pub fn viscosity(&self) -> &V {
+        &self.visc
+    }
+
+    /// The interface state (u*, p*) of the pair from first-order states.
+    #[inline(always)]
+    pub fn interface(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+    ) -> InterfaceState<T> {
+        let n = pair_axis(pair);
+        let (l, r) = first_order_states(i, j, &n);
+        self.riemann.solve(&l, &r)
+    }
+
+    /// Pair rates of j on i with the given (e.g. MUSCL-reconstructed) left/right states on the
+    /// axis [`pair_axis`]`(pair)`. The particle values ρ_i, ρ_j, m_j, v_i, v_j enter the
+    /// formulas (see the type's docs); only (u*, p*) come from `left` and `right`.
+    #[inline(always)]
+    pub fn rates_from_states(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+        left: &RiemannState<T>,
+        right: &RiemannState<T>,
+    ) -> PairRates<T, D> {
+        let n = pair_axis(pair);
+        let star = self.riemann.solve(left, right);
+        self.rates(i, j, pair, &n, star)
+    }
+
+    #[inline(always)]
+    fn rates(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+        n: &Vector<T, D>,
+        star: InterfaceState<T>,
+    ) -> PairRates<T, D> {
+        let two = T::lit(2.0);
+        let v_star = interface_velocity(&i.vel, &j.vel, n, star.u);
+        let grad = pair.grad_w();
+        let vol_j = j.mass / j.rho;
+        // 2 ρ_i (v_i − v*)·∇_iW m_j/ρ_j
+        let drho = two * i.rho * vol_j * (i.vel - v_star).dot(&grad);
+        // −2 p*/(ρ_iρ_j) ∇_iW m_j
+        let mut acc = grad * (-two * star.p * j.mass / (i.rho * j.rho));
+        let (visc, mu_v) = self.visc.accel(i, j, pair, self.h);
+        acc += visc;
+        let h = self.h;
+        let vx = (i.vel - j.vel).dot(&pair.x_ij);
+        let mu = (h * vx / (pair.r2 + T::lit(0.01) * h * h)).abs().max(mu_v);
+        PairRates { drho, acc, mu }
+    }
+}
+
+impl<T, const D: usize, E, R, V> FluidScheme<T, D> for RiemannSph<T, D, E, R, V>
+where
+    T: Real,
+    E: EquationOfState<T>,
+    R: RiemannSolver<T>,
+    V: Viscosity<T, D>,
+{
+    type Eos = E;
+
+    fn name(&self) -> &'static str {
+        "rsph"
+    }
+    fn eos(&self) -> &E {
+        &self.eos
+    }
+    fn h(&self) -> T {
+        self.h
+    }
+
+    #[inline(always)]
+    fn fluid_pair(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+    ) -> PairRates<T, D> {
+        let n = pair_axis(pair);
+        let (l, r) = first_order_states(i, j, &n);
+        let star = self.riemann.solve(&l, &r);
+        self.rates(i, j, pair, &n, star)
+    }
+
+    #[inline(always)]
+    fn wall_pair(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+    ) -> PairRates<T, D> {
+        self.fluid_pair(i, j, pair)
+    }
+
+    #[inline(always)]
+    fn wall_density_rate(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+    ) -> T {
+        -j.mass * pair.f * (i.vel - j.vel).dot(&pair.x_ij)
+    }
+
+    fn dt_limit(&self) -> T {
+        self.visc.dt_limit(self.h)
+    }
+}

@@ -1,0 +1,150 @@
+//! The 2D dam break against Martin & Moyce (1952), and the 3D path.
+//!
+//! Reference: data/reference/martin_moyce_1952_n2_2_front.csv (Z = x/a against
+//! T = t·sqrt(2g/a)). Time shift: the experiment lags simulations because the gate takes time to
+//! lift (shared refdata README); as several codes do, the simulated front is compared at
+//! T − 0.175, i.e. Z_sim(T − 0.175) against Z_exp(T).
+
+use sph_io::{read_csv, read_csv_str, RunStatus, Summary};
+use sph_solver::{run_scene, RunOptions, Scene};
+use std::path::PathBuf;
+
+const MM: &str = include_str!("../../../data/reference/martin_moyce_1952_n2_2_front.csv");
+const SHIFT: f64 = 0.175;
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sph_solver_test_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// Mean and max |Z_sim(T − shift) − Z_exp(T)| over the experimental points after T = 0.
+fn front_error(dir: &std::path::Path, summary: &Summary) -> (f64, f64) {
+    let a = summary.extra_f64("column_width").unwrap();
+    let g = summary.extra_f64("gravity").unwrap();
+    let sim = read_csv(dir.join("front.csv")).unwrap();
+    let (t, x) = (sim.column("t").unwrap(), sim.column("front").unwrap());
+    let ts: Vec<f64> = t.iter().map(|t| t * (2.0 * g / a).sqrt()).collect();
+    let reference = read_csv_str(MM).unwrap();
+    let (tr, zr) = (reference.column("T").unwrap(), reference.column("Z").unwrap());
+    let mut errs = Vec::new();
+    for (&t_exp, &z_exp) in tr.iter().zip(&zr).skip(1) {
+        let t_sim = t_exp - SHIFT;
+        let k = ts.windows(2).position(|w| w[0] <= t_sim && t_sim <= w[1]).unwrap();
+        let s = (t_sim - ts[k]) / (ts[k + 1] - ts[k]);
+        let z = (x[k] + s * (x[k + 1] - x[k])) / a;
+        errs.push((z - z_exp).abs());
+    }
+    assert_eq!(errs.len(), 15, "every experimental point is covered");
+    let mean = errs.iter().sum::<f64>() / errs.len() as f64;
+    (mean, errs.iter().cloned().fold(0.0, f64::max))
+}
+
+fn dam_break(name: &str, extra: &[&str]) -> (f64, f64, Summary) {
+    let mut sets: Vec<String> = ["dp=0.05", "t_end=0.8", "output.frame_interval=0"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    let scene = Scene::load("dam_break_2d", &sets).unwrap();
+    let dir = out_dir(name);
+    let summary = run_scene(&scene, RunOptions::new(&dir)).unwrap();
+    assert_eq!(summary.status, RunStatus::Completed, "{:?}", summary.error);
+    assert_eq!(summary.fluid_particles, 800);
+    assert_eq!(summary.extra_f64("column_height"), Some(2.0));
+    // particle masses never change in WCSPH: the fluid mass is conserved exactly
+    assert_eq!(summary.mass_error, 0.0);
+    let (mean, max) = front_error(&dir, &summary);
+    (mean, max, summary)
+}
+
+// Tolerances: the published Martin & Moyce front data differ between digitisations by up to
+// 0.065 in Z (refdata README, cross-check 4), and at the test resolution dp = a/20 the front is
+// resolved to one spacing, 0.05 in Z; their sum bounds the mean error, twice it the largest.
+const MEAN_TOL: f64 = 0.065 + 0.05;
+const MAX_TOL: f64 = 2.0 * (0.065 + 0.05);
+
+#[test]
+fn front_matches_martin_moyce_with_each_integrator() {
+    for (name, extra) in [
+        ("verlet", "time.integrator=verlet"),
+        ("symplectic", "time.integrator=symplectic"),
+        ("pc", "time.integrator=predictor-corrector"),
+    ] {
+        let (mean, max, s) = dam_break(name, &[extra]);
+        eprintln!("{name}: mean |ΔZ| = {mean:.4}, max {max:.4}, {} steps", s.steps);
+        assert!(mean < MEAN_TOL && max < MAX_TOL, "{name}: mean {mean}, max {max}");
+        // force evaluations per step: two for the predictor–corrector, one for Verlet, one
+        // plus the start-up evaluation for kick–drift–kick
+        let expect = match name {
+            "pc" => 2 * s.steps,
+            "symplectic" => s.steps + 1,
+            _ => s.steps,
+        };
+        assert_eq!(s.force_evaluations, expect, "{name}");
+    }
+}
+
+#[test]
+fn front_matches_with_delta_sph_and_other_kernels() {
+    for (name, extra) in [
+        ("fourtakas", vec!["scheme=delta-sph", "physics.diffusion=fourtakas"]),
+        ("molteni_q1", vec!["scheme=delta-sph", "physics.diffusion=molteni", "physics.pressure_q=1"]),
+        ("quintic", vec!["kernel=quintic-spline", "physics.h_over_dp=1.2"]),
+    ] {
+        let (mean, max, s) = dam_break(name, &extra);
+        eprintln!("{name}: mean |ΔZ| = {mean:.4}, max {max:.4}");
+        assert!(mean < MEAN_TOL && max < MAX_TOL, "{name}: mean {mean}, max {max}");
+        assert_eq!(s.kernel, if name == "quintic" { "quintic-spline" } else { "wendland-c2" });
+    }
+}
+
+#[test]
+fn dam_break_3d_runs_and_the_front_advances() {
+    let scene = Scene::load("dam_break_3d", &["dp=0.1".into(), "t_end=0.3".into()]).unwrap();
+    let dir = out_dir("3d");
+    let s = run_scene(&scene, RunOptions::new(&dir)).unwrap();
+    assert_eq!(s.status, RunStatus::Completed, "{:?}", s.error);
+    assert_eq!(s.dimension, 3);
+    assert_eq!(s.fluid_particles, 10 * 5 * 20);
+    let front = read_csv(dir.join("front.csv")).unwrap().column("front").unwrap();
+    // free fall of the column edge: in 0.3 s the front must have moved, but by less than the
+    // ballistic bound sqrt(2 g H) t = 1.9 m
+    let moved = front.last().unwrap() - front[0];
+    assert!(moved > 0.2 && moved < 1.9, "front moved {moved} m");
+    // frames were written and are readable
+    let pvd = sph_io::read_pvd(dir.join("frames.pvd")).unwrap();
+    assert!(pvd.len() >= 6);
+    let f = sph_io::read_frame(dir.join(&pvd.last().unwrap().file)).unwrap();
+    assert_eq!(f.len(), s.fluid_particles + s.boundary_particles);
+}
+
+#[test]
+fn an_unstable_run_fails_cleanly_and_keeps_its_frames() {
+    // A fixed step 50× above the acoustic CFL limit blows up within a few steps.
+    let scene = Scene::load(
+        "dam_break_2d",
+        &[
+            "dp=0.05".into(),
+            "t_end=0.5".into(),
+            "time.dt_fixed=0.004".into(),
+            "output.frame_interval=0.008".into(),
+        ],
+    )
+    .unwrap();
+    let dir = out_dir("unstable");
+    let s = run_scene(&scene, RunOptions::new(&dir)).unwrap();
+    assert_eq!(s.status, RunStatus::Failed);
+    let err = s.error.clone().unwrap();
+    assert!(err.contains("step") && err.contains("particle"), "{err}");
+    assert!(s.t_reached < 0.5);
+    // summary.json on disk says the same, and every frame written so far reads back
+    let disk = Summary::read(&dir).unwrap();
+    assert_eq!(disk.status, RunStatus::Failed);
+    assert_eq!(disk.error, s.error);
+    let pvd = sph_io::read_pvd(dir.join("frames.pvd")).unwrap();
+    assert!(!pvd.is_empty());
+    for e in pvd {
+        sph_io::read_frame(dir.join(&e.file)).unwrap();
+    }
+}
