@@ -35,6 +35,8 @@ pub struct CellLinkedList<T: Real, const D: usize> {
     keys: Vec<u64>,
     hist: Vec<u32>,
     sparse_pairs: Vec<(u64, u32)>,
+    /// Whether slot s holds particle s (after [`CellLinkedList::mark_permuted`]).
+    identity: bool,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -130,7 +132,18 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
             keys: Vec::new(),
             hist: Vec::new(),
             sparse_pairs: Vec::new(),
+            identity: false,
         }
+    }
+
+    /// Declare that the caller has permuted its particle arrays by [`order`](Self::order), so
+    /// that particle s now sits in slot s: the structure stays valid without a rebuild, and
+    /// [`for_each_neighbor_after`](Self::for_each_neighbor_after) can skip whole slot ranges.
+    pub fn mark_permuted(&mut self) {
+        for (s, o) in self.order.iter_mut().enumerate() {
+            *o = s as u32;
+        }
+        self.identity = true;
     }
 
     /// Change the search radius (takes effect at the next [`build`](Self::build)).
@@ -163,6 +176,7 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
     pub fn build(&mut self, pos: &[Vector<T, D>]) -> SphResult<()> {
         check_input(pos, self.radius, &self.periodicity)?;
         let n = pos.len();
+        self.identity = false;
         self.grid = self.make_grid(pos);
         let grid = self.grid;
         self.keys.resize(n, 0);
@@ -370,6 +384,53 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
                 }
             }
             // next combination of per-axis cells
+            for k in 0..D {
+                idx[k] += 1;
+                if idx[k] < counts[k] {
+                    continue 'outer;
+                }
+                idx[k] = 0;
+            }
+            break;
+        }
+    }
+}
+
+impl<T: Real, const D: usize> CellLinkedList<T, D> {
+    /// Like [`for_each_neighbor`](Self::for_each_neighbor) for particle `i` at `x`, but only for
+    /// neighbours j > i: each unordered pair is visited once, for symmetric pair loops. After
+    /// [`mark_permuted`](Self::mark_permuted) the slots up to i are skipped without a distance
+    /// test.
+    #[inline]
+    pub fn for_each_neighbor_after<F>(&self, x: &Vector<T, D>, i: usize, mut f: F)
+    where
+        F: FnMut(usize, Vector<T, D>, T),
+    {
+        if self.order.is_empty() {
+            return;
+        }
+        let r2 = self.radius * self.radius;
+        let c = self.grid.coord(x);
+        let (cells, counts) = self.grid.axis_cells(&c);
+        let mut idx = [0usize; D];
+        'outer: loop {
+            let mut cc = [0i64; D];
+            for k in 0..D {
+                cc[k] = cells[k][idx[k]];
+            }
+            let (mut lo, hi) = self.cell_range(self.grid.key(&cc));
+            if self.identity {
+                lo = lo.max(i + 1);
+            }
+            for s in lo..hi {
+                let j = self.order[s] as usize;
+                if j <= i {
+                    continue;
+                }
+                if let Some((d, rr)) = self.periodicity.within(x, &self.sorted_pos[s], r2) {
+                    f(j, d, rr);
+                }
+            }
             for k in 0..D {
                 idx[k] += 1;
                 if idx[k] < counts[k] {

@@ -280,3 +280,46 @@ fn probe_queries_match_reference() {
         assert_eq!(got, expect);
     }
 }
+
+#[test]
+fn pairs_after_i_cover_each_pair_once() {
+    // for_each_neighbor_after visits exactly the pairs j > i of the reference, before and after
+    // the caller permutes its arrays into cell order.
+    for periodic in [false, true] {
+        let p = if periodic {
+            Periodicity::new([true, false], Vector::zeros(), V2::new(1.0, 1.0)).unwrap()
+        } else {
+            Periodicity::none()
+        };
+        let mut pos = random_cloud::<2>(400, 9, 0.0, 1.0);
+        for round in 0..2 {
+            let expect = reference(&pos, 0.08, &p);
+            let mut cll = CellLinkedList::new(0.08, p);
+            cll.build(&pos).unwrap();
+            if round == 1 {
+                let order = cll.order().to_vec();
+                pos = order.iter().map(|&o| pos[o as usize]).collect();
+                cll.mark_permuted();
+            }
+            let expect = if round == 1 {
+                reference(&pos, 0.08, &p)
+            } else {
+                expect
+            };
+            for i in 0..pos.len() {
+                let mut got = Vec::new();
+                cll.for_each_neighbor_after(&pos[i], i, |j, _, _| got.push(j as u32));
+                got.sort_unstable();
+                let want: Vec<u32> = expect[i]
+                    .iter()
+                    .copied()
+                    .filter(|&j| j as usize > i)
+                    .collect();
+                assert_eq!(
+                    got, want,
+                    "particle {i}, round {round}, periodic {periodic}"
+                );
+            }
+        }
+    }
+}

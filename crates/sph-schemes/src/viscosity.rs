@@ -4,15 +4,32 @@ use crate::wcsph::{PairData, ParticleData};
 use sph_core::{Real, Vector};
 
 /// A viscous contribution to the acceleration of particle i from neighbour j.
+///
+/// Every term here has the pairwise form a_i = m_j G_ij, a_j = −m_i G_ij with G_ij returned by
+/// [`pair_term`](Self::pair_term), so momentum is conserved pair by pair and a symmetric pair
+/// loop evaluates G once for both particles.
 pub trait Viscosity<T: Real, const D: usize>: Copy + Send + Sync + std::fmt::Debug {
-    /// Acceleration of i due to j, and the |μ_ij| entering the viscous time-step bound.
-    fn accel(
+    /// G_ij (acceleration of i per unit mass of j), and the |μ_ij| entering the viscous
+    /// time-step bound.
+    fn pair_term(
         &self,
         i: &ParticleData<T, D>,
         j: &ParticleData<T, D>,
         pair: &PairData<T, D>,
         h: T,
     ) -> (Vector<T, D>, T);
+    /// Acceleration of i due to j, m_j G_ij, and |μ_ij|.
+    #[inline(always)]
+    fn accel(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+        h: T,
+    ) -> (Vector<T, D>, T) {
+        let (g, mu) = self.pair_term(i, j, pair, h);
+        (g * j.mass, mu)
+    }
     /// Time-step bound from the viscosity alone (e.g. 0.125 h²/ν), or infinity.
     fn dt_limit(&self, h: T) -> T;
 }
@@ -23,7 +40,7 @@ pub struct NoViscosity;
 
 impl<T: Real, const D: usize> Viscosity<T, D> for NoViscosity {
     #[inline(always)]
-    fn accel(
+    fn pair_term(
         &self,
         _: &ParticleData<T, D>,
         _: &ParticleData<T, D>,
@@ -64,7 +81,7 @@ impl<T: Real> ArtificialViscosity<T> {
 
 impl<T: Real, const D: usize> Viscosity<T, D> for ArtificialViscosity<T> {
     #[inline(always)]
-    fn accel(
+    fn pair_term(
         &self,
         i: &ParticleData<T, D>,
         j: &ParticleData<T, D>,
@@ -81,8 +98,8 @@ impl<T: Real, const D: usize> Viscosity<T, D> for ArtificialViscosity<T> {
         let c_bar = half * (i.c + j.c);
         let rho_bar = half * (i.rho + j.rho);
         let pi_ij = (-self.alpha * c_bar * mu + self.beta * mu * mu) / rho_bar;
-        // −m_j Π ∇W with ∇_iW = −x_ij F
-        (pair.x_ij * (j.mass * pi_ij * pair.f), mu.abs())
+        // −Π ∇W with ∇_iW = −x_ij F
+        (pair.x_ij * (pi_ij * pair.f), mu.abs())
     }
     fn dt_limit(&self, _h: T) -> T {
         T::lit(f64::INFINITY)
@@ -108,7 +125,7 @@ impl<T: Real> LaminarViscosity<T> {
 
 impl<T: Real, const D: usize> Viscosity<T, D> for LaminarViscosity<T> {
     #[inline(always)]
-    fn accel(
+    fn pair_term(
         &self,
         i: &ParticleData<T, D>,
         j: &ParticleData<T, D>,
@@ -119,7 +136,7 @@ impl<T: Real, const D: usize> Viscosity<T, D> for LaminarViscosity<T> {
         // (μ_i + μ_j)/(ρ_iρ_j) = ν (1/ρ_j + 1/ρ_i); x·∇_iW = −F r²
         let coef = self.nu * (i.rho + j.rho) / (i.rho * j.rho);
         let x_grad = -pair.f * pair.r2 / (pair.r2 + self.epsilon * h * h);
-        (v_ij * (j.mass * coef * x_grad), T::zero())
+        (v_ij * (coef * x_grad), T::zero())
     }
     fn dt_limit(&self, h: T) -> T {
         T::lit(0.125) * h * h / self.nu

@@ -115,6 +115,24 @@ pub trait FluidScheme<T: Real, const D: usize>: Send + Sync {
         j: &ParticleData<T, D>,
         pair: &PairData<T, D>,
     ) -> PairRates<T, D>;
+    /// Both halves of a fluid–fluid pair at once: (contribution of j to i, of i to j). `pair`
+    /// is seen from i (x_ij = x_i − x_j). The default evaluates [`fluid_pair`](Self::fluid_pair)
+    /// twice; schemes with pairwise-symmetric terms override it to share the work, which lets the
+    /// solver visit each pair once.
+    #[inline(always)]
+    fn fluid_pair_both(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+    ) -> (PairRates<T, D>, PairRates<T, D>) {
+        let back = PairData {
+            x_ij: -pair.x_ij,
+            z_ij: -pair.z_ij,
+            ..*pair
+        };
+        (self.fluid_pair(i, j, pair), self.fluid_pair(j, i, &back))
+    }
     /// Contribution of wall particle j to fluid particle i.
     fn wall_pair(
         &self,
@@ -220,6 +238,41 @@ where
     }
 
     #[inline(always)]
+    fn fluid_pair_both(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+    ) -> (PairRates<T, D>, PairRates<T, D>) {
+        let v_ij = i.vel - j.vel;
+        // continuity: both particles see −m F (v_ij·x_ij) with the other's mass
+        let c = -pair.f * v_ij.dot(&pair.x_ij);
+        let (mut drho_i, mut drho_j) = (j.mass * c, i.mass * c);
+        // momentum: a_i = m_j G, a_j = −m_i G with G = (P_ij F) x_ij + viscous G_ij
+        let p_ij = P::coefficient(i.p, i.rho, j.p, j.rho);
+        let (visc, mu) = self.visc.pair_term(i, j, pair, self.h);
+        let g = pair.x_ij * (p_ij * pair.f) + visc;
+        if Dd::ACTIVE {
+            // ψ_ji = −ψ_ij: δ h c0 · 2 ψ F V for both
+            let k = self.diff_coef * self.diffusion.psi(i.rho, j.rho, pair.z_ij) * pair.f;
+            drho_i += k * j.mass / j.rho;
+            drho_j -= k * i.mass / i.rho;
+        }
+        (
+            PairRates {
+                drho: drho_i,
+                acc: g * j.mass,
+                mu,
+            },
+            PairRates {
+                drho: drho_j,
+                acc: g * (-i.mass),
+                mu,
+            },
+        )
+    }
+
+    #[inline(always)]
     fn wall_pair(
         &self,
         i: &ParticleData<T, D>,
@@ -294,6 +347,39 @@ mod tests {
             net.norm() < 1e-12 * (rij.acc * a.mass).norm(),
             "net pair force {net:?}"
         );
+    }
+
+    #[test]
+    fn both_halves_equal_two_one_sided_evaluations() {
+        let eos = Tait::new(1000.0, 30.0, 7, 0.0);
+        let s = Wcsph::<f64, 2, _, Q2, _, _>::new(
+            eos,
+            ArtificialViscosity::new(0.1, 0.2, 0.01),
+            Fourtakas::new(0.1, 1000.0, 9.81, 30.0),
+            0.02,
+        );
+        let a = data([0.3, -0.1], 1003.0, &eos);
+        let b = data([-0.2, 0.4], 998.0, &eos);
+        let x = Vector::<f64, 2>::new(0.011, -0.007);
+        let pij = PairData {
+            x_ij: x,
+            r2: x.norm_squared(),
+            f: 3.0e5,
+            z_ij: x.y,
+        };
+        let pji = PairData {
+            x_ij: -x,
+            r2: x.norm_squared(),
+            f: 3.0e5,
+            z_ij: -x.y,
+        };
+        let (ri, rj) = s.fluid_pair_both(&a, &b, &pij);
+        let (ei, ej) = (s.fluid_pair(&a, &b, &pij), s.fluid_pair(&b, &a, &pji));
+        // same formulas, regrouped: equal to a few ulps of the terms
+        for (x, y) in [(ri, ei), (rj, ej)] {
+            assert!((x.drho - y.drho).abs() <= 1e-12 * y.drho.abs().max(1.0));
+            assert!((x.acc - y.acc).norm() <= 1e-12 * y.acc.norm().max(1.0));
+        }
     }
 
     #[test]

@@ -159,7 +159,7 @@ impl Default for TimeParams {
             cfl: 0.2,
             verlet_interval: 40,
             dt_fixed: None,
-            resort_interval: 10,
+            resort_interval: 1,
         }
     }
 }

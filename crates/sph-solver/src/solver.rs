@@ -5,7 +5,7 @@ use sph_boundary::BoundaryModel;
 use sph_core::{ParticleKind, Particles, PermuteScratch, Real, SphError, SphResult, Vector};
 use sph_kernels::{Kernel, ScaledKernel};
 use sph_neighbors::{CellLinkedList, Periodicity};
-use sph_schemes::{EquationOfState, FluidScheme, PairData, ParticleData};
+use sph_schemes::{EquationOfState, FluidScheme, PairData, PairRates, ParticleData};
 
 /// Time integrators (lecture, "WCSPH scheme"; DualSPHysics' Verlet).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -68,6 +68,27 @@ pub struct SolverParams<T: Real, const D: usize> {
     pub resort_interval: u32,
 }
 
+/// Per-block buffers of the symmetric pair loop: contributions to particles after the block
+/// (a window of them, and the rare ones beyond it) and the block's largest |μ_ij|.
+#[derive(Clone, Debug)]
+struct BlockScratch<T: Real, const D: usize> {
+    acc: Vec<Vector<T, D>>,
+    drho: Vec<T>,
+    overflow: Vec<(u32, Vector<T, D>, T)>,
+    mu: T,
+}
+
+impl<T: Real, const D: usize> Default for BlockScratch<T, D> {
+    fn default() -> Self {
+        Self {
+            acc: Vec::new(),
+            drho: Vec::new(),
+            overflow: Vec::new(),
+            mu: T::zero(),
+        }
+    }
+}
+
 /// One force evaluation's rates and the time-step information it yields.
 #[derive(Clone, Debug, Default)]
 struct Rates<T: Real, const D: usize> {
@@ -108,6 +129,8 @@ pub struct Solver<T: Real, const D: usize, K: Kernel, S: FluidScheme<T, D>, B: B
     tmp_scalar: Vec<T>,
     tmp_ids: Vec<u32>,
     order: Vec<u32>,
+    needs_resort: bool,
+    blocks: Vec<BlockScratch<T, D>>,
 }
 
 impl<T, const D: usize, K, S, B> Solver<T, D, K, S, B>
@@ -170,6 +193,8 @@ where
             tmp_scalar: Vec::new(),
             tmp_ids: Vec::new(),
             order: Vec::new(),
+            needs_resort: true,
+            blocks: Vec::new(),
             particles,
         };
         s.update_pressure();
@@ -254,6 +279,8 @@ where
         gather(&mut self.rho_prev, order, &mut self.tmp_scalar);
         gather(&mut self.rates.drho, order, &mut self.tmp_scalar);
         gather(&mut self.sound, order, &mut self.tmp_scalar);
+        // The cell structure already describes the permuted arrays.
+        self.cll.mark_permuted();
         Ok(())
     }
 
@@ -306,10 +333,19 @@ where
     /// CFL time step (DualSPHysics' criteria: force sqrt(h/|a|) and acoustic–viscous
     /// h/(c + max|μ_ij|)).
     fn evaluate(&mut self, t: T) -> SphResult<T> {
-        self.cll
-            .build(&self.particles.pos)
-            .map_err(|e| self.name_error(e))?;
+        self.refresh_neighbors()?;
         self.force_pass(t)
+    }
+
+    /// Rebuild the cell list, reordering all particle arrays by cell when a resort is due.
+    fn refresh_neighbors(&mut self) -> SphResult<()> {
+        if std::mem::take(&mut self.needs_resort) {
+            self.resort()
+        } else {
+            self.cll
+                .build(&self.particles.pos)
+                .map_err(|e| self.name_error(e))
+        }
     }
 
     /// Density rates Dρ/Dt only, at the current positions and velocities (the cell list must be
@@ -322,7 +358,8 @@ where
         let sound = &self.sound;
         let up = self.up;
         let walls_evolve = self.boundary.evolves_wall_density();
-        let (pos, vel, rho, pr, mass, kind) = (&p.pos, &p.vel, &p.rho, &p.pressure, &p.mass, &p.kind);
+        let (pos, vel, rho, pr, mass, kind) =
+            (&p.pos, &p.vel, &p.rho, &p.pressure, &p.mass, &p.kind);
         let data = |i: usize| ParticleData {
             vel: vel[i],
             rho: rho[i],
@@ -347,7 +384,10 @@ where
                             z_ij: x_ij.dot(&up),
                         };
                         let pj = data(j);
-                        d += match (kind[i] == ParticleKind::Fluid, kind[j] == ParticleKind::Fluid) {
+                        d += match (
+                            kind[i] == ParticleKind::Fluid,
+                            kind[j] == ParticleKind::Fluid,
+                        ) {
                             (true, true) => scheme.fluid_pair(&pi, &pj, &pair).drho,
                             (true, false) => scheme.wall_pair(&pi, &pj, &pair).drho,
                             (false, true) => scheme.wall_density_rate(&pi, &pj, &pair),
@@ -383,20 +423,50 @@ where
             mass: mass[i],
             c: sound[i],
         };
-        let (acc_max, mu_max, c_max) = self
-            .rates
+        // Symmetric pair loop: every pair is evaluated once, from its lower index, and both
+        // particles receive their share (Newton's third law by construction). Particles are
+        // split into contiguous blocks; a block owns its slice of the rate arrays and spills
+        // contributions to later particles into its own window buffer, merged afterwards, so
+        // threads never write to the same memory.
+        let n = p.len();
+        let threads = rayon::current_num_threads().max(1);
+        let nblocks = (4 * threads).min(n / 512).max(1);
+        let block_len = n.div_ceil(nblocks).max(1);
+        let window = 2 * block_len;
+        if self.blocks.len() < nblocks {
+            self.blocks.resize_with(nblocks, BlockScratch::default);
+        }
+        let zero = Vector::<T, D>::zeros();
+        self.rates
             .acc
-            .par_iter_mut()
-            .zip(self.rates.drho.par_iter_mut())
+            .par_chunks_mut(block_len)
+            .zip(self.rates.drho.par_chunks_mut(block_len))
+            .zip(self.blocks.par_iter_mut())
             .enumerate()
-            .with_min_len(128)
-            .map(|(i, (acc, drho))| {
-                let pi = data(i);
-                let mut a = Vector::<T, D>::zeros();
-                let mut d = T::zero();
-                let mut mu = T::zero();
-                if kind[i] == ParticleKind::Fluid {
-                    cll.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
+            .for_each(|(b, ((acc, drho), scratch))| {
+                let start = b * block_len;
+                let end = start + acc.len();
+                let spill_len = window.min(n - end);
+                acc.fill(zero);
+                drho.fill(T::zero());
+                scratch.acc.clear();
+                scratch.acc.resize(spill_len, zero);
+                scratch.drho.clear();
+                scratch.drho.resize(spill_len, T::zero());
+                scratch.overflow.clear();
+                scratch.mu = T::zero();
+                for i in start..end {
+                    let fluid_i = kind[i] == ParticleKind::Fluid;
+                    if !fluid_i && !walls_evolve {
+                        continue;
+                    }
+                    let pi = data(i);
+                    let (mut a_i, mut d_i, mut mu) = (zero, T::zero(), scratch.mu);
+                    cll.for_each_neighbor_after(&pos[i], i, |j, x_ij, r2| {
+                        let fluid_j = kind[j] == ParticleKind::Fluid;
+                        if !fluid_i && !fluid_j {
+                            return;
+                        }
                         let pair = PairData {
                             x_ij,
                             r2,
@@ -404,41 +474,92 @@ where
                             z_ij: x_ij.dot(&up),
                         };
                         let pj = data(j);
-                        let r = if kind[j] == ParticleKind::Fluid {
-                            scheme.fluid_pair(&pi, &pj, &pair)
-                        } else {
-                            scheme.wall_pair(&pi, &pj, &pair)
+                        let back = || PairData {
+                            x_ij: -x_ij,
+                            z_ij: -pair.z_ij,
+                            ..pair
                         };
-                        a += r.acc;
-                        d += r.drho;
-                        mu = mu.max(r.mu);
-                    });
-                    a += gravity;
-                } else if walls_evolve {
-                    cll.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
-                        if kind[j] == ParticleKind::Fluid {
-                            let pair = PairData {
-                                x_ij,
-                                r2,
-                                f: kernel.f(r2.sqrt()),
-                                z_ij: x_ij.dot(&up),
-                            };
-                            d += scheme.wall_density_rate(&pi, &data(j), &pair);
+                        let (ri, rj) = match (fluid_i, fluid_j) {
+                            (true, true) => scheme.fluid_pair_both(&pi, &pj, &pair),
+                            (true, false) => {
+                                let ri = scheme.wall_pair(&pi, &pj, &pair);
+                                let dj = if walls_evolve {
+                                    scheme.wall_density_rate(&pj, &pi, &back())
+                                } else {
+                                    T::zero()
+                                };
+                                (
+                                    ri,
+                                    PairRates {
+                                        drho: dj,
+                                        acc: zero,
+                                        mu: T::zero(),
+                                    },
+                                )
+                            }
+                            _ => {
+                                let rj = scheme.wall_pair(&pj, &pi, &back());
+                                let di = scheme.wall_density_rate(&pi, &pj, &pair);
+                                (
+                                    PairRates {
+                                        drho: di,
+                                        acc: zero,
+                                        mu: rj.mu,
+                                    },
+                                    rj,
+                                )
+                            }
+                        };
+                        a_i += ri.acc;
+                        d_i += ri.drho;
+                        mu = mu.max(ri.mu);
+                        if j < end {
+                            acc[j - start] += rj.acc;
+                            drho[j - start] += rj.drho;
+                        } else if j - end < spill_len {
+                            scratch.acc[j - end] += rj.acc;
+                            scratch.drho[j - end] += rj.drho;
+                        } else {
+                            scratch.overflow.push((j as u32, rj.acc, rj.drho));
                         }
                     });
+                    acc[i - start] += a_i;
+                    drho[i - start] += d_i;
+                    scratch.mu = mu;
                 }
-                *acc = a;
-                *drho = d;
-                let amag = if kind[i] == ParticleKind::Fluid {
-                    a.norm()
+            });
+        let mut mu_max = T::zero();
+        for (b, scratch) in self.blocks.iter().take(nblocks).enumerate() {
+            let end = ((b + 1) * block_len).min(n);
+            for (k, (a, d)) in scratch.acc.iter().zip(&scratch.drho).enumerate() {
+                self.rates.acc[end + k] += *a;
+                self.rates.drho[end + k] += *d;
+            }
+            for &(j, a, d) in &scratch.overflow {
+                self.rates.acc[j as usize] += a;
+                self.rates.drho[j as usize] += d;
+            }
+            mu_max = mu_max.max(scratch.mu);
+        }
+        let (acc_max, c_max) = self
+            .rates
+            .acc
+            .par_iter_mut()
+            .zip(sound.par_iter())
+            .zip(kind.par_iter())
+            .with_min_len(1024)
+            .map(|((a, &c), k)| {
+                if *k == ParticleKind::Fluid {
+                    *a += gravity;
+                    (a.norm(), c)
                 } else {
-                    T::zero()
-                };
-                (amag, mu, pi.c)
+                    *a = zero;
+                    (T::zero(), c)
+                }
             })
             .reduce(
-                || (T::zero(), T::zero(), T::zero()),
-                |x, y| (x.0.max(y.0), x.1.max(y.1), x.2.max(y.2)),
+                || (T::zero(), T::zero()),
+                |x, y| (x.0.max(y.0), x.1.max(y.1)),
             );
         self.force_evaluations += 1;
         self.have_rates = true;
@@ -455,12 +576,9 @@ where
 
     /// Advance one time step; returns Δt. On instability the error names step, time and particle.
     pub fn step(&mut self) -> SphResult<T> {
-        if self
+        self.needs_resort = self
             .steps
-            .is_multiple_of(self.params.resort_interval as u64)
-        {
-            self.resort()?;
-        }
+            .is_multiple_of(self.params.resort_interval as u64);
         let rho0 = self.scheme.eos().rho0();
         let dt = match self.params.integrator {
             Integrator::Verlet => self.step_verlet(rho0)?,
@@ -545,9 +663,7 @@ where
                     }
                 });
         }
-        self.cll
-            .build(&self.particles.pos)
-            .map_err(|e| self.name_error(e))?;
+        self.refresh_neighbors()?;
         self.density_pass();
         {
             let p = &mut self.particles;

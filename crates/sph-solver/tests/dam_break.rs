@@ -26,11 +26,17 @@ fn front_error(dir: &std::path::Path, summary: &Summary) -> (f64, f64) {
     let (t, x) = (sim.column("t").unwrap(), sim.column("front").unwrap());
     let ts: Vec<f64> = t.iter().map(|t| t * (2.0 * g / a).sqrt()).collect();
     let reference = read_csv_str(MM).unwrap();
-    let (tr, zr) = (reference.column("T").unwrap(), reference.column("Z").unwrap());
+    let (tr, zr) = (
+        reference.column("T").unwrap(),
+        reference.column("Z").unwrap(),
+    );
     let mut errs = Vec::new();
     for (&t_exp, &z_exp) in tr.iter().zip(&zr).skip(1) {
         let t_sim = t_exp - SHIFT;
-        let k = ts.windows(2).position(|w| w[0] <= t_sim && t_sim <= w[1]).unwrap();
+        let k = ts
+            .windows(2)
+            .position(|w| w[0] <= t_sim && t_sim <= w[1])
+            .unwrap();
         let s = (t_sim - ts[k]) / (ts[k + 1] - ts[k]);
         let z = (x[k] + s * (x[k + 1] - x[k])) / a;
         errs.push((z - z_exp).abs());
@@ -72,8 +78,14 @@ fn front_matches_martin_moyce_with_each_integrator() {
         ("pc", "time.integrator=predictor-corrector"),
     ] {
         let (mean, max, s) = dam_break(name, &[extra]);
-        eprintln!("{name}: mean |ΔZ| = {mean:.4}, max {max:.4}, {} steps", s.steps);
-        assert!(mean < MEAN_TOL && max < MAX_TOL, "{name}: mean {mean}, max {max}");
+        eprintln!(
+            "{name}: mean |ΔZ| = {mean:.4}, max {max:.4}, {} steps",
+            s.steps
+        );
+        assert!(
+            mean < MEAN_TOL && max < MAX_TOL,
+            "{name}: mean {mean}, max {max}"
+        );
         // force evaluations per step: two for the predictor–corrector, one for Verlet, one
         // plus the start-up evaluation for kick–drift–kick
         let expect = match name {
@@ -88,14 +100,37 @@ fn front_matches_martin_moyce_with_each_integrator() {
 #[test]
 fn front_matches_with_delta_sph_and_other_kernels() {
     for (name, extra) in [
-        ("fourtakas", vec!["scheme=delta-sph", "physics.diffusion=fourtakas"]),
-        ("molteni_q1", vec!["scheme=delta-sph", "physics.diffusion=molteni", "physics.pressure_q=1"]),
-        ("quintic", vec!["kernel=quintic-spline", "physics.h_over_dp=1.2"]),
+        (
+            "fourtakas",
+            vec!["scheme=delta-sph", "physics.diffusion=fourtakas"],
+        ),
+        (
+            "molteni_q1",
+            vec![
+                "scheme=delta-sph",
+                "physics.diffusion=molteni",
+                "physics.pressure_q=1",
+            ],
+        ),
+        (
+            "quintic",
+            vec!["kernel=quintic-spline", "physics.h_over_dp=1.2"],
+        ),
     ] {
         let (mean, max, s) = dam_break(name, &extra);
         eprintln!("{name}: mean |ΔZ| = {mean:.4}, max {max:.4}");
-        assert!(mean < MEAN_TOL && max < MAX_TOL, "{name}: mean {mean}, max {max}");
-        assert_eq!(s.kernel, if name == "quintic" { "quintic-spline" } else { "wendland-c2" });
+        assert!(
+            mean < MEAN_TOL && max < MAX_TOL,
+            "{name}: mean {mean}, max {max}"
+        );
+        assert_eq!(
+            s.kernel,
+            if name == "quintic" {
+                "quintic-spline"
+            } else {
+                "wendland-c2"
+            }
+        );
     }
 }
 
@@ -107,7 +142,10 @@ fn dam_break_3d_runs_and_the_front_advances() {
     assert_eq!(s.status, RunStatus::Completed, "{:?}", s.error);
     assert_eq!(s.dimension, 3);
     assert_eq!(s.fluid_particles, 10 * 5 * 20);
-    let front = read_csv(dir.join("front.csv")).unwrap().column("front").unwrap();
+    let front = read_csv(dir.join("front.csv"))
+        .unwrap()
+        .column("front")
+        .unwrap();
     // free fall of the column edge: in 0.3 s the front must have moved, but by less than the
     // ballistic bound sqrt(2 g H) t = 1.9 m
     let moved = front.last().unwrap() - front[0];
