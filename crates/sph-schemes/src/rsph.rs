@@ -218,6 +218,11 @@ where
         self.rates(i, j, pair, &n, star)
     }
 
+    /// Fluid i against wall particle j: the wall's right state mirrors the fluid (Zhang, Hu &
+    /// Adams 2017, sec. 3.3, without the hydrostatic correction): ρ_R = ρ_i, p_R = p_i,
+    /// c_R = c_i and u_R = 2 v_j·n − u_L, so that u* is the wall's normal velocity and p* rises
+    /// above p_i only when the fluid approaches the wall. A DBC wall's own (clamped) pressure
+    /// would instead pull the fluid into the wall.
     #[inline(always)]
     fn wall_pair(
         &self,
@@ -225,7 +230,20 @@ where
         j: &ParticleData<T, D>,
         pair: &PairData<T, D>,
     ) -> PairRates<T, D> {
-        self.fluid_pair(i, j, pair)
+        let n = pair_axis(pair);
+        let (l, _) = first_order_states(i, j, &n);
+        let r = RiemannState {
+            u: T::lit(2.0) * j.vel.dot(&n) - l.u,
+            ..l
+        };
+        let star = self.riemann.solve(&l, &r);
+        let mirrored = ParticleData {
+            rho: i.rho,
+            p: i.p,
+            c: i.c,
+            ..*j
+        };
+        self.rates(i, &mirrored, pair, &n, star)
     }
 
     #[inline(always)]

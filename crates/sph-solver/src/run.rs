@@ -8,8 +8,9 @@ use sph_io::{CsvWriter, Frame, FrameWriter, RunStatus, Summary};
 use sph_kernels::{Kernel, KernelName, KernelVisitor};
 use sph_neighbors::Periodicity;
 use sph_schemes::{
-    ArtificialViscosity, EquationOfState, FluidScheme, Fourtakas, LaminarViscosity, Molteni,
-    NoDiffusion, NoViscosity, Tait, Wcsph, Q1, Q2,
+    ArtificialViscosity, EquationOfState, FluidScheme, Fourtakas, Hllc, LaminarViscosity,
+    LinearisedRiemann, LowDissipationRiemann, Molteni, NoDiffusion, NoViscosity, RiemannSph, Tait,
+    Wcsph, Q1, Q2,
 };
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -179,11 +180,49 @@ macro_rules! with_diffusion {
     }};
 }
 
+macro_rules! with_riemann {
+    ($scene:expr, $opts:expr, $K:ty, $D:expr, $visc:expr) => {
+        match $scene.physics.riemann.as_str() {
+            "linearised" => drive::<$K, $D, _>(
+                $scene,
+                $opts,
+                RiemannSph::<f64, $D, _, _, _>::new(
+                    eos_of($scene),
+                    LinearisedRiemann,
+                    $visc,
+                    $scene.h(),
+                ),
+            ),
+            "hllc" => drive::<$K, $D, _>(
+                $scene,
+                $opts,
+                RiemannSph::<f64, $D, _, _, _>::new(eos_of($scene), Hllc, $visc, $scene.h()),
+            ),
+            _ => drive::<$K, $D, _>(
+                $scene,
+                $opts,
+                RiemannSph::<f64, $D, _, _, _>::new(
+                    eos_of($scene),
+                    LowDissipationRiemann::default(),
+                    $visc,
+                    $scene.h(),
+                ),
+            ),
+        }
+    };
+}
+
 fn choose_models<K: Kernel, const D: usize>(
     scene: &Scene,
     opts: RunOptions<'_>,
 ) -> SphResult<Summary> {
     let p = &scene.physics;
+    if scene.scheme == "rsph" {
+        return match p.viscosity.as_str() {
+            "laminar" => with_riemann!(scene, opts, K, D, LaminarViscosity::new(p.nu, 0.01)),
+            _ => with_riemann!(scene, opts, K, D, NoViscosity),
+        };
+    }
     match p.viscosity.as_str() {
         "artificial" => with_diffusion!(
             scene,

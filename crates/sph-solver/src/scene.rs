@@ -36,7 +36,7 @@ pub struct Scene {
     pub dp: f64,
     /// Simulated end time (s).
     pub t_end: f64,
-    /// `wcsph` | `delta-sph` (`rsph`, `rale-sph` are recognised but not available yet).
+    /// `wcsph` | `delta-sph` | `rsph` (`rale-sph` is recognised but not available yet).
     pub scheme: String,
     /// Kernel name, e.g. `wendland-c2`.
     pub kernel: String,
@@ -90,8 +90,10 @@ pub struct Physics {
     pub gamma: i32,
     /// Background pressure p0 (Pa).
     pub p0: f64,
-    /// `artificial` | `laminar` | `none`.
+    /// `artificial` | `laminar` | `none` (R-SPH: `laminar` or `none`).
     pub viscosity: String,
+    /// R-SPH Riemann solver: `low-dissipation` (Zhang, Hu & Adams 2017) | `linearised` | `hllc`.
+    pub riemann: String,
     /// Artificial viscosity α.
     pub alpha: f64,
     /// Artificial viscosity β.
@@ -124,6 +126,7 @@ impl Default for Physics {
             gamma: 7,
             p0: 0.0,
             viscosity: "artificial".into(),
+            riemann: "low-dissipation".into(),
             alpha: 0.02,
             beta: 0.0,
             nu: 1e-6,
@@ -320,13 +323,36 @@ impl Scene {
         }
         match self.scheme.as_str() {
             "wcsph" | "delta-sph" => {}
-            "rsph" | "rale-sph" => {
+            "rsph" => {
+                if self.time.integrator == "verlet" {
+                    return Err(bad(
+                        "time.integrator",
+                        "rsph needs `symplectic` or `predictor-corrector`: the leapfrog of \
+                         `verlet` is unstable with the Riemann solver's dissipation",
+                    ));
+                }
+                if self.physics.viscosity == "artificial" {
+                    return Err(bad(
+                        "physics.viscosity",
+                        "rsph takes its dissipation from the Riemann solver: use `none` or `laminar`",
+                    ));
+                }
+                if !["low-dissipation", "linearised", "hllc"]
+                    .contains(&self.physics.riemann.as_str())
+                {
+                    return Err(bad(
+                        "physics.riemann",
+                        format!(
+                            "unknown `{}`; expected low-dissipation, linearised or hllc",
+                            self.physics.riemann
+                        ),
+                    ));
+                }
+            }
+            "rale-sph" => {
                 return Err(bad(
                     "scheme",
-                    format!(
-                        "`{}` is not available yet in this build (wcsph, delta-sph are)",
-                        self.scheme
-                    ),
+                    "`rale-sph` is not available yet in this build (wcsph, delta-sph, rsph are)",
                 ))
             }
             s => {
@@ -382,6 +408,13 @@ impl Scene {
         } else {
             positive("physics.c0_coefficient", p.c0_coefficient)?;
         }
+        let c0 = self.c0();
+        if !(c0 > 0.0 && c0.is_finite()) {
+            return Err(bad(
+                "physics.c0",
+                format!("speed of sound must be positive, got {c0} (c0_coefficient · sqrt(g H) with zero gravity? set physics.c0)"),
+            ));
+        }
         if self.gravity().len() != d {
             return Err(bad("physics.gravity", format!("needs {d} components")));
         }
@@ -421,7 +454,7 @@ impl Scene {
             }
         }
         match (self.scheme.as_str(), p.diffusion.as_str()) {
-            ("wcsph", "none") => {}
+            ("wcsph" | "rsph", "none") => {}
             ("wcsph", x) => {
                 return Err(bad(
                     "physics.diffusion",
@@ -594,6 +627,21 @@ mod tests {
         assert!(err(DAM, &["physics.viscosity=magic"]).contains("physics.viscosity"));
         assert!(err(DAM, &["physics.diffusion=molteni"]).contains("delta-sph"));
         assert!(err(DAM, &["time.integrator=euler"]).contains("time.integrator"));
+        assert!(err(DAM, &["physics.gravity=[0.0, 0.0]"]).contains("physics.c0"));
+        let rsph = ["scheme=rsph", "physics.viscosity=none"];
+        assert!(err(DAM, &rsph).contains("time.integrator"));
+        assert!(
+            err(DAM, &["scheme=rsph", "time.integrator=symplectic"]).contains("physics.viscosity")
+        );
+        assert!(Scene::parse(
+            DAM,
+            &[
+                rsph[0].into(),
+                rsph[1].into(),
+                "time.integrator=symplectic".into()
+            ]
+        )
+        .is_ok());
         let missing = DAM.replace("t_end", "# t_end");
         assert!(
             err(&missing, &[]).contains("t_end"),
