@@ -238,9 +238,15 @@ impl Scene {
         for o in overrides {
             apply_override(&mut value, o)?;
         }
-        let scene: Scene = value
-            .try_into()
-            .map_err(|e: toml::de::Error| SphError::Other(format!("scene: {}", e.message())))?;
+        let scene: Scene = serde_path_to_error::deserialize(value).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            if path.is_empty() || path == "." {
+                SphError::Other(format!("scene: {}", inner.message()))
+            } else {
+                SphError::invalid(path, inner.message().to_string())
+            }
+        })?;
         scene.validate()?;
         Ok(scene)
     }

@@ -1,0 +1,80 @@
+//! A WCSPH dam break assembled directly from the crates, as a user embedding the library in
+//! their own solver would: geometry from `sph-boundary`, physics from `sph-schemes`, the kernel
+//! chosen as a type, and the generic `Solver` stepping it.
+//!
+//! `cargo run --release --example wcsph_dam_break`
+
+use sph::boundary::{lattice_box, tank_walls, Dbc};
+use sph::core::{ParticleKind, Particles, Vector};
+use sph::kernels::WendlandC2;
+use sph::neighbors::Periodicity;
+use sph::schemes::{ArtificialViscosity, EquationOfState, NoDiffusion, Tait, Wcsph, Q2};
+use sph::solver::{DensityMode, Integrator, Solver, SolverParams};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let (dp, rho0, g) = (0.04, 1000.0, 9.81);
+    let (a, height) = (1.0, 2.0);
+    let c0 = 20.0 * (g * height as f64).sqrt();
+    let eos = Tait::new(rho0, c0, 7, 0.0);
+    let mass = rho0 * dp * dp;
+    let mut p = Particles::<f64, 2>::new();
+    for x in lattice_box(
+        Vector::<f64, 2>::zeros(),
+        Vector::<f64, 2>::new(a, height),
+        dp,
+    ) {
+        // hydrostatic initial density, so the column starts in equilibrium vertically
+        let rho = eos.density(rho0 * g * (height - x.y));
+        p.push(x, Vector::zeros(), rho, mass, ParticleKind::Fluid);
+    }
+    for x in tank_walls(
+        Vector::<f64, 2>::zeros(),
+        Vector::<f64, 2>::new(5.0, 3.0),
+        dp,
+        1,
+    ) {
+        p.push(x, Vector::zeros(), rho0, mass, ParticleKind::Boundary);
+    }
+    let h = 1.414 * dp;
+    let scheme = Wcsph::<f64, 2, _, Q2, _, _>::new(
+        eos,
+        ArtificialViscosity::new(0.02, 0.0, 0.01),
+        NoDiffusion,
+        h,
+    );
+    let params = SolverParams {
+        gravity: Vector::<f64, 2>::new(0.0, -g),
+        gravity_ramp: None,
+        cfl: 0.2,
+        integrator: Integrator::Verlet,
+        verlet_interval: 40,
+        dt_fixed: None,
+        density: DensityMode::Continuity,
+        periodicity: Periodicity::none(),
+        resort_interval: 1,
+    };
+    let mut solver = Solver::<f64, 2, WendlandC2, _, Dbc>::new(p, params, scheme, Dbc)?;
+    let mut next = 0.0;
+    while solver.time() < 0.6 {
+        solver.step()?;
+        if solver.time() >= next {
+            let front = solver
+                .particles
+                .pos
+                .iter()
+                .zip(&solver.particles.kind)
+                .filter(|(_, k)| **k == ParticleKind::Fluid)
+                .map(|(x, _)| x.x)
+                .fold(0.0, f64::max);
+            println!(
+                "t = {:.3} s  T = {:.2}  front Z = {:.3}",
+                solver.time(),
+                solver.time() * (2.0 * g / a).sqrt(),
+                (front + 0.5 * dp) / a
+            );
+            next += 0.1;
+        }
+    }
+    println!("{} steps", solver.steps());
+    Ok(())
+}

@@ -1,0 +1,133 @@
+//! The `sph` program as a user runs it: bad input ends before the run with a message naming the
+//! key; a good run writes the documented output.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn sph(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_sph"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sph_cli_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn bad_input_names_the_key_and_runs_nothing() {
+    let out = tmp("bad");
+    let o = out.to_str().unwrap();
+    for (sets, key) in [
+        (vec!["--set", "dp=0"], "dp"),
+        (vec!["--set", "dp=-1"], "dp"),
+        (vec!["--set", "physics.alfa=0.1"], "alfa"),
+        (vec!["--set", "kernel=wendland"], "kernel"),
+        (vec!["--set", "scheme=isph"], "scheme"),
+        (vec!["--set", "boundary=ghost"], "boundary"),
+        (vec!["--set", "dp"], "--set"),
+        (vec!["--set", "=3"], "--set"),
+        (vec!["--set", "fluid=3"], "fluid"),
+    ] {
+        let mut args = vec!["run", "dam_break_2d", "--quiet", "--out", o];
+        args.extend(sets.iter().copied());
+        let (code, _, err) = sph(&args);
+        assert_eq!(code, 2, "{sets:?}: {err}");
+        assert!(
+            err.contains(key),
+            "{sets:?}: message `{err}` does not name `{key}`"
+        );
+        assert!(!out.join("summary.json").exists(), "nothing may run");
+    }
+    // a scene file with a missing key, and one with a block outside the tank
+    let text = include_str!("../scenes/dam_break_2d.toml");
+    let dir = tmp("scenes");
+    std::fs::create_dir_all(&dir).unwrap();
+    let missing = dir.join("missing.toml");
+    std::fs::write(&missing, text.replace("t_end = 1.0", "")).unwrap();
+    let (code, _, err) = sph(&["run", missing.to_str().unwrap(), "--quiet", "--out", o]);
+    assert_eq!(code, 2);
+    assert!(err.contains("t_end"), "{err}");
+    let outside = dir.join("outside.toml");
+    std::fs::write(
+        &outside,
+        text.replace("max = [1.0, 2.0]", "max = [6.0, 2.0]"),
+    )
+    .unwrap();
+    let (code, _, err) = sph(&["run", outside.to_str().unwrap(), "--quiet", "--out", o]);
+    assert_eq!(code, 2);
+    assert!(err.contains("fluid[0]") && err.contains("outside"), "{err}");
+    let (code, _, err) = sph(&["run", "no_such_scene", "--quiet"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("dam_break_2d"),
+        "lists the built-in scenes: {err}"
+    );
+}
+
+#[test]
+fn a_short_run_writes_summary_frames_and_csv_and_plots() {
+    let out = tmp("run");
+    let o = out.to_str().unwrap();
+    let (code, stdout, err) = sph(&[
+        "run",
+        "dam_break_2d",
+        "--quiet",
+        "--threads",
+        "2",
+        "--out",
+        o,
+        "--set",
+        "dp=0.1",
+        "--set",
+        "t_end=0.1",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("completed"), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "scene",
+        "scheme",
+        "kernel",
+        "boundary",
+        "dimension",
+        "dp",
+        "h",
+        "fluid_particles",
+        "boundary_particles",
+        "steps",
+        "t_end",
+        "wall_seconds",
+        "particle_steps_per_second",
+        "mass_error",
+        "status",
+        "column_width",
+        "column_height",
+    ] {
+        assert!(summary.get(key).is_some(), "summary.json lacks `{key}`");
+    }
+    assert_eq!(summary["status"], "completed");
+    assert_eq!(summary["fluid_particles"], 200);
+    let front = std::fs::read_to_string(out.join("front.csv")).unwrap();
+    assert!(front.starts_with("t,front\n"));
+    assert!(out.join("frames.pvd").exists() && out.join("frame_00000.vtu").exists());
+    let (code, stdout, err) = sph(&["plot", o]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("front_martin_moyce.png"), "{stdout}");
+    assert!(out.join("plots").join("front_martin_moyce.png").exists());
+    let (code, _, err) = sph(&["plot", tmp("nothing").to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("summary.json"), "{err}");
+    let (code, stdout, _) = sph(&["scenes"]);
+    assert_eq!(code, 0);
+    assert!(stdout.contains("dam_break_2d") && stdout.contains("hydrostatic_2d"));
+}
