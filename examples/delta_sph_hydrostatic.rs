@@ -11,8 +11,8 @@ use sph::schemes::{ArtificialViscosity, Fourtakas, Tait, Wcsph, Q2};
 use sph::solver::{DensityMode, Integrator, Solver, SolverParams};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let (dp, rho0, g, depth) = (0.04, 1000.0, 1.0, 0.9);
-    let c0 = 10.0 * (g * depth as f64).sqrt();
+    let (dp, rho0, g, depth): (f64, f64, f64, f64) = (0.04, 1000.0, 1.0, 0.9);
+    let c0 = 10.0 * (g * depth).sqrt();
     let mass = rho0 * dp * dp;
     let mut p = Particles::<f64, 2>::new();
     for x in lattice_box(

@@ -12,9 +12,9 @@ use sph::schemes::{EquationOfState, LowDissipationRiemann, NoViscosity, RiemannS
 use sph::solver::{DensityMode, Integrator, Solver, SolverParams};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let (dp, rho0, g) = (0.04, 1000.0, 9.81);
-    let (a, height) = (1.0, 2.0);
-    let c0 = 20.0 * (g * height as f64).sqrt();
+    let (dp, rho0, g): (f64, f64, f64) = (0.04, 1000.0, 9.81);
+    let (a, height): (f64, f64) = (1.0, 2.0);
+    let c0 = 20.0 * (g * height).sqrt();
     let eos = Tait::new(rho0, c0, 7, 0.0);
     let mass = rho0 * dp * dp;
     let mut p = Particles::<f64, 2>::new();
