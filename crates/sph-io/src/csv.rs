@@ -207,7 +207,8 @@ impl Table {
     }
 }
 
-/// Read a CSV file (see the [module docs](self)); errors name the file and the line.
+/// Read a CSV file (`#` comment lines, one header row, numeric rows); errors name the file and
+/// the line.
 pub fn read_csv(path: impl AsRef<Path>) -> IoResult<Table> {
     let path = path.as_ref();
     Table::parse(&read_text(path)?, path)

@@ -145,7 +145,7 @@ impl Kernel for Gaussian {
 }
 
 /// Quintic spline (Morris, Fox & Zhu 1997; the lecture's "spline kernels"), support 3h:
-/// f(q) = (3−q)⁵ − 6(2−q)⁵ + 15(1−q)⁵ on [0,1], (3−q)⁵ − 6(2−q)⁵ on [1,2], (3−q)⁵ on [2,3].
+/// f(q) = (3−q)⁵ − 6(2−q)⁵ + 15(1−q)⁵ on \[0,1\], (3−q)⁵ − 6(2−q)⁵ on \[1,2\], (3−q)⁵ on \[2,3\].
 ///
 /// α_1 = 1/120, α_2 = 7/(478π), α_3 = 1/(120π).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -208,7 +208,7 @@ impl Kernel for QuinticSpline {
 }
 
 /// Cubic B-spline (Monaghan & Lattanzio 1985), support 2h:
-/// f(q) = 1 − 3q²/2 + 3q³/4 on [0,1], (2−q)³/4 on [1,2].
+/// f(q) = 1 − 3q²/2 + 3q³/4 on \[0,1\], (2−q)³/4 on \[1,2\].
 ///
 /// α_1 = 2/3, α_2 = 10/(7π), α_3 = 1/π.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

@@ -19,7 +19,7 @@ impl<T: Real, const D: usize> BruteForce<T, D> {
         }
     }
 
-    /// Gather search with one radius per particle: j is a neighbour of i when |d_ij| ≤ radii[i].
+    /// Gather search with one radius per particle: j is a neighbour of i when |d_ij| ≤ `radii[i]`.
     pub fn search_variable(
         &self,
         pos: &[Vector<T, D>],

@@ -361,19 +361,8 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
     where
         F: FnMut(usize, Vector<T, D>, T),
     {
-        if self.order.is_empty() {
-            return;
-        }
         let r2 = self.radius * self.radius;
-        let c = self.grid.coord(x);
-        let (cells, counts) = self.grid.axis_cells(&c);
-        let mut idx = [0usize; D];
-        'outer: loop {
-            let mut cc = [0i64; D];
-            for k in 0..D {
-                cc[k] = cells[k][idx[k]];
-            }
-            let (lo, hi) = self.cell_range(self.grid.key(&cc));
+        self.visit_cells(x, |lo, hi| {
             for s in lo..hi {
                 let j = self.order[s] as usize;
                 if j == skip {
@@ -383,6 +372,25 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
                     f(j, d, rr);
                 }
             }
+        });
+    }
+
+    /// Call `f(lo, hi)` with the slot range of every cell that can hold neighbours of `x`.
+    #[inline(always)]
+    fn visit_cells<F: FnMut(usize, usize)>(&self, x: &Vector<T, D>, mut f: F) {
+        if self.order.is_empty() {
+            return;
+        }
+        let c = self.grid.coord(x);
+        let (cells, counts) = self.grid.axis_cells(&c);
+        let mut idx = [0usize; D];
+        'outer: loop {
+            let mut cc = [0i64; D];
+            for k in 0..D {
+                cc[k] = cells[k][idx[k]];
+            }
+            let (lo, hi) = self.cell_range(self.grid.key(&cc));
+            f(lo, hi);
             // next combination of per-axis cells
             for k in 0..D {
                 idx[k] += 1;
@@ -406,22 +414,9 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
     where
         F: FnMut(usize, Vector<T, D>, T),
     {
-        if self.order.is_empty() {
-            return;
-        }
         let r2 = self.radius * self.radius;
-        let c = self.grid.coord(x);
-        let (cells, counts) = self.grid.axis_cells(&c);
-        let mut idx = [0usize; D];
-        'outer: loop {
-            let mut cc = [0i64; D];
-            for k in 0..D {
-                cc[k] = cells[k][idx[k]];
-            }
-            let (mut lo, hi) = self.cell_range(self.grid.key(&cc));
-            if self.identity {
-                lo = lo.max(i + 1);
-            }
+        self.visit_cells(x, |lo, hi| {
+            let lo = if self.identity { lo.max(i + 1) } else { lo };
             for s in lo..hi {
                 let j = self.order[s] as usize;
                 if j <= i {
@@ -431,15 +426,7 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
                     f(j, d, rr);
                 }
             }
-            for k in 0..D {
-                idx[k] += 1;
-                if idx[k] < counts[k] {
-                    continue 'outer;
-                }
-                idx[k] = 0;
-            }
-            break;
-        }
+        });
     }
 }
 
