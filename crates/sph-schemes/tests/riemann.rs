@@ -88,8 +88,15 @@ fn check_momentum<R: RiemannSolver<f64>, V: Viscosity<f64, 2>>(
         net.norm() <= 256.0 * EPS * scale,
         "net {net:?} scale {scale}"
     );
-    // the wall pair is the same formula with the wall particle as right state
-    prop_assert_eq!(s.wall_pair(&a, &b, &pij), rij);
+    // Wall pair: the wall's state mirrors the fluid's, so for a fluid particle moving with the
+    // wall there is no Riemann jump: p* = p_i exactly, and the continuity term vanishes.
+    let wall = ParticleData { vel: a.vel, ..b };
+    let w = s.wall_pair(&a, &wall, &pij);
+    let expect = pij.grad_w() * (-2.0 * a.p * wall.mass / (a.rho * a.rho));
+    prop_assert!((w.acc - expect).norm() <= 64.0 * EPS * (expect.norm() + scale));
+    prop_assert!(
+        w.drho.abs() <= 64.0 * EPS * a.rho * grad * a.vel.norm() * wall.mass / a.rho + 1e-300
+    );
     Ok(())
 }
 
