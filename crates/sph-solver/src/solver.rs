@@ -68,6 +68,22 @@ pub struct SolverParams<T: Real, const D: usize> {
     pub resort_interval: u32,
 }
 
+/// What the pair physics reads of particle `i`.
+#[inline(always)]
+fn particle_data<T: Real, const D: usize>(
+    p: &Particles<T, D>,
+    sound: &[T],
+    i: usize,
+) -> ParticleData<T, D> {
+    ParticleData {
+        vel: p.vel[i],
+        rho: p.rho[i],
+        p: p.pressure[i],
+        mass: p.mass[i],
+        c: sound[i],
+    }
+}
+
 /// Per-block buffers of the symmetric pair loop: contributions to particles after the block
 /// (a window of them, and the rare ones beyond it) and the block's largest |μ_ij|.
 #[derive(Clone, Debug)]
@@ -358,15 +374,8 @@ where
         let sound = &self.sound;
         let up = self.up;
         let walls_evolve = self.boundary.evolves_wall_density();
-        let (pos, vel, rho, pr, mass, kind) =
-            (&p.pos, &p.vel, &p.rho, &p.pressure, &p.mass, &p.kind);
-        let data = |i: usize| ParticleData {
-            vel: vel[i],
-            rho: rho[i],
-            p: pr[i],
-            mass: mass[i],
-            c: sound[i],
-        };
+        let (pos, kind) = (&p.pos, &p.kind);
+        let data = |i: usize| particle_data(p, sound, i);
         self.rates
             .drho
             .par_iter_mut()
@@ -414,15 +423,8 @@ where
         let sound = &self.sound;
         let up = self.up;
         let walls_evolve = self.boundary.evolves_wall_density();
-        let (pos, vel, rho, pr, mass, kind) =
-            (&p.pos, &p.vel, &p.rho, &p.pressure, &p.mass, &p.kind);
-        let data = |i: usize| ParticleData {
-            vel: vel[i],
-            rho: rho[i],
-            p: pr[i],
-            mass: mass[i],
-            c: sound[i],
-        };
+        let (pos, kind) = (&p.pos, &p.kind);
+        let data = |i: usize| particle_data(p, sound, i);
         // Symmetric pair loop: every pair is evaluated once, from its lower index, and both
         // particles receive their share (Newton's third law by construction). Particles are
         // split into contiguous blocks; a block owns its slice of the rate arrays and spills
