@@ -21,6 +21,9 @@ mod run;
 pub mod scene;
 mod solver;
 
-pub use run::{build_particles, run_scene, Progress, RunOptions};
+pub use run::{
+    build_particles, run_scene, run_scene_on, run_simulation, DeviceBackend, HostState, Progress,
+    RunOptions, Simulation,
+};
 pub use scene::{Scene, BUILTIN_SCENES};
 pub use solver::{DensityMode, Integrator, Solver, SolverParams};

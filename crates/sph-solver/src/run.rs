@@ -5,7 +5,7 @@ use crate::solver::{DensityMode, Integrator, Solver, SolverParams};
 use sph_boundary::{lattice_box, tank_walls, BoundaryModel, Dbc};
 use sph_core::{ParticleKind, Particles, SphError, SphResult, Vector};
 use sph_io::{CsvWriter, Frame, FrameWriter, RunStatus, Summary};
-use sph_kernels::{Kernel, KernelName, KernelVisitor};
+use sph_kernels::{Kernel, KernelName, KernelVisitor, ScaledKernel, WendlandC2};
 use sph_neighbors::Periodicity;
 use sph_schemes::{
     ArtificialViscosity, EquationOfState, FluidScheme, Fourtakas, Hllc, LaminarViscosity,
@@ -55,13 +55,44 @@ impl RunOptions<'_> {
 /// errors before anything runs; a run that starts always ends with `summary.json` written, with
 /// `status: failed` and the error if it diverged.
 pub fn run_scene(scene: &Scene, opts: RunOptions<'_>) -> SphResult<Summary> {
+    run_scene_on(scene, opts, None)
+}
+
+/// A device implementation of whole runs (the GPU crate implements it; the solver only defines
+/// the seam, so a CPU-only build compiles no device code).
+pub trait DeviceBackend {
+    /// The device name a scene selects it with (`gpu`).
+    fn device(&self) -> &'static str;
+    /// Run a validated scene whose `device` is [`device`](Self::device). Same contract as
+    /// [`run_scene`]: set-up errors before the run, `summary.json` always written once it starts.
+    fn run(&self, scene: &Scene, opts: RunOptions<'_>) -> SphResult<Summary>;
+}
+
+/// [`run_scene`], with scenes whose `device` is not `cpu` handed to `backend`. Without a backend
+/// for the scene's device the run ends before it starts, with an error naming `device`.
+pub fn run_scene_on(
+    scene: &Scene,
+    opts: RunOptions<'_>,
+    backend: Option<&dyn DeviceBackend>,
+) -> SphResult<Summary> {
     scene.validate()?;
-    std::fs::create_dir_all(&opts.out_dir).map_err(|e| {
-        SphError::Other(format!(
-            "cannot create output directory {}: {e}",
-            opts.out_dir.display()
-        ))
-    })?;
+    if scene.device != "cpu" {
+        return match backend {
+            Some(b) if b.device() == scene.device => {
+                create_out_dir(&opts.out_dir)?;
+                b.run(scene, opts)
+            }
+            _ => Err(SphError::invalid(
+                "device",
+                format!(
+                    "`{}` is not available in this build (build with the `gpu` feature), use \
+                     device = \"cpu\"",
+                    scene.device
+                ),
+            )),
+        };
+    }
+    create_out_dir(&opts.out_dir)?;
     let kernel = KernelName::parse(&scene.kernel)?;
     match scene.dimension {
         2 => kernel.visit(Dispatch::<2> { scene, opts }),
@@ -71,6 +102,15 @@ pub fn run_scene(scene: &Scene, opts: RunOptions<'_>) -> SphResult<Summary> {
             format!("must be 2 or 3, got {d}"),
         )),
     }
+}
+
+fn create_out_dir(dir: &Path) -> SphResult<()> {
+    std::fs::create_dir_all(dir).map_err(|e| {
+        SphError::Other(format!(
+            "cannot create output directory {}: {e}",
+            dir.display()
+        ))
+    })
 }
 
 struct Dispatch<'a, 'b, const D: usize> {
@@ -258,17 +298,86 @@ where
         periodicity: Periodicity::none(),
         resort_interval: scene.time.resort_interval,
     };
-    let solver = Solver::<f64, D, K, S, Dbc>::new(particles, params, scheme, Dbc)?;
-    run_loop(scene, opts, solver)
+    let mut solver = Solver::<f64, D, K, S, Dbc>::new(particles, params, scheme, Dbc)?;
+    run_simulation(scene, opts, &mut solver)
 }
 
-/// Observables recorded while the solver runs.
+/// What the run loop needs of a running simulation: the CPU [`Solver`], or a device
+/// implementation behind [`DeviceBackend`]. Observables and output are computed from the host
+/// copy of the particles, so every implementation writes the same files.
+pub trait Simulation<const D: usize> {
+    /// Scheme name (`wcsph`, `delta-sph`, `rsph`, …).
+    fn scheme_name(&self) -> &'static str;
+    /// Kernel name.
+    fn kernel_name(&self) -> &'static str;
+    /// Boundary model name.
+    fn boundary_name(&self) -> &'static str;
+    /// Simulated time (s).
+    fn time(&self) -> f64;
+    /// Steps taken.
+    fn steps(&self) -> u64;
+    /// Force evaluations so far.
+    fn force_evaluations(&self) -> u64;
+    /// Advance one step; returns Δt. Errors name step, time and particle on divergence.
+    fn step(&mut self) -> SphResult<f64>;
+    /// The particle state in host memory as of the last step (a device copies it back first).
+    fn host(&mut self) -> SphResult<HostState<'_, D>>;
+}
+
+/// A host view of the particle state: particles in the simulation's current order, and the
+/// original index of each.
+pub struct HostState<'a, const D: usize> {
+    /// Particle arrays.
+    pub particles: &'a Particles<f64, D>,
+    /// Original (scene) index of each particle.
+    pub ids: &'a [u32],
+}
+
+impl<const D: usize, K, S, B> Simulation<D> for Solver<f64, D, K, S, B>
+where
+    K: Kernel,
+    S: FluidScheme<f64, D>,
+    B: BoundaryModel,
+{
+    fn scheme_name(&self) -> &'static str {
+        FluidScheme::<f64, D>::name(self.scheme())
+    }
+    fn kernel_name(&self) -> &'static str {
+        K::NAME
+    }
+    fn boundary_name(&self) -> &'static str {
+        B::NAME
+    }
+    fn time(&self) -> f64 {
+        Solver::time(self)
+    }
+    fn steps(&self) -> u64 {
+        Solver::steps(self)
+    }
+    fn force_evaluations(&self) -> u64 {
+        Solver::force_evaluations(self)
+    }
+    fn step(&mut self) -> SphResult<f64> {
+        Solver::step(self)
+    }
+    fn host(&mut self) -> SphResult<HostState<'_, D>> {
+        Ok(HostState {
+            particles: &self.particles,
+            ids: &self.ids,
+        })
+    }
+}
+
+/// Observables recorded while the simulation runs.
 struct Observer<const D: usize> {
     front: Option<CsvWriter>,
     hydro: Option<CsvWriter>,
     x_wall: f64,
     centre: f64,
     y_floor: f64,
+    /// Probe kernel (Wendland C2 at the scene's h, whatever kernel the run uses, so that probes
+    /// of different set-ups average over the same neighbourhood).
+    probe: ScaledKernel<WendlandC2, f64, D>,
 }
 
 fn kinetic_energy<const D: usize>(p: &Particles<f64, D>) -> f64 {
@@ -282,13 +391,7 @@ fn kinetic_energy<const D: usize>(p: &Particles<f64, D>) -> f64 {
 }
 
 impl<const D: usize> Observer<D> {
-    fn observe<K: Kernel, S: FluidScheme<f64, D>, B: BoundaryModel>(
-        &mut self,
-        s: &Solver<f64, D, K, S, B>,
-        scene: &Scene,
-    ) -> SphResult<()> {
-        let p = &s.particles;
-        let t = s.time();
+    fn observe(&mut self, p: &Particles<f64, D>, t: f64, scene: &Scene) -> SphResult<()> {
         let io = |e: sph_io::IoError| SphError::Other(e.to_string());
         if let Some(w) = &mut self.front {
             // Leading edge: the farthest fluid particle plus half a spacing (its own extent), so
@@ -304,7 +407,7 @@ impl<const D: usize> Observer<D> {
                 .map_err(io)?;
         }
         if let Some(w) = &mut self.hydro {
-            let h = s.kernel().h();
+            let h = self.probe.h();
             let g = scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
             let rho0 = scene.physics.rho0;
             // Bottom pressure: Shepard average of p and of y over fluid particles around the
@@ -313,16 +416,17 @@ impl<const D: usize> Observer<D> {
             let mut probe = Vector::<f64, D>::zeros();
             probe[0] = self.centre;
             probe[D - 1] = self.y_floor;
+            let r2max = self.probe.radius() * self.probe.radius();
             let (mut sw, mut sp, mut sy) = (0.0, 0.0, 0.0);
-            s.cell_list()
-                .for_each_neighbor(&probe, usize::MAX, |j, _, r2| {
-                    if p.kind[j] == ParticleKind::Fluid {
-                        let w = s.kernel().w(r2.sqrt()) * p.mass[j] / p.rho[j];
-                        sw += w;
-                        sp += w * p.pressure[j];
-                        sy += w * p.pos[j][D - 1];
-                    }
-                });
+            for j in 0..p.len() {
+                let r2 = (p.pos[j] - probe).norm_squared();
+                if p.kind[j] == ParticleKind::Fluid && r2 <= r2max {
+                    let w = self.probe.w(r2.sqrt()) * p.mass[j] / p.rho[j];
+                    sw += w;
+                    sp += w * p.pressure[j];
+                    sy += w * p.pos[j][D - 1];
+                }
+            }
             let p_bottom = if sw > 0.0 {
                 sp / sw + rho0 * g * (sy / sw - self.y_floor)
             } else {
@@ -344,24 +448,26 @@ impl<const D: usize> Observer<D> {
     }
 }
 
-fn run_loop<K, const D: usize, S>(
+/// Run any [`Simulation`] of `scene` to `t_end`: observables, VTK frames, progress and
+/// `summary.json` (always written, with `status: failed` and the error if the run diverged).
+pub fn run_simulation<const D: usize, Sim: Simulation<D>>(
     scene: &Scene,
     mut opts: RunOptions<'_>,
-    mut solver: Solver<f64, D, K, S, Dbc>,
-) -> SphResult<Summary>
-where
-    K: Kernel,
-    S: FluidScheme<f64, D>,
-{
+    sim: &mut Sim,
+) -> SphResult<Summary> {
     let out = opts.out_dir.clone();
     let io = |e: sph_io::IoError| SphError::Other(e.to_string());
-    let tank = scene.tank.as_ref().expect("validated");
+    let tank = scene
+        .tank
+        .as_ref()
+        .ok_or_else(|| SphError::invalid("tank", "missing"))?;
     let mut observer = Observer::<D> {
         front: None,
         hydro: None,
         x_wall: tank.min[0],
         centre: 0.5 * (tank.min[0] + tank.max[0]),
         y_floor: tank.min[D - 1],
+        probe: ScaledKernel::new(scene.h()),
     };
     if scene.observables.front {
         observer.front =
@@ -381,14 +487,20 @@ where
     } else {
         None
     };
-    let fluid = solver.particles.count(ParticleKind::Fluid);
-    let walls = solver.particles.len() - fluid;
-    let mass0 = solver.particles.total_mass(ParticleKind::Fluid);
+    let (fluid, walls, mass0) = {
+        let h = sim.host()?;
+        let fluid = h.particles.count(ParticleKind::Fluid);
+        (
+            fluid,
+            h.particles.len() - fluid,
+            h.particles.total_mass(ParticleKind::Fluid),
+        )
+    };
     let mut summary = Summary {
         scene: scene.name.clone(),
-        scheme: FluidScheme::<f64, D>::name(solver.scheme()).to_string(),
-        kernel: K::NAME.to_string(),
-        boundary: Dbc::NAME.to_string(),
+        scheme: sim.scheme_name().to_string(),
+        kernel: sim.kernel_name().to_string(),
+        boundary: sim.boundary_name().to_string(),
         device: scene.device.clone(),
         dimension: D,
         dp: scene.dp,
@@ -416,57 +528,60 @@ where
         summary.set_extra("water_depth", scene.fluid_height());
     }
 
+    let n = fluid + walls;
     let start = Instant::now();
     let mut next_frame = 0.0;
     let mut next_obs = 0.0;
-    let write_frame = |s: &Solver<f64, D, K, S, Dbc>, fw: &mut FrameWriter| -> SphResult<()> {
-        let mut f = Frame::from_particles(&s.particles, s.time());
-        f.add_scalar("id", s.ids.iter().map(|&i| i as f64).collect())
-            .map_err(io)?;
-        fw.write(&f).map_err(io)?;
-        Ok(())
-    };
     let result: SphResult<()> = (|| {
         loop {
-            let t = solver.time();
-            if t >= next_obs - 1e-12 {
-                observer.observe(&solver, scene)?;
-                next_obs += scene.output.observe_interval;
-                if let Some(cb) = opts.progress.as_mut() {
-                    let wall = start.elapsed().as_secs_f64().max(1e-9);
-                    cb(&Progress {
-                        time: t,
-                        t_end: scene.t_end,
-                        steps: solver.steps(),
-                        particles: solver.particles.len(),
-                        particle_steps_per_second: solver.particles.len() as f64
-                            * solver.steps() as f64
-                            / wall,
-                    });
+            let t = sim.time();
+            let obs_due = t >= next_obs - 1e-12;
+            let frame_due = frames.is_some() && t >= next_frame - 1e-12;
+            if obs_due || frame_due {
+                let steps = sim.steps();
+                let host = sim.host()?;
+                if obs_due {
+                    observer.observe(host.particles, t, scene)?;
+                    next_obs += scene.output.observe_interval;
+                    if let Some(cb) = opts.progress.as_mut() {
+                        let wall = start.elapsed().as_secs_f64().max(1e-9);
+                        cb(&Progress {
+                            time: t,
+                            t_end: scene.t_end,
+                            steps,
+                            particles: host.particles.len(),
+                            particle_steps_per_second: host.particles.len() as f64 * steps as f64
+                                / wall,
+                        });
+                    }
                 }
-            }
-            if let Some(fw) = frames.as_mut() {
-                if t >= next_frame - 1e-12 {
-                    write_frame(&solver, fw)?;
+                if let Some(fw) = frames.as_mut().filter(|_| frame_due) {
+                    let mut f = Frame::from_particles(host.particles, t);
+                    f.add_scalar("id", host.ids.iter().map(|&i| i as f64).collect())
+                        .map_err(io)?;
+                    fw.write(&f).map_err(io)?;
                     next_frame += scene.output.frame_interval;
                 }
             }
             if t >= scene.t_end {
                 break;
             }
-            solver.step()?;
+            sim.step()?;
         }
         Ok(())
     })();
     let wall = start.elapsed().as_secs_f64();
-    let n = solver.particles.len() as f64;
-    summary.steps = solver.steps();
-    summary.force_evaluations = solver.force_evaluations();
-    summary.t_reached = solver.time();
+    let n = n as f64;
+    summary.steps = sim.steps();
+    summary.force_evaluations = sim.force_evaluations();
+    summary.t_reached = sim.time();
     summary.wall_seconds = wall;
-    summary.particle_steps_per_second = n * solver.steps() as f64 / wall.max(1e-9);
-    summary.force_evaluations_per_second = n * solver.force_evaluations() as f64 / wall.max(1e-9);
-    let mass = solver.particles.total_mass(ParticleKind::Fluid);
+    summary.particle_steps_per_second = n * sim.steps() as f64 / wall.max(1e-9);
+    summary.force_evaluations_per_second = n * sim.force_evaluations() as f64 / wall.max(1e-9);
+    let mass = sim
+        .host()
+        .map(|h| h.particles.total_mass(ParticleKind::Fluid))
+        .unwrap_or(f64::NAN);
     summary.mass_error = ((mass - mass0) / mass0).abs();
     match result {
         Ok(()) => summary.status = RunStatus::Completed,

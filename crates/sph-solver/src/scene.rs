@@ -385,13 +385,7 @@ impl Scene {
             }
         }
         match self.device.as_str() {
-            "cpu" => {}
-            "gpu" => {
-                return Err(bad(
-                    "device",
-                    "`gpu` is not available in this build; use device = \"cpu\"",
-                ))
-            }
+            "cpu" | "gpu" => {}
             x => {
                 return Err(bad(
                     "device",
