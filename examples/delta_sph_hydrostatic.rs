@@ -8,7 +8,7 @@ use sph::core::{ParticleKind, Particles, Vector};
 use sph::kernels::WendlandC2;
 use sph::neighbors::Periodicity;
 use sph::schemes::{ArtificialViscosity, Fourtakas, Tait, Wcsph, Q2};
-use sph::solver::{DensityMode, Integrator, Solver, SolverParams};
+use sph::solver::{DensityMode, Integrator, Solver, SolverParams, WallVelocity};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (dp, rho0, g, depth): (f64, f64, f64, f64) = (0.04, 1000.0, 1.0, 0.9);
@@ -48,6 +48,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         density: DensityMode::Continuity,
         periodicity: Periodicity::none(),
         resort_interval: 1,
+        surface_shepard: 0.0,
+        wall_velocity: WallVelocity::Prescribed,
+        shifting: 0.0,
     };
     let mut solver = Solver::<f64, 2, WendlandC2, _, Dbc>::new(p, params, scheme, Dbc)?;
     while solver.time() < 3.0 {

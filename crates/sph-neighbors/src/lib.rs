@@ -37,12 +37,14 @@ mod cell_list;
 mod list;
 mod octree;
 mod periodic;
+mod visitor;
 
 pub use brute::BruteForce;
 pub use cell_list::CellLinkedList;
 pub use list::NeighborList;
 pub use octree::Octree;
 pub use periodic::Periodicity;
+pub use visitor::{ListVisitor, NeighborVisitor};
 
 use sph_core::{first_non_finite, Real, SphError, SphResult, Vector};
 

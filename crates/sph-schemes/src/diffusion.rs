@@ -1,6 +1,8 @@
 //! Density diffusion terms of δ-SPH.
 
+use crate::{PairData, ParticleData};
 use sph_core::Real;
+use sph_operators::pair;
 
 /// The ψ_ij of the density diffusion term δ h c0 · 2 Σ_j ψ_ij F_ij V_j (lecture, "diffusive
 /// terms, δ-SPH"). Every implementation is odd under exchanging i and j (ψ_ji = −ψ_ij), so the
@@ -8,10 +10,17 @@ use sph_core::Real;
 pub trait DensityDiffusion<T: Real>: Copy + Send + Sync + std::fmt::Debug {
     /// Whether the term is present (false only for [`NoDiffusion`]).
     const ACTIVE: bool;
+    /// Whether ψ reads the renormalised density gradients [`ParticleData::grad_rho`].
+    const NEEDS_GRADIENT: bool = false;
     /// δ.
     fn delta(&self) -> T;
-    /// ψ_ij for densities ρ_i, ρ_j and z_ij = (x_i − x_j)·ê_up (height of i above j).
-    fn psi(&self, rho_i: T, rho_j: T, z_ij: T) -> T;
+    /// ψ_ij of the pair (i, j); `pair.z_ij` = (x_i − x_j)·ê_up is the height of i above j.
+    fn psi<const D: usize>(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+    ) -> T;
 }
 
 /// No density diffusion (plain WCSPH).
@@ -24,7 +33,12 @@ impl<T: Real> DensityDiffusion<T> for NoDiffusion {
         T::zero()
     }
     #[inline(always)]
-    fn psi(&self, _: T, _: T, _: T) -> T {
+    fn psi<const D: usize>(
+        &self,
+        _: &ParticleData<T, D>,
+        _: &ParticleData<T, D>,
+        _: &PairData<T, D>,
+    ) -> T {
         T::zero()
     }
 }
@@ -49,8 +63,13 @@ impl<T: Real> DensityDiffusion<T> for Molteni<T> {
         self.delta
     }
     #[inline(always)]
-    fn psi(&self, rho_i: T, rho_j: T, _z_ij: T) -> T {
-        rho_j - rho_i
+    fn psi<const D: usize>(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        _: &PairData<T, D>,
+    ) -> T {
+        pair::psi_molteni(i.rho, j.rho)
     }
 }
 
@@ -85,8 +104,48 @@ impl<T: Real> DensityDiffusion<T> for Fourtakas<T> {
         self.delta
     }
     #[inline(always)]
-    fn psi(&self, rho_i: T, rho_j: T, z_ij: T) -> T {
-        (rho_j - rho_i) - self.k * z_ij
+    fn psi<const D: usize>(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+    ) -> T {
+        (j.rho - i.rho) - self.k * pair.z_ij
+    }
+}
+
+/// Antuono, Colagrossi, Marrone & Molteni (2010), the δ-SPH of the lecture:
+/// ψ_ij = (ρ_j − ρ_i) − ½ (⟨∇ρ⟩^L_i + ⟨∇ρ⟩^L_j)·(x_j − x_i)
+/// ([`sph_operators::pair::psi_antuono`]), with the renormalised density gradients
+/// ⟨∇ρ⟩^L_i = L_i Σ_j (ρ_j − ρ_i) ∇_iW_ij V_j that the solver computes before the pair loop.
+/// It vanishes for any linear density field, so the hydrostatic stratification is not diffused
+/// away; the price is one more neighbour pass per force evaluation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Antuono<T: Real> {
+    delta: T,
+}
+
+impl<T: Real> Antuono<T> {
+    /// Antuono diffusion with coefficient δ (usually 0.1).
+    pub fn new(delta: T) -> Self {
+        Self { delta }
+    }
+}
+
+impl<T: Real> DensityDiffusion<T> for Antuono<T> {
+    const ACTIVE: bool = true;
+    const NEEDS_GRADIENT: bool = true;
+    fn delta(&self) -> T {
+        self.delta
+    }
+    #[inline(always)]
+    fn psi<const D: usize>(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+    ) -> T {
+        pair::psi_antuono(i.rho, j.rho, &i.grad_rho, &j.grad_rho, &pair.x_ij)
     }
 }
 
@@ -94,6 +153,62 @@ impl<T: Real> DensityDiffusion<T> for Fourtakas<T> {
 mod tests {
     use super::*;
     use crate::{EquationOfState, Tait};
+    use sph_core::Vector;
+
+    type V2 = Vector<f64, 2>;
+
+    fn particle(rho: f64, grad_rho: V2) -> ParticleData<f64, 2> {
+        ParticleData {
+            vel: V2::zeros(),
+            rho,
+            p: 0.0,
+            mass: 1.0,
+            c: 1.0,
+            grad_rho,
+        }
+    }
+
+    fn vertical_pair(z_ij: f64) -> PairData<f64, 2> {
+        PairData {
+            x_ij: V2::new(0.0, z_ij),
+            r2: z_ij * z_ij,
+            f: 1.0,
+            z_ij,
+        }
+    }
+
+    #[test]
+    fn antuono_vanishes_on_linear_fields_and_is_odd() {
+        let a = Antuono::new(0.1);
+        let grad = V2::new(3.0, -40.0);
+        let rho = |x: V2| 1000.0 + grad.dot(&x);
+        let (xi, xj) = (V2::new(0.1, 0.4), V2::new(0.12, 0.37));
+        let (pi, pj) = (particle(rho(xi), grad), particle(rho(xj), grad));
+        let x_ij = xi - xj;
+        let pair = PairData {
+            x_ij,
+            r2: x_ij.norm_squared(),
+            f: 1.0,
+            z_ij: x_ij.y,
+        };
+        // a linear field is reproduced exactly by the gradient term (round-off of ρ ≈ 1e3)
+        assert!(a.psi(&pi, &pj, &pair).abs() < 1e-10);
+        // with other gradients ψ is nonzero and odd: ψ_ji = −ψ_ij
+        let (qi, qj) = (
+            particle(1001.0, V2::new(1.0, 2.0)),
+            particle(999.5, V2::zeros()),
+        );
+        let back = PairData {
+            x_ij: -x_ij,
+            z_ij: -pair.z_ij,
+            ..pair
+        };
+        let (fwd, bwd) = (a.psi(&qi, &qj, &pair), a.psi(&qj, &qi, &back));
+        assert!(fwd.abs() > 0.1);
+        assert_eq!(fwd, -bwd);
+        // Molteni diffuses the same linear field: the contrast the gradient term removes
+        assert!(Molteni::new(0.1).psi(&pi, &pj, &pair).abs() > 0.5);
+    }
 
     #[test]
     fn fourtakas_vanishes_on_the_hydrostatic_profile() {
@@ -105,8 +220,13 @@ mod tests {
         let rho = |z: f64| eos.density(rho0 * g * (h_col - z));
         let k = rho0 * g * 7.0 / (c0 * c0 * rho0);
         for (zi, zj) in [(0.9, 0.85), (0.3, 0.35), (0.5, 0.5), (0.05, 0.0)] {
-            let psi_f = f.psi(rho(zi), rho(zj), zi - zj);
-            let psi_m = m.psi(rho(zi), rho(zj), zi - zj);
+            let (pi, pj) = (
+                particle(rho(zi), V2::zeros()),
+                particle(rho(zj), V2::zeros()),
+            );
+            let pair = vertical_pair(zi - zj);
+            let psi_f = f.psi(&pi, &pj, &pair);
+            let psi_m = m.psi(&pi, &pj, &pair);
             // ρ^H is exact to first order in k = ρ0 g/B; the remainder is the second-order
             // term of ρ0 (1 + k a)^{1/γ}: |ψ| ≈ ρ0 (γ−1)/γ² k² (H − z) |z_ij|, bounded here
             // with a factor 1.5.

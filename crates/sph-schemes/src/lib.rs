@@ -38,7 +38,7 @@
 //!     Molteni::new(0.1),
 //!     0.01,
 //! );
-//! let a = ParticleData { vel: Vector::<f64, 2>::zeros(), rho: 1001.0, p: eos.pressure(1001.0), mass: 0.1, c: 20.0 };
+//! let a = ParticleData { vel: Vector::<f64, 2>::zeros(), rho: 1001.0, p: eos.pressure(1001.0), mass: 0.1, c: 20.0, grad_rho: Vector::zeros() };
 //! let b = ParticleData { rho: 1000.0, p: 0.0, ..a };
 //! let pair = PairData { x_ij: Vector::<f64, 2>::new(0.01, 0.0), r2: 1e-4, f: 1.0e5, z_ij: 0.0 };
 //! let r = scheme.fluid_pair(&a, &b, &pair);
@@ -56,7 +56,7 @@ mod rsph;
 mod viscosity;
 mod wcsph;
 
-pub use diffusion::{DensityDiffusion, Fourtakas, Molteni, NoDiffusion};
+pub use diffusion::{Antuono, DensityDiffusion, Fourtakas, Molteni, NoDiffusion};
 pub use eos::{EquationOfState, LinearEos, Tait};
 pub use reconstruct::{
     muscl_normal_velocity, muscl_scalar, reconstruct_pair, FirstOrder, Minmod, SlopeLimiter,

@@ -85,7 +85,7 @@ pub fn interface_velocity<T: Real, const D: usize>(
 /// let rsph = RiemannSph::<f64, 2, _, _, _>::new(eos, LowDissipationRiemann::default(), NoViscosity, 0.01);
 /// assert_eq!(rsph.name(), "rsph");
 /// // i sits at +x of j and moves towards it
-/// let i = ParticleData { vel: Vector::<f64, 2>::new(-1.0, 0.0), rho: 1000.0, p: 0.0, mass: 0.1, c: 20.0 };
+/// let i = ParticleData { vel: Vector::<f64, 2>::new(-1.0, 0.0), rho: 1000.0, p: 0.0, mass: 0.1, c: 20.0, grad_rho: Vector::zeros() };
 /// let j = ParticleData { vel: Vector::<f64, 2>::zeros(), ..i };
 /// let pair = PairData { x_ij: Vector::<f64, 2>::new(0.01, 0.0), r2: 1e-4, f: 1.0e5, z_ij: 0.0 };
 /// let r = rsph.fluid_pair(&i, &j, &pair);

@@ -17,6 +17,9 @@ pub struct ParticleData<T: Real, const D: usize> {
     pub mass: T,
     /// Local speed of sound.
     pub c: T,
+    /// Renormalised density gradient ⟨∇ρ⟩^L_i, filled by the solver only for schemes with
+    /// [`FluidScheme::NEEDS_DENSITY_GRADIENT`] (Antuono's δ-SPH); zero otherwise.
+    pub grad_rho: Vector<T, D>,
 }
 
 /// Geometry of one pair (i, j), computed once by the solver's neighbour loop.
@@ -102,6 +105,10 @@ impl PressureGradient for Q2 {
 pub trait FluidScheme<T: Real, const D: usize>: Send + Sync {
     /// The equation of state.
     type Eos: EquationOfState<T>;
+    /// Whether the pair terms read [`ParticleData::grad_rho`]: the solver then computes the
+    /// renormalised density gradient of every particle before the pair loop (one extra
+    /// neighbour pass), and skips it otherwise.
+    const NEEDS_DENSITY_GRADIENT: bool = false;
     /// Scheme name (`wcsph`, `delta-sph`, …).
     fn name(&self) -> &'static str;
     /// The equation of state.
@@ -206,6 +213,7 @@ where
     Dd: DensityDiffusion<T>,
 {
     type Eos = E;
+    const NEEDS_DENSITY_GRADIENT: bool = Dd::NEEDS_GRADIENT;
 
     fn name(&self) -> &'static str {
         if Dd::ACTIVE {
@@ -231,7 +239,7 @@ where
         let mut r = self.wall_pair(i, j, pair);
         if Dd::ACTIVE {
             // δ h c0 · 2 ψ_ij F_ij V_j (x_ij·∇_jW/|x_ij|² = F exactly)
-            let psi = self.diffusion.psi(i.rho, j.rho, pair.z_ij);
+            let psi = self.diffusion.psi(i, j, pair);
             r.drho += self.diff_coef * psi * pair.f * j.mass / j.rho;
         }
         r
@@ -254,7 +262,7 @@ where
         let g = pair.x_ij * (p_ij * pair.f) + visc;
         if Dd::ACTIVE {
             // ψ_ji = −ψ_ij: δ h c0 · 2 ψ F V for both
-            let k = self.diff_coef * self.diffusion.psi(i.rho, j.rho, pair.z_ij) * pair.f;
+            let k = self.diff_coef * self.diffusion.psi(i, j, pair) * pair.f;
             drho_i += k * j.mass / j.rho;
             drho_j -= k * i.mass / i.rho;
         }
@@ -317,6 +325,7 @@ mod tests {
             p: eos.pressure(rho),
             mass: 0.4 + rho * 1e-4,
             c: eos.sound_speed(rho),
+            grad_rho: Vector::zeros(),
         }
     }
 

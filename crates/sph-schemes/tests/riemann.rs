@@ -35,6 +35,7 @@ fn particle() -> impl Strategy<Value = ParticleData<f64, 2>> {
             p,
             mass,
             c,
+            grad_rho: V2::zeros(),
         })
 }
 
@@ -369,6 +370,7 @@ fn rsph_signs() {
         p: 400.0,
         mass: 0.1,
         c: 20.0,
+        grad_rho: V2::zeros(),
     };
     let b = ParticleData {
         vel: V2::zeros(),

@@ -1,14 +1,14 @@
 //! Running a scene: build particles, choose the monomorphised solver, write output.
 
 use crate::scene::Scene;
-use crate::solver::{DensityMode, Integrator, Solver, SolverParams};
+use crate::solver::{DensityMode, Integrator, Solver, SolverParams, WallVelocity};
 use sph_boundary::{lattice_box, tank_walls, BoundaryModel, Dbc};
 use sph_core::{ParticleKind, Particles, SphError, SphResult, Vector};
 use sph_io::{CsvWriter, Frame, FrameWriter, RunStatus, Summary};
 use sph_kernels::{Kernel, KernelName, KernelVisitor, ScaledKernel, WendlandC2};
-use sph_neighbors::Periodicity;
+use sph_neighbors::{NeighborVisitor, Periodicity};
 use sph_schemes::{
-    ArtificialViscosity, EquationOfState, FluidScheme, Fourtakas, Hllc, LaminarViscosity,
+    Antuono, ArtificialViscosity, EquationOfState, FluidScheme, Fourtakas, Hllc, LaminarViscosity,
     LinearisedRiemann, LowDissipationRiemann, Molteni, NoDiffusion, NoViscosity, RiemannSph, Tait,
     Wcsph, Q1, Q2,
 };
@@ -153,18 +153,56 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
             .map(|v| vec_of::<D>(v))
             .unwrap_or_else(Vector::zeros);
         for x in lattice_box(vec_of::<D>(&b.min), vec_of::<D>(&b.max), dp) {
+            // the equation of state carries the background pressure p0: invert p + p0
             let rho = if hydro {
-                eos.density(rho0 * g * (top - x[D - 1]))
+                eos.density(rho0 * g * (top - x[D - 1]) + scene.physics.p0)
             } else {
                 rho0
             };
             p.push(x, v, rho, mass, ParticleKind::Fluid);
         }
     }
+    if let Some(init) = &scene.initial {
+        // Taylor–Green vortex (2D, validated): velocity and the pressure of the exact solution,
+        // the pressure turned into density by the equation of state.
+        let (lo, hi) = scene.bounds().expect("validated");
+        let l = hi[0] - lo[0];
+        let k = 2.0 * std::f64::consts::PI / l;
+        let u0 = init.u0;
+        for i in 0..p.len() {
+            let (x, y) = (p.pos[i][0] - lo[0], p.pos[i][1] - lo[1]);
+            p.vel[i][0] = -u0 * (k * x).cos() * (k * y).sin();
+            p.vel[i][1] = u0 * (k * x).sin() * (k * y).cos();
+            let pr = -0.25 * rho0 * u0 * u0 * ((2.0 * k * x).cos() + (2.0 * k * y).cos());
+            p.rho[i] = eos.density(pr + scene.physics.p0);
+        }
+    }
     if let Some(t) = &scene.tank {
         for x in tank_walls(vec_of::<D>(&t.min), vec_of::<D>(&t.max), dp, t.layers) {
             p.push(x, Vector::zeros(), rho0, mass, ParticleKind::Boundary);
         }
+    }
+    for b in &scene.wall {
+        // A moving wall keeps its place and carries its velocity: a plate sliding in its own
+        // plane looks the same at every instant (Couette flow).
+        let v = b
+            .velocity
+            .as_ref()
+            .map(|v| vec_of::<D>(v))
+            .unwrap_or_else(Vector::zeros);
+        for x in lattice_box(vec_of::<D>(&b.min), vec_of::<D>(&b.max), dp) {
+            p.push(x, v, rho0, mass, ParticleKind::Boundary);
+        }
+    }
+    let per = periodicity_of::<D>(scene)?;
+    if let Some(i) = (0..p.len()).find(|&i| per.wrap(&p.pos[i]) != p.pos[i]) {
+        return Err(SphError::invalid(
+            "domain",
+            format!(
+                "particle {i} at {:?} lies outside the periodic box",
+                p.pos[i].as_slice()
+            ),
+        ));
     }
     if p.count(ParticleKind::Fluid) == 0 {
         return Err(SphError::invalid(
@@ -173,6 +211,18 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
         ));
     }
     Ok(p)
+}
+
+fn periodicity_of<const D: usize>(scene: &Scene) -> SphResult<Periodicity<f64, D>> {
+    let axes = scene.periodic_axes();
+    match &scene.domain {
+        Some(d) if axes.iter().any(|p| *p) => Periodicity::new(
+            std::array::from_fn(|k| axes[k]),
+            vec_of::<D>(&d.min),
+            vec_of::<D>(&d.max),
+        ),
+        _ => Ok(Periodicity::none()),
+    }
 }
 
 fn eos_of(scene: &Scene) -> Tait<f64> {
@@ -207,6 +257,7 @@ macro_rules! with_diffusion {
         let g = $scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
         match p.diffusion.as_str() {
             "molteni" => with_pressure!($scene, $opts, $K, $D, $visc, Molteni::new(p.delta)),
+            "antuono" => with_pressure!($scene, $opts, $K, $D, $visc, Antuono::new(p.delta)),
             "fourtakas" => with_pressure!(
                 $scene,
                 $opts,
@@ -295,8 +346,15 @@ where
         } else {
             DensityMode::Continuity
         },
-        periodicity: Periodicity::none(),
+        periodicity: periodicity_of::<D>(scene)?,
         resort_interval: scene.time.resort_interval,
+        surface_shepard: scene.physics.surface_shepard,
+        wall_velocity: if scene.physics.wall_velocity == "no-slip" {
+            WallVelocity::NoSlip
+        } else {
+            WallVelocity::Prescribed
+        },
+        shifting: scene.physics.shifting,
     };
     let mut solver = Solver::<f64, D, K, S, Dbc>::new(particles, params, scheme, Dbc)?;
     run_simulation(scene, opts, &mut solver)
@@ -333,11 +391,12 @@ pub struct HostState<'a, const D: usize> {
     pub ids: &'a [u32],
 }
 
-impl<const D: usize, K, S, B> Simulation<D> for Solver<f64, D, K, S, B>
+impl<const D: usize, K, S, B, N> Simulation<D> for Solver<f64, D, K, S, B, N>
 where
     K: Kernel,
     S: FluidScheme<f64, D>,
     B: BoundaryModel,
+    N: NeighborVisitor<f64, D>,
 {
     fn scheme_name(&self) -> &'static str {
         FluidScheme::<f64, D>::name(self.scheme())
@@ -372,6 +431,12 @@ where
 struct Observer<const D: usize> {
     front: Option<CsvWriter>,
     hydro: Option<CsvWriter>,
+    decay: Option<CsvWriter>,
+    profile: Option<CsvWriter>,
+    /// Profile times still to write, ascending.
+    profile_due: Vec<f64>,
+    /// Lower bound along the last axis of the profile layers.
+    y_lo: f64,
     x_wall: f64,
     centre: f64,
     y_floor: f64,
@@ -391,6 +456,56 @@ fn kinetic_energy<const D: usize>(p: &Particles<f64, D>) -> f64 {
 }
 
 impl<const D: usize> Observer<D> {
+    /// Whether a profile is due at `t` (so that devices copy particles back only then).
+    fn profile_wanted(&self, t: f64, last: bool) -> bool {
+        self.profile.is_some()
+            && (last || self.profile_due.first().is_some_and(|&tp| t >= tp - 1e-12))
+    }
+
+    /// Write the velocity profile if a profile time has been reached (or `last`).
+    fn observe_profile(
+        &mut self,
+        p: &Particles<f64, D>,
+        t: f64,
+        dp: f64,
+        last: bool,
+    ) -> SphResult<()> {
+        let Some(w) = &mut self.profile else {
+            return Ok(());
+        };
+        let due = self.profile_due.first().is_some_and(|&tp| t >= tp - 1e-12);
+        if !(due || last) {
+            return Ok(());
+        }
+        while self.profile_due.first().is_some_and(|&tp| t >= tp - 1e-12) {
+            self.profile_due.remove(0);
+        }
+        let io = |e: sph_io::IoError| SphError::Other(e.to_string());
+        let mut bins: Vec<(f64, usize)> = Vec::new();
+        for i in 0..p.len() {
+            if p.kind[i] != ParticleKind::Fluid {
+                continue;
+            }
+            let k = ((p.pos[i][D - 1] - self.y_lo) / dp).floor();
+            if k < 0.0 {
+                continue;
+            }
+            let k = k as usize;
+            if bins.len() <= k {
+                bins.resize(k + 1, (0.0, 0));
+            }
+            bins[k].0 += p.vel[i][0];
+            bins[k].1 += 1;
+        }
+        for (k, (sum, n)) in bins.iter().enumerate() {
+            if *n > 0 {
+                let y = self.y_lo + (k as f64 + 0.5) * dp;
+                w.write_row(&[t, y, sum / *n as f64]).map_err(io)?;
+            }
+        }
+        Ok(())
+    }
+
     fn observe(&mut self, p: &Particles<f64, D>, t: f64, scene: &Scene) -> SphResult<()> {
         let io = |e: sph_io::IoError| SphError::Other(e.to_string());
         if let Some(w) = &mut self.front {
@@ -405,6 +520,16 @@ impl<const D: usize> Observer<D> {
                 .fold(f64::NEG_INFINITY, f64::max);
             w.write_row(&[t, xmax + 0.5 * scene.dp - self.x_wall])
                 .map_err(io)?;
+        }
+        if let Some(w) = &mut self.decay {
+            let vmax = p
+                .vel
+                .iter()
+                .zip(&p.kind)
+                .filter(|(_, k)| **k == ParticleKind::Fluid)
+                .map(|(v, _)| v.norm())
+                .fold(0.0, f64::max);
+            w.write_row(&[t, kinetic_energy(p), vmax]).map_err(io)?;
         }
         if let Some(w) = &mut self.hydro {
             let h = self.probe.h();
@@ -457,18 +582,33 @@ pub fn run_simulation<const D: usize, Sim: Simulation<D>>(
 ) -> SphResult<Summary> {
     let out = opts.out_dir.clone();
     let io = |e: sph_io::IoError| SphError::Other(e.to_string());
-    let tank = scene
-        .tank
-        .as_ref()
+    let (lo, hi) = scene
+        .bounds()
         .ok_or_else(|| SphError::invalid("tank", "missing"))?;
+    let mut profile_due: Vec<f64> = scene.observables.profile_times.clone();
+    profile_due.sort_by(f64::total_cmp);
     let mut observer = Observer::<D> {
         front: None,
         hydro: None,
-        x_wall: tank.min[0],
-        centre: 0.5 * (tank.min[0] + tank.max[0]),
-        y_floor: tank.min[D - 1],
+        decay: None,
+        profile: None,
+        profile_due,
+        y_lo: lo[D - 1],
+        x_wall: lo[0],
+        centre: 0.5 * (lo[0] + hi[0]),
+        y_floor: lo[D - 1],
         probe: ScaledKernel::new(scene.h()),
     };
+    if scene.observables.decay {
+        observer.decay = Some(
+            CsvWriter::create(out.join("decay.csv"), &["t", "kinetic_energy", "max_speed"])
+                .map_err(io)?,
+        );
+    }
+    if scene.observables.profile {
+        observer.profile =
+            Some(CsvWriter::create(out.join("profile.csv"), &["t", "y", "u"]).map_err(io)?);
+    }
     if scene.observables.front {
         observer.front =
             Some(CsvWriter::create(out.join("front.csv"), &["t", "front"]).map_err(io)?);
@@ -535,6 +675,11 @@ pub fn run_simulation<const D: usize, Sim: Simulation<D>>(
     let result: SphResult<()> = (|| {
         loop {
             let t = sim.time();
+            let done = t >= scene.t_end;
+            if observer.profile_wanted(t, done) {
+                let host = sim.host()?;
+                observer.observe_profile(host.particles, t, scene.dp, done)?;
+            }
             let obs_due = t >= next_obs - 1e-12;
             let frame_due = frames.is_some() && t >= next_frame - 1e-12;
             if obs_due || frame_due {
@@ -563,7 +708,7 @@ pub fn run_simulation<const D: usize, Sim: Simulation<D>>(
                     next_frame += scene.output.frame_interval;
                 }
             }
-            if t >= scene.t_end {
+            if done {
                 break;
             }
             sim.step()?;

@@ -22,6 +22,18 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
         "hydrostatic_2d",
         include_str!("../../../scenes/hydrostatic_2d.toml"),
     ),
+    (
+        "taylor_green_2d",
+        include_str!("../../../scenes/taylor_green_2d.toml"),
+    ),
+    (
+        "poiseuille_2d",
+        include_str!("../../../scenes/poiseuille_2d.toml"),
+    ),
+    (
+        "couette_2d",
+        include_str!("../../../scenes/couette_2d.toml"),
+    ),
 ];
 
 /// A whole scene.
@@ -59,6 +71,14 @@ pub struct Scene {
     pub fluid: Vec<BoxSpec>,
     /// The tank (inner faces; open at the top).
     pub tank: Option<TankSpec>,
+    /// The computational box and its periodic axes (for scenes without a tank, or to make
+    /// axes periodic).
+    pub domain: Option<DomainSpec>,
+    /// Boxes of wall particles, each filled on a lattice of spacing dp (plates of channels).
+    #[serde(default)]
+    pub wall: Vec<BoxSpec>,
+    /// An analytic initial flow field for the fluid.
+    pub initial: Option<InitialSpec>,
     /// Which observables to record.
     #[serde(default)]
     pub observables: Observables,
@@ -108,6 +128,14 @@ pub struct Physics {
     pub pressure_q: u32,
     /// `continuity` | `summation`.
     pub density: String,
+    /// Summation density: Shepard-sum threshold below which a particle counts as free-surface
+    /// and takes max(ρ, ρ0) (0 for flows without a free surface).
+    pub surface_shepard: f64,
+    /// Velocity of wall particles in the pair terms: `wall` (their own, the DBC default) or
+    /// `no-slip` (Adami et al. 2012 extrapolation, for viscous channel flows).
+    pub wall_velocity: String,
+    /// Particle shifting coefficient A (0 = off; 2 is usual): δx = −A h |v| Δt ∇C.
+    pub shifting: f64,
     /// Initialise the fluid density from the hydrostatic pressure (default true unless a
     /// gravity ramp is set).
     pub hydrostatic_init: Option<bool>,
@@ -134,6 +162,9 @@ impl Default for Physics {
             delta: 0.1,
             pressure_q: 2,
             density: "continuity".into(),
+            surface_shepard: 0.99,
+            wall_velocity: "wall".into(),
+            shifting: 0.0,
             hydrostatic_init: None,
         }
     }
@@ -216,6 +247,37 @@ fn one() -> usize {
     1
 }
 
+/// The computational box: particles live in [min, max); along a periodic axis a particle that
+/// leaves through one face comes back through the other, and neighbours interact across it.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DomainSpec {
+    /// Lower corner.
+    pub min: Vec<f64>,
+    /// Upper corner.
+    pub max: Vec<f64>,
+    /// Per axis: periodic or not (default: none).
+    #[serde(default)]
+    pub periodic: Vec<bool>,
+}
+
+/// An analytic initial flow field.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    /// `taylor-green`: u = −U cos(2πx/L) sin(2πy/L), v = U sin(2πx/L) cos(2πy/L), with
+    /// p = −(ρ0U²/4)[cos(4πx/L) + cos(4πy/L)] turned into density by the equation of state
+    /// (2D; L the domain length along x).
+    pub field: String,
+    /// Velocity scale U (m/s).
+    #[serde(default = "unit")]
+    pub u0: f64,
+}
+
+fn unit() -> f64 {
+    1.0
+}
+
 /// Observables to record.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
@@ -224,6 +286,13 @@ pub struct Observables {
     pub front: bool,
     /// Hydrostatic tank → `hydrostatic.csv` (`t,p_bottom,level,kinetic_energy`).
     pub hydrostatic: bool,
+    /// Decay of a vortex → `decay.csv` (`t,kinetic_energy,max_speed`).
+    pub decay: bool,
+    /// Channel velocity profile → `profile.csv` (`t,y,u`): u along the first axis averaged over
+    /// layers of thickness dp across the last axis, at each of `profile_times` and at `t_end`.
+    pub profile: bool,
+    /// Times of the profiles (s).
+    pub profile_times: Vec<f64>,
 }
 
 fn bad(name: &str, reason: impl Into<String>) -> SphError {
@@ -302,6 +371,26 @@ impl Scene {
             let g = self.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
             self.physics.c0_coefficient * (g * self.fluid_height()).sqrt()
         })
+    }
+
+    /// The box the fluid must lie in: the domain if given, else the tank's inner faces.
+    pub fn bounds(&self) -> Option<(Vec<f64>, Vec<f64>)> {
+        match (&self.domain, &self.tank) {
+            (Some(d), _) => Some((d.min.clone(), d.max.clone())),
+            (None, Some(t)) => Some((t.min.clone(), t.max.clone())),
+            _ => None,
+        }
+    }
+
+    /// Per axis: periodic or not.
+    pub fn periodic_axes(&self) -> Vec<bool> {
+        let mut p = vec![false; self.dimension];
+        if let Some(d) = &self.domain {
+            for (k, &x) in d.periodic.iter().enumerate().take(self.dimension) {
+                p[k] = x;
+            }
+        }
+        p
     }
 
     /// Smoothing length h = (h/dp) dp.
@@ -461,17 +550,13 @@ impl Scene {
                     format!("`{x}` needs scheme = \"delta-sph\" (wcsph has no density diffusion)"),
                 ))
             }
-            ("delta-sph", "molteni" | "fourtakas") => positive("physics.delta", p.delta)?,
-            ("delta-sph", "antuono") => {
-                return Err(bad(
-                    "physics.diffusion",
-                    "`antuono` is not available yet in the solver",
-                ))
+            ("delta-sph", "molteni" | "fourtakas" | "antuono") => {
+                positive("physics.delta", p.delta)?
             }
             ("delta-sph", x) => {
                 return Err(bad(
                     "physics.diffusion",
-                    format!("delta-sph needs molteni or fourtakas, got `{x}`"),
+                    format!("delta-sph needs molteni, fourtakas or antuono, got `{x}`"),
                 ))
             }
             _ => {}
@@ -480,6 +565,18 @@ impl Scene {
             return Err(bad(
                 "physics.pressure_q",
                 format!("must be 1 or 2, got {}", p.pressure_q),
+            ));
+        }
+        if !(p.shifting >= 0.0 && p.shifting.is_finite()) {
+            return Err(bad(
+                "physics.shifting",
+                format!("must be ≥ 0, got {}", p.shifting),
+            ));
+        }
+        if p.wall_velocity != "wall" && p.wall_velocity != "no-slip" {
+            return Err(bad(
+                "physics.wall_velocity",
+                format!("unknown `{}`; expected wall or no-slip", p.wall_velocity),
             ));
         }
         if p.density != "continuity" && p.density != "summation" {
@@ -516,18 +613,100 @@ impl Scene {
         if self.fluid.is_empty() {
             return Err(bad("fluid", "the scene needs at least one [[fluid]] block"));
         }
-        let tank = self
-            .tank
-            .as_ref()
-            .ok_or_else(|| bad("tank", "the scene needs a [tank] (min, max)"))?;
-        if tank.min.len() != d || tank.max.len() != d {
-            return Err(bad("tank", format!("min and max need {d} components")));
+        let (lo, hi) = self.bounds().ok_or_else(|| {
+            bad(
+                "tank",
+                "the scene needs a [tank] (min, max) or a [domain] (min, max, periodic)",
+            )
+        })?;
+        if let Some(tank) = &self.tank {
+            if tank.min.len() != d || tank.max.len() != d {
+                return Err(bad("tank", format!("min and max need {d} components")));
+            }
+            if (0..d).any(|k| tank.max[k] <= tank.min[k]) {
+                return Err(bad("tank", "max must exceed min on every axis"));
+            }
+            if tank.layers == 0 {
+                return Err(bad("tank.layers", "at least one wall layer"));
+            }
         }
-        if (0..d).any(|k| tank.max[k] <= tank.min[k]) {
-            return Err(bad("tank", "max must exceed min on every axis"));
+        if let Some(dom) = &self.domain {
+            if dom.min.len() != d || dom.max.len() != d {
+                return Err(bad("domain", format!("min and max need {d} components")));
+            }
+            if (0..d).any(|k| dom.max[k] <= dom.min[k]) {
+                return Err(bad("domain", "max must exceed min on every axis"));
+            }
+            if !dom.periodic.is_empty() && dom.periodic.len() != d {
+                return Err(bad(
+                    "domain.periodic",
+                    format!("needs {d} booleans, got {}", dom.periodic.len()),
+                ));
+            }
+            for (k, &per) in dom.periodic.iter().enumerate() {
+                let n = (dom.max[k] - dom.min[k]) / self.dp;
+                if per && (n - n.round()).abs() > 1e-6 {
+                    return Err(bad(
+                        "domain.periodic",
+                        format!(
+                            "the period along axis {k} ({}) must be a whole number of dp, or \
+                             the lattice has a seam there",
+                            dom.max[k] - dom.min[k]
+                        ),
+                    ));
+                }
+                if per && 2.0 * 2.0 * self.h() >= dom.max[k] - dom.min[k] {
+                    return Err(bad(
+                        "domain.periodic",
+                        format!("the period along axis {k} must exceed two kernel supports"),
+                    ));
+                }
+            }
         }
-        if tank.layers == 0 {
-            return Err(bad("tank.layers", "at least one wall layer"));
+        for (n, b) in self.wall.iter().enumerate() {
+            let key = format!("wall[{n}]");
+            if b.min.len() != d || b.max.len() != d {
+                return Err(bad(&key, format!("min and max need {d} components")));
+            }
+            if (0..d).any(|k| b.max[k] - b.min[k] < self.dp) {
+                return Err(bad(&key, "box thinner than dp on some axis"));
+            }
+            if b.velocity.as_ref().is_some_and(|v| v.len() != d) {
+                return Err(bad(
+                    &format!("{key}.velocity"),
+                    format!("needs {d} components"),
+                ));
+            }
+        }
+        if let Some(init) = &self.initial {
+            match init.field.as_str() {
+                "taylor-green" if d == 2 => {}
+                "taylor-green" => {
+                    return Err(bad("initial.field", "taylor-green is a 2D field"));
+                }
+                x => {
+                    return Err(bad(
+                        "initial.field",
+                        format!("unknown `{x}`; expected taylor-green"),
+                    ))
+                }
+            }
+            if !init.u0.is_finite() {
+                return Err(bad("initial.u0", "must be finite"));
+            }
+        }
+        let o = &self.observables;
+        if (o.front || o.hydrostatic) && self.tank.is_none() {
+            return Err(bad(
+                "observables",
+                "front and hydrostatic observe a tank: the scene has no [tank]",
+            ));
+        }
+        if let Some(t) = o.profile_times.iter().find(|t| !(**t >= 0.0)) {
+            return Err(bad(
+                "observables.profile_times",
+                format!("times must be ≥ 0, got {t}"),
+            ));
         }
         for (n, b) in self.fluid.iter().enumerate() {
             let key = format!("fluid[{n}]");
@@ -541,14 +720,19 @@ impl Scene {
                 ));
             }
             let eps = 1e-9 * self.dp;
+            let open_top = self.domain.is_none();
             if (0..d).any(|k| {
-                b.min[k] < tank.min[k] - eps || (b.max[k] > tank.max[k] + eps && k + 1 < d)
+                b.min[k] < lo[k] - eps || (b.max[k] > hi[k] + eps && (k + 1 < d || !open_top))
             }) {
                 return Err(bad(
                     &key,
                     format!(
-                        "block {:?}–{:?} lies outside the tank {:?}–{:?}",
-                        b.min, b.max, tank.min, tank.max
+                        "block {:?}–{:?} lies outside the {} {:?}–{:?}",
+                        b.min,
+                        b.max,
+                        if open_top { "tank" } else { "domain" },
+                        lo,
+                        hi
                     ),
                 ));
             }

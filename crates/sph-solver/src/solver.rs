@@ -2,9 +2,12 @@
 
 use rayon::prelude::*;
 use sph_boundary::BoundaryModel;
-use sph_core::{ParticleKind, Particles, PermuteScratch, Real, SphError, SphResult, Vector};
+use sph_core::{
+    Matrix, ParticleKind, Particles, PermuteScratch, Real, SphError, SphResult, Vector,
+};
 use sph_kernels::{Kernel, ScaledKernel};
-use sph_neighbors::{CellLinkedList, Periodicity};
+use sph_neighbors::{CellLinkedList, NeighborVisitor, Periodicity};
+use sph_operators::{pair, Renormalization, RenormalizationConfig};
 use sph_schemes::{EquationOfState, FluidScheme, PairData, PairRates, ParticleData};
 
 /// Time integrators (lecture, "WCSPH scheme"; DualSPHysics' Verlet).
@@ -45,6 +48,19 @@ pub enum DensityMode {
     Summation,
 }
 
+/// The velocity wall particles carry in the pair terms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WallVelocity {
+    /// Their own (prescribed) velocity: the DBC default. The no-slip plane then lies inside the
+    /// wall layers, which widens a channel by up to a spacing per wall.
+    Prescribed,
+    /// No-slip extrapolation (Adami, Hu & Adams 2012, eq. 22): ṽ_w = 2 v_w − Σ_f v_f W_wf / Σ_f
+    /// W_wf over fluid neighbours f, so that the velocity interpolated at the wall surface is
+    /// v_w. It enters every wall pair term (Adami et al. use it in the viscous term only; for
+    /// flow parallel to a wall the continuity contributions of the extrapolated part cancel).
+    NoSlip,
+}
+
 /// Solver parameters (plain data, documented defaults in the scene module).
 #[derive(Clone, Copy, Debug)]
 pub struct SolverParams<T: Real, const D: usize> {
@@ -66,6 +82,20 @@ pub struct SolverParams<T: Real, const D: usize> {
     pub periodicity: Periodicity<T, D>,
     /// Reorder particles by cell every N steps.
     pub resort_interval: u32,
+    /// Summation density: fluid particles whose Shepard sum Σ_j V_j W_ij is below this value
+    /// count as free-surface particles and take max(ρ, ρ0) (0 disables the treatment, for flows
+    /// without a free surface).
+    pub surface_shepard: T,
+    /// Velocity of wall particles in the pair terms.
+    pub wall_velocity: WallVelocity,
+    /// Particle shifting coefficient A (0: off): after every step each fluid particle moves by
+    /// δx_i = −A h U Δt ∇C_i, ∇C_i = Σ_j V_j ∇_iW_ij, U the largest fluid speed (Fickian
+    /// shifting as in Skillen et al. 2013 and DualSPHysics' coefficient −A, A = 2 usual, but
+    /// with the global U of Sun et al. 2017's δ⁺-SPH rather than the local |v_i|: a local speed
+    /// switches shifting off at stagnation points, where Lagrangian particles bunch worst).
+    /// Particles whose Shepard sum Σ_j V_j W_ij is below 0.95 (a truncated support: free
+    /// surface or a splash) are not shifted, so the surface is not pulled apart.
+    pub shifting: T,
 }
 
 /// What the pair physics reads of particle `i`.
@@ -73,6 +103,7 @@ pub struct SolverParams<T: Real, const D: usize> {
 fn particle_data<T: Real, const D: usize>(
     p: &Particles<T, D>,
     sound: &[T],
+    grad_rho: Option<&Vec<Vector<T, D>>>,
     i: usize,
 ) -> ParticleData<T, D> {
     ParticleData {
@@ -81,6 +112,8 @@ fn particle_data<T: Real, const D: usize>(
         p: p.pressure[i],
         mass: p.mass[i],
         c: sound[i],
+        // `None` is a compile-time constant for schemes without the gradient.
+        grad_rho: grad_rho.map_or_else(Vector::zeros, |g| g[i]),
     }
 }
 
@@ -112,9 +145,18 @@ struct Rates<T: Real, const D: usize> {
     drho: Vec<T>,
 }
 
-/// A WCSPH-family solver generic over float `T`, dimension `D`, kernel `K`, scheme `S` and
-/// boundary model `B`. The step reads like the algorithm: search, pressure, pair loop, integrate.
-pub struct Solver<T: Real, const D: usize, K: Kernel, S: FluidScheme<T, D>, B: BoundaryModel> {
+/// A WCSPH-family solver generic over float `T`, dimension `D`, kernel `K`, scheme `S`,
+/// boundary model `B` and neighbour search `N` (the cell linked list by default; any
+/// [`NeighborVisitor`]). The step reads like the algorithm: search, pressure, pair loop,
+/// integrate.
+pub struct Solver<
+    T: Real,
+    const D: usize,
+    K: Kernel,
+    S: FluidScheme<T, D>,
+    B: BoundaryModel,
+    N: NeighborVisitor<T, D> = CellLinkedList<T, D>,
+> {
     /// Particle state (fluid and walls).
     pub particles: Particles<T, D>,
     /// Original index of each particle (particles are reordered by cell).
@@ -123,8 +165,12 @@ pub struct Solver<T: Real, const D: usize, K: Kernel, S: FluidScheme<T, D>, B: B
     kernel: ScaledKernel<K, T, D>,
     scheme: S,
     boundary: B,
-    cll: CellLinkedList<T, D>,
+    cll: N,
     sound: Vec<T>,
+    /// Wall velocities of the no-slip extrapolation (empty unless used).
+    wall_vel: Vec<Vector<T, D>>,
+    /// ⟨∇ρ⟩^L per particle, only for schemes with `NEEDS_DENSITY_GRADIENT`.
+    grad_rho: Vec<Vector<T, D>>,
     rates: Rates<T, D>,
     // integrator state
     vel_prev: Vec<Vector<T, D>>,
@@ -147,6 +193,8 @@ pub struct Solver<T: Real, const D: usize, K: Kernel, S: FluidScheme<T, D>, B: B
     order: Vec<u32>,
     needs_resort: bool,
     blocks: Vec<BlockScratch<T, D>>,
+    /// Lattice calibration of summation density.
+    summation_kappa: T,
 }
 
 impl<T, const D: usize, K, S, B> Solver<T, D, K, S, B>
@@ -156,12 +204,36 @@ where
     S: FluidScheme<T, D>,
     B: BoundaryModel,
 {
-    /// Assemble a solver. Validates the particle arrays and the parameters.
+    /// Assemble a solver with the cell linked list at the kernel's support radius. Validates the
+    /// particle arrays and the parameters.
     pub fn new(
         particles: Particles<T, D>,
         params: SolverParams<T, D>,
         scheme: S,
         boundary: B,
+    ) -> SphResult<Self> {
+        let radius = ScaledKernel::<K, T, D>::new(scheme.h()).radius();
+        let cll = CellLinkedList::new(radius, params.periodicity);
+        Self::with_neighbors(particles, params, scheme, boundary, cll)
+    }
+}
+
+impl<T, const D: usize, K, S, B, N> Solver<T, D, K, S, B, N>
+where
+    T: Real,
+    K: Kernel,
+    S: FluidScheme<T, D>,
+    B: BoundaryModel,
+    N: NeighborVisitor<T, D>,
+{
+    /// Assemble a solver around the neighbour search `neighbors`, whose radius must be the
+    /// kernel support κh and whose periodicity that of `params`.
+    pub fn with_neighbors(
+        particles: Particles<T, D>,
+        params: SolverParams<T, D>,
+        scheme: S,
+        boundary: B,
+        neighbors: N,
     ) -> SphResult<Self> {
         particles.validate()?;
         particles.check_finite()?;
@@ -182,12 +254,18 @@ where
         };
         let mut s = Self {
             ids: (0..n as u32).collect(),
-            cll: CellLinkedList::new(kernel.radius(), params.periodicity),
+            cll: neighbors,
             kernel,
             params,
             scheme,
             boundary,
             sound: vec![T::zero(); n],
+            wall_vel: Vec::new(),
+            grad_rho: if S::NEEDS_DENSITY_GRADIENT {
+                vec![Vector::zeros(); n]
+            } else {
+                Vec::new()
+            },
             rates: Rates {
                 acc: vec![Vector::zeros(); n],
                 drho: vec![T::zero(); n],
@@ -211,11 +289,13 @@ where
             order: Vec::new(),
             needs_resort: true,
             blocks: Vec::new(),
+            summation_kappa: T::one(),
             particles,
         };
+        s.summation_kappa = s.lattice_kappa();
         s.update_pressure();
         // Probes and observers may query the neighbour structure before the first step.
-        s.cll.build(&s.particles.pos)?;
+        s.cll.rebuild(&s.particles.pos)?;
         Ok(s)
     }
 
@@ -243,8 +323,8 @@ where
     pub fn kernel(&self) -> &ScaledKernel<K, T, D> {
         &self.kernel
     }
-    /// The cell list of the last force evaluation (for probes).
-    pub fn cell_list(&self) -> &CellLinkedList<T, D> {
+    /// The neighbour search of the last force evaluation.
+    pub fn neighbors(&self) -> &N {
         &self.cll
     }
 
@@ -276,10 +356,13 @@ where
     /// Reorder every per-particle array by cell (cache locality of the pair loop).
     fn resort(&mut self) -> SphResult<()> {
         self.cll
-            .build(&self.particles.pos)
+            .rebuild(&self.particles.pos)
             .map_err(|e| self.name_error(e))?;
+        let Some(order) = self.cll.order() else {
+            return Ok(());
+        };
         self.order.clear();
-        self.order.extend_from_slice(self.cll.order());
+        self.order.extend_from_slice(order);
         let order = &self.order;
         self.particles.permute(order, &mut self.scratch)?;
         fn gather<X: Copy>(v: &mut Vec<X>, order: &[u32], tmp: &mut Vec<X>) {
@@ -316,13 +399,23 @@ where
         }
     }
 
-    /// Summation density ρ_i = Σ_j m_j W_ij (self term included) for fluid particles.
+    /// Summation density for fluid particles (self term included), free-surface form:
+    /// ρ_i = κ Σ_j m_j W_ij, where κ = ρ0 / (m Σ_k W(|k| dp)) over the infinite square lattice at
+    /// the initial spacing dp = (m/ρ0)^{1/D}. κ removes the lattice-sum error of the kernel
+    /// (O(0.1–1 %) at h/dp ≈ 1.3, which the Tait law would turn into a pressure offset of order
+    /// c0² Δρ, larger than the hydrostatic pressure of a dam break). A particle whose support is
+    /// truncated by a free surface (Shepard sum Σ_j V_j W_ij below
+    /// [`SolverParams::surface_shepard`]) takes max(ρ_i, ρ0):
+    /// its missing neighbours would otherwise read as tension and glue the surface together.
     fn summation_density(&mut self) {
         let k = self.kernel;
+        let kappa = self.summation_kappa;
+        let threshold = self.params.surface_shepard;
+        let rho0 = self.scheme.eos().rho0();
         let cll = &self.cll;
         let p = &self.particles;
         let w0 = k.w(T::zero());
-        let (pos, mass, kind) = (&p.pos, &p.mass, &p.kind);
+        let (pos, mass, rho, kind) = (&p.pos, &p.mass, &p.rho, &p.kind);
         self.tmp_scalar.clear();
         self.tmp_scalar.resize(p.len(), T::zero());
         self.tmp_scalar
@@ -331,18 +424,127 @@ where
             .with_min_len(256)
             .for_each(|(i, out)| {
                 if kind[i] != ParticleKind::Fluid {
+                    *out = rho[i];
                     return;
                 }
-                let mut rho = mass[i] * w0;
-                cll.for_each_neighbor(&pos[i], i, |j, _, r2| rho += mass[j] * k.w(r2.sqrt()));
-                *out = rho;
+                let mut sum = mass[i] * w0;
+                let mut shepard = mass[i] / rho[i] * w0;
+                cll.for_each_neighbor(&pos[i], i, |j, _, r2| {
+                    let w = k.w(r2.sqrt());
+                    sum += mass[j] * w;
+                    shepard += mass[j] / rho[j] * w;
+                });
+                let r = kappa * sum;
+                *out = if shepard < threshold { r.max(rho0) } else { r };
             });
-        let p = &mut self.particles;
-        for (i, r) in self.tmp_scalar.iter().enumerate() {
-            if p.kind[i] == ParticleKind::Fluid {
-                p.rho[i] = *r;
+        std::mem::swap(&mut self.particles.rho, &mut self.tmp_scalar);
+    }
+
+    /// κ of [`summation_density`](Self::summation_density) from the first fluid particle's mass.
+    fn lattice_kappa(&self) -> T {
+        let rho0 = self.scheme.eos().rho0();
+        let p = &self.particles;
+        let Some(i) = (0..p.len()).find(|&i| p.kind[i] == ParticleKind::Fluid) else {
+            return T::one();
+        };
+        let m = p.mass[i];
+        let dp = (m / rho0).powf(T::one() / T::lit(D as f64));
+        let reach = (self.kernel.radius() / dp).ceil().to_f64() as i64;
+        let mut sum = T::zero();
+        let mut idx = [-reach; D];
+        loop {
+            let r2 = idx
+                .iter()
+                .map(|&c| T::lit(c as f64) * dp)
+                .fold(T::zero(), |a, x| a + x * x);
+            sum += self.kernel.w(r2.sqrt());
+            let mut d = 0;
+            while d < D {
+                idx[d] += 1;
+                if idx[d] <= reach {
+                    break;
+                }
+                idx[d] = -reach;
+                d += 1;
+            }
+            if d == D {
+                break;
             }
         }
+        rho0 / (m * sum)
+    }
+
+    /// No-slip wall velocities ([`WallVelocity::NoSlip`]).
+    fn wall_velocity_pass(&mut self) {
+        if self.params.wall_velocity != WallVelocity::NoSlip {
+            return;
+        }
+        let k = self.kernel;
+        let cll = &self.cll;
+        let p = &self.particles;
+        let (pos, vel, kind) = (&p.pos, &p.vel, &p.kind);
+        self.wall_vel.resize(p.len(), Vector::zeros());
+        self.wall_vel
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(i, out)| {
+                if kind[i] == ParticleKind::Fluid {
+                    return;
+                }
+                let (mut sw, mut sv) = (T::zero(), Vector::<T, D>::zeros());
+                cll.for_each_neighbor(&pos[i], i, |j, _, r2| {
+                    if kind[j] == ParticleKind::Fluid {
+                        let w = k.w(r2.sqrt());
+                        sw += w;
+                        sv += vel[j] * w;
+                    }
+                });
+                *out = if sw > T::zero() {
+                    vel[i] * T::lit(2.0) - sv / sw
+                } else {
+                    vel[i]
+                };
+            });
+    }
+
+    /// Renormalised density gradients of the fluid particles (Antuono et al. 2010):
+    /// ⟨∇ρ⟩^L_i = L_i Σ_j (ρ_j − ρ_i) ∇_iW_ij V_j with L_i = [Σ_j V_j ∇_iW_ij ⊗ (x_j − x_i)]⁻¹
+    /// over fluid neighbours; where that moment matrix is singular or ill-conditioned (isolated
+    /// or splashing particles) L_i falls back to the identity
+    /// ([`Renormalization::from_moment`]). Only for schemes that ask for it.
+    fn density_gradient_pass(&mut self) {
+        if !S::NEEDS_DENSITY_GRADIENT {
+            return;
+        }
+        let k = self.kernel;
+        let cll = &self.cll;
+        let p = &self.particles;
+        let (pos, rho, mass, kind) = (&p.pos, &p.rho, &p.mass, &p.kind);
+        let cfg = RenormalizationConfig::default();
+        self.grad_rho.resize(p.len(), Vector::zeros());
+        self.grad_rho
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(i, out)| {
+                *out = Vector::zeros();
+                if kind[i] != ParticleKind::Fluid {
+                    return;
+                }
+                let mut m = Matrix::<T, D>::zeros();
+                let mut g = Vector::<T, D>::zeros();
+                cll.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
+                    if kind[j] != ParticleKind::Fluid {
+                        return;
+                    }
+                    let grad = x_ij * (-k.f(r2.sqrt()));
+                    let vol = mass[j] / rho[j];
+                    m += pair::renormalization_moment(&grad, &x_ij, vol);
+                    g += grad * ((rho[j] - rho[i]) * vol);
+                });
+                *out = Renormalization::from_moment(&m, &cfg).matrix * g;
+            });
     }
 
     /// One force evaluation at time `t`: neighbour search, pressure, pair loop. Returns the
@@ -359,7 +561,7 @@ where
             self.resort()
         } else {
             self.cll
-                .build(&self.particles.pos)
+                .rebuild(&self.particles.pos)
                 .map_err(|e| self.name_error(e))
         }
     }
@@ -367,6 +569,8 @@ where
     /// Density rates Dρ/Dt only, at the current positions and velocities (the cell list must be
     /// current). Used by the kick–drift–kick integrator to drift ρ with the half-step velocity.
     fn density_pass(&mut self) {
+        self.density_gradient_pass();
+        self.wall_velocity_pass();
         let kernel = self.kernel;
         let scheme = &self.scheme;
         let cll = &self.cll;
@@ -375,7 +579,16 @@ where
         let up = self.up;
         let walls_evolve = self.boundary.evolves_wall_density();
         let (pos, kind) = (&p.pos, &p.kind);
-        let data = |i: usize| particle_data(p, sound, i);
+        let grad_rho = &self.grad_rho;
+        let wall_vel = &self.wall_vel;
+        let no_slip = !wall_vel.is_empty();
+        let data = |i: usize| {
+            let mut d = particle_data(p, sound, S::NEEDS_DENSITY_GRADIENT.then_some(grad_rho), i);
+            if no_slip && p.kind[i] != ParticleKind::Fluid {
+                d.vel = wall_vel[i];
+            }
+            d
+        };
         self.rates
             .drho
             .par_iter_mut()
@@ -415,6 +628,8 @@ where
             self.summation_density();
         }
         self.update_pressure();
+        self.density_gradient_pass();
+        self.wall_velocity_pass();
         let gravity = self.gravity_at(t);
         let kernel = self.kernel;
         let scheme = &self.scheme;
@@ -424,7 +639,16 @@ where
         let up = self.up;
         let walls_evolve = self.boundary.evolves_wall_density();
         let (pos, kind) = (&p.pos, &p.kind);
-        let data = |i: usize| particle_data(p, sound, i);
+        let grad_rho = &self.grad_rho;
+        let wall_vel = &self.wall_vel;
+        let no_slip = !wall_vel.is_empty();
+        let data = |i: usize| {
+            let mut d = particle_data(p, sound, S::NEEDS_DENSITY_GRADIENT.then_some(grad_rho), i);
+            if no_slip && p.kind[i] != ParticleKind::Fluid {
+                d.vel = wall_vel[i];
+            }
+            d
+        };
         // Symmetric pair loop: every pair is evaluated once, from its lower index, and both
         // particles receive their share (Newton's third law by construction). Particles are
         // split into contiguous blocks; a block owns its slice of the rate arrays and spills
@@ -587,6 +811,7 @@ where
             Integrator::Symplectic => self.step_symplectic(rho0)?,
             Integrator::PredictorCorrector => self.step_predictor_corrector(rho0)?,
         };
+        self.shift_particles(dt)?;
         self.time += dt;
         self.steps += 1;
         self.last_dt = dt;
@@ -634,6 +859,7 @@ where
                 *vp = v_old;
                 *rp = rho_old;
             });
+        self.wrap_positions();
         Ok(dt)
     }
 
@@ -665,6 +891,7 @@ where
                     }
                 });
         }
+        self.wrap_positions();
         self.refresh_neighbors()?;
         self.density_pass();
         {
@@ -724,6 +951,7 @@ where
                     }
                 });
         }
+        self.wrap_positions();
         self.evaluate(self.time + half)?;
         let p = &mut self.particles;
         let rates = &self.rates;
@@ -743,7 +971,75 @@ where
                     *rho = b.correct_wall_density(r0[i] + rates.drho[i] * dt, rho0);
                 }
             });
+        self.wrap_positions();
         Ok(dt)
+    }
+
+    /// Fickian particle shifting ([`SolverParams::shifting`]), at the positions after the step.
+    fn shift_particles(&mut self, dt: T) -> SphResult<()> {
+        let a = self.params.shifting;
+        if !(a > T::zero()) {
+            return Ok(());
+        }
+        self.cll
+            .rebuild(&self.particles.pos)
+            .map_err(|e| self.name_error(e))?;
+        let k = self.kernel;
+        let h = k.h();
+        let cll = &self.cll;
+        let p = &self.particles;
+        let (pos, vel, rho, mass, kind) = (&p.pos, &p.vel, &p.rho, &p.mass, &p.kind);
+        let w0 = k.w(T::zero());
+        let u_max = vel
+            .par_iter()
+            .zip(kind.par_iter())
+            .filter(|(_, k)| **k == ParticleKind::Fluid)
+            .map(|(v, _)| v.norm())
+            .reduce(T::zero, T::max);
+        let scale = a * h * u_max * dt;
+        self.tmp_vec.clear();
+        self.tmp_vec.resize(p.len(), Vector::zeros());
+        self.tmp_vec
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(i, out)| {
+                if kind[i] != ParticleKind::Fluid {
+                    return;
+                }
+                let mut grad_c = Vector::<T, D>::zeros();
+                let mut shepard = mass[i] / rho[i] * w0;
+                cll.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
+                    let r = r2.sqrt();
+                    let vol = mass[j] / rho[j];
+                    grad_c += x_ij * (-k.f(r) * vol);
+                    shepard += vol * k.w(r);
+                });
+                if shepard >= T::lit(0.95) {
+                    *out = grad_c * (-scale);
+                }
+            });
+        let per = self.params.periodicity;
+        let shift = &self.tmp_vec;
+        self.particles
+            .pos
+            .par_iter_mut()
+            .zip(shift.par_iter())
+            .with_min_len(4096)
+            .for_each(|(x, d)| *x = per.wrap(&(*x + *d)));
+        Ok(())
+    }
+
+    /// Bring positions that left the periodic box back in through the opposite face.
+    fn wrap_positions(&mut self) {
+        let per = self.params.periodicity;
+        if per.any() {
+            self.particles
+                .pos
+                .par_iter_mut()
+                .with_min_len(4096)
+                .for_each(|x| *x = per.wrap(x));
+        }
     }
 
     /// Stop with a named particle when the state is no longer physical: non-finite values, or a

@@ -116,6 +116,11 @@ fn front_matches_with_delta_sph_and_other_kernels() {
             "quintic",
             vec!["kernel=quintic-spline", "physics.h_over_dp=1.2"],
         ),
+        (
+            "antuono",
+            vec!["scheme=delta-sph", "physics.diffusion=antuono"],
+        ),
+        ("summation", vec!["physics.density=summation"]),
     ] {
         let (mean, max, s) = dam_break(name, &extra);
         eprintln!("{name}: mean |ΔZ| = {mean:.4}, max {max:.4}");

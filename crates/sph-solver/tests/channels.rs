@@ -1,0 +1,117 @@
+//! Start-up Poiseuille and Couette flow with the parameters of Morris, Fox & Zhu (1997), against
+//! their series solutions (data/reference/morris_1997_{poiseuille,couette}_series.csv; the
+//! series are evaluated here and checked against those files first).
+
+use sph_io::{read_csv, read_csv_str, RunStatus};
+use sph_solver::{run_scene, RunOptions, Scene};
+use std::f64::consts::PI;
+
+const POISEUILLE: &str = include_str!("../../../data/reference/morris_1997_poiseuille_series.csv");
+const COUETTE: &str = include_str!("../../../data/reference/morris_1997_couette_series.csv");
+const L: f64 = 1e-3;
+const NU: f64 = 1e-6;
+const F: f64 = 1e-4;
+const V0: f64 = 1.25e-5;
+const TIMES: [f64; 5] = [0.0225, 0.045, 0.1125, 0.225, 0.45];
+
+/// u(y, t) of start-up Poiseuille flow (Morris et al. 1997, eq. 21, physical sign).
+fn poiseuille(y: f64, t: f64) -> f64 {
+    let mut u = F / (2.0 * NU) * y * (L - y);
+    for n in 0..200 {
+        let k = (2 * n + 1) as f64;
+        u -= 4.0 * F * L * L / (NU * PI.powi(3) * k.powi(3))
+            * (k * PI * y / L).sin()
+            * (-k * k * PI * PI * NU * t / (L * L)).exp();
+    }
+    u
+}
+
+/// u(y, t) of start-up Couette flow, upper plate at V0.
+fn couette(y: f64, t: f64) -> f64 {
+    let mut u = V0 * y / L;
+    for n in 1..400 {
+        let k = n as f64;
+        let sign = if n % 2 == 0 { 1.0 } else { -1.0 };
+        u += 2.0 * V0 / (k * PI)
+            * sign
+            * (k * PI * y / L).sin()
+            * (-k * k * PI * PI * NU * t / (L * L)).exp();
+    }
+    u
+}
+
+/// The series above reproduce the reference tables (which were computed with 2000 terms) to
+/// their printed precision plus the truncation of our shorter series.
+fn check_series(text: &str, exact: fn(f64, f64) -> f64, scale: f64) {
+    let r = read_csv_str(text).unwrap();
+    let y = r.column("y_m").unwrap();
+    for t in TIMES {
+        let col = r.column(&format!("u_t{t}s")).unwrap();
+        for (y, u) in y.iter().zip(&col) {
+            assert!(
+                (exact(*y, t) - u).abs() < 1e-4 * scale,
+                "series at y = {y}, t = {t}: {} vs {u}",
+                exact(*y, t)
+            );
+        }
+    }
+}
+
+/// Largest |u_SPH − u_exact| / scale over the profile layers at each profile time.
+fn run_profile(name: &str, exact: fn(f64, f64) -> f64, scale: f64) -> Vec<(f64, f64)> {
+    let dir = std::env::temp_dir().join(format!("sph_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let scene = Scene::load(name, &["output.frame_interval=0".into()]).unwrap();
+    let s = run_scene(&scene, RunOptions::new(&dir)).unwrap();
+    assert_eq!(s.status, RunStatus::Completed, "{:?}", s.error);
+    let prof = read_csv(dir.join("profile.csv")).unwrap();
+    let (t, y, u) = (
+        prof.column("t").unwrap(),
+        prof.column("y").unwrap(),
+        prof.column("u").unwrap(),
+    );
+    let mut out = Vec::new();
+    for target in TIMES.iter().copied().chain([scene.t_end]) {
+        // rows of the first profile written at or after the target time
+        let t0 = t.iter().copied().find(|&x| x >= target - 1e-12).unwrap();
+        assert!(t0 - target < 1e-3, "profile at {t0} for {target}");
+        let err = (0..t.len())
+            .filter(|&k| t[k] == t0)
+            .map(|k| (u[k] - exact(y[k], t0)).abs() / scale)
+            .fold(0.0, f64::max);
+        assert_eq!(
+            (0..t.len()).filter(|&k| t[k] == t0).count(),
+            20,
+            "one value per layer of dp"
+        );
+        eprintln!("{name}: t = {t0:.4}: max |Δu|/u_ref = {err:.4}");
+        out.push((t0, err));
+    }
+    out
+}
+
+#[test]
+fn poiseuille_profile_follows_the_series_solution() {
+    let u_max = F * L * L / (8.0 * NU);
+    check_series(POISEUILLE, poiseuille, u_max);
+    for (t, err) in run_profile("poiseuille_2d", poiseuille, u_max) {
+        assert!(err < TOL, "t = {t}: error {err}");
+    }
+}
+
+#[test]
+fn couette_profile_follows_the_series_solution() {
+    check_series(COUETTE, couette, V0);
+    for (t, err) in run_profile("couette_2d", couette, V0) {
+        assert!(err < TOL, "t = {t}: error {err}");
+    }
+}
+
+/// Tolerance, relative to the reference speed: DBC walls with the no-slip extrapolation fix the
+/// no-slip plane only to within a quarter spacing of the wall surface (the fluid and wall
+/// lattices meet there, and the Shepard average is taken over a one-sided support). An offset
+/// δ ≤ dp/4 at each plate widens the channel by 2δ; the Poiseuille speed scales with the width
+/// squared, so its error is ≤ 4δ/L = dp/L, and the Couette slope changes by ≤ 2δ/L. Both are
+/// bounded by dp/L = 1/20 at the scene's resolution (the Morris Laplacian's own O(h²) error is
+/// an order smaller).
+const TOL: f64 = 1.0 / 20.0;
