@@ -49,6 +49,42 @@ impl NeighborList {
         self.indices.len()
     }
 
+    /// A list from CSR arrays computed elsewhere (a GPU search reads them back).
+    ///
+    /// Checks the invariants every consumer relies on and names the field that breaks them:
+    /// `offsets` starts at 0, never decreases and ends at `indices.len()`; each row is strictly
+    /// ascending, within `0..n` (n = `offsets.len() − 1`) and never contains its own particle.
+    pub fn from_csr(offsets: Vec<u32>, indices: Vec<u32>) -> sph_core::SphResult<Self> {
+        use sph_core::SphError;
+        let bad = |field: &str, reason: String| Err(SphError::invalid(field, reason));
+        if offsets.first() != Some(&0) {
+            return bad("offsets", "must start with 0".into());
+        }
+        if *offsets.last().unwrap_or(&0) as usize != indices.len() {
+            return bad(
+                "offsets",
+                format!("must end at indices.len() = {}", indices.len()),
+            );
+        }
+        let n = offsets.len() - 1;
+        for i in 0..n {
+            let (lo, hi) = (offsets[i] as usize, offsets[i + 1] as usize);
+            if hi < lo {
+                return bad("offsets", format!("decreases at particle {i}"));
+            }
+            let row = &indices[lo..hi];
+            if row.iter().any(|&j| j as usize >= n || j as usize == i)
+                || row.windows(2).any(|w| w[0] >= w[1])
+            {
+                return bad(
+                    "indices",
+                    format!("row of particle {i} is not strictly ascending in 0..{n} without {i}"),
+                );
+            }
+        }
+        Ok(Self { offsets, indices })
+    }
+
     /// Fill the list for `n` particles from a per-particle gatherer, in parallel.
     ///
     /// `gather(i, out)` pushes the neighbours of `i` (any order); they are sorted here. Work is

@@ -1,0 +1,1 @@
+//! The device backend a scene selects with `device = "gpu"`.
