@@ -24,7 +24,7 @@ pub mod kernels;
 mod search;
 mod sim;
 
-//TMP pub use backend::GpuBackend;
+pub use backend::{run_scene, DeviceUsed, GpuBackend};
 pub use context::{GpuContext, Precision, NEEDED_STORAGE_BUFFERS};
 pub use search::GpuCellList;
-//TMP pub use sim::GpuWcsph;
+pub use sim::GpuWcsph;
