@@ -3,7 +3,7 @@
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use sph_io::RunStatus;
-use sph_solver::{run_scene, RunOptions, Scene, BUILTIN_SCENES};
+use sph_solver::{RunOptions, Scene, BUILTIN_SCENES};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -121,7 +121,7 @@ fn run(
         progress: Some(&mut report),
         write_frames: true,
     };
-    let result = run_scene(&scene, opts);
+    let result = run_on_device(&scene, opts);
     bar.finish_and_clear();
     match result {
         Ok(s) => {
@@ -170,4 +170,29 @@ fn plot(dir: &std::path::Path) -> ExitCode {
 fn plot(_dir: &std::path::Path) -> ExitCode {
     eprintln!("error: this build has no plotting (enable the `plot` feature)");
     ExitCode::from(2)
+}
+
+/// Run on the scene's device. With the `gpu` feature, `device = "gpu"` runs on the GPU, or, when
+/// no usable adapter exists, says why and runs on the CPU (summary.json records the device used).
+#[cfg(feature = "gpu")]
+fn run_on_device(
+    scene: &Scene,
+    opts: RunOptions<'_>,
+) -> Result<sph_io::Summary, sph_core::SphError> {
+    let backend = sph_gpu::GpuBackend::from_env()?;
+    let (summary, used) =
+        sph_gpu::run_scene(scene, opts, &backend, &mut |m| eprintln!("warning: {m}"))?;
+    if let sph_gpu::DeviceUsed::Gpu(adapter) = used {
+        eprintln!("device: gpu, {adapter}");
+    }
+    Ok(summary)
+}
+
+/// Run on the CPU; a scene asking for another device gets an error naming `device`.
+#[cfg(not(feature = "gpu"))]
+fn run_on_device(
+    scene: &Scene,
+    opts: RunOptions<'_>,
+) -> Result<sph_io::Summary, sph_core::SphError> {
+    sph_solver::run_scene_on(scene, opts, None)
 }
