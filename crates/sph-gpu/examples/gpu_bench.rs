@@ -29,7 +29,11 @@ fn main() {
         .skip(1)
         .map(|a| a.parse().expect("sizes are numbers, e.g. 1e4"))
         .collect();
-    let sizes = if sizes.is_empty() { vec![1e4, 1e5] } else { sizes };
+    let sizes = if sizes.is_empty() {
+        vec![1e4, 1e5]
+    } else {
+        sizes
+    };
     let backend = GpuBackend::new(Precision::F32);
     let adapter = match backend.context() {
         Ok(c) => c.describe(),
@@ -39,12 +43,18 @@ fn main() {
         }
     };
     println!("adapter: {adapter}, CPU threads: {}", rayon_threads());
-    println!("| scene | particles | steps | CPU f64 (p-steps/s) | GPU f32 (p-steps/s) | GPU / CPU |");
+    println!(
+        "| scene | particles | steps | CPU f64 (p-steps/s) | GPU f32 (p-steps/s) | GPU / CPU |"
+    );
     println!("|---|---|---|---|---|---|");
     for name in ["dam_break_2d", "dam_break_3d"] {
         for &n in &sizes {
             // fluid volume 2 m² (2D) and 1 m³ (3D): dp from the target fluid particle count
-            let dp = if name.ends_with("2d") { (2.0 / n).sqrt() } else { (1.0 / n).cbrt() };
+            let dp = if name.ends_with("2d") {
+                (2.0 / n).sqrt()
+            } else {
+                (1.0 / n).cbrt()
+            };
             let h_over_dp = if name.ends_with("2d") { 1.414 } else { 1.3 };
             // ~20 steps: Δt ≈ 0.2 h / c0 with c0 ≈ 88.6 m/s
             let t_end = 20.0 * 0.2 * h_over_dp * dp / 88.6;
