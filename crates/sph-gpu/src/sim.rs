@@ -71,6 +71,21 @@ pub(crate) fn check_scene(scene: &Scene) -> SphResult<()> {
     if scene.dimension != 2 && scene.dimension != 3 {
         return unsupported("dimension", &format!("{}", scene.dimension));
     }
+    if scene.periodic_axes().iter().any(|p| *p) {
+        return unsupported("domain.periodic", "a periodic axis");
+    }
+    if scene.physics.wall_velocity != "wall" {
+        return unsupported(
+            "physics.wall_velocity",
+            &format!("`{}` (wall is)", scene.physics.wall_velocity),
+        );
+    }
+    if scene.physics.shifting != 0.0 {
+        return unsupported("physics.shifting", "particle shifting");
+    }
+    if scene.wall.iter().any(|w| w.velocity.is_some()) {
+        return unsupported("wall.velocity", "a moving wall");
+    }
     GpuKernel::parse(&scene.kernel)?;
     Ok(())
 }

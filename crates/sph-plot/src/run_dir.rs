@@ -63,13 +63,52 @@ fn slug(s: &str) -> String {
     }
 }
 
+/// Velocity profiles (`t,y,u` rows, one profile per time): y against u / max|u|, one line per
+/// time, into `plots/<stem>.png`. Scaling by the largest speed keeps the axis readable for the
+/// micro-channel speeds (1e-5 m/s) of the Morris et al. cases.
+fn plot_profiles(
+    table: &Table,
+    plots: &Path,
+    scene: &str,
+    stem: &str,
+) -> Result<PathBuf, PlotError> {
+    let (t, y, u) = (
+        table.column_at(0).unwrap_or_default(),
+        table.column_at(1).unwrap_or_default(),
+        table.column_at(2).unwrap_or_default(),
+    );
+    let umax = u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let scale = if umax > 0.0 { umax } else { 1.0 };
+    let mut series: Vec<Series> = Vec::new();
+    let mut k = 0;
+    while k < t.len() {
+        let t0 = t[k];
+        let mut pts = Vec::new();
+        while k < t.len() && t[k] == t0 {
+            pts.push((u[k] / scale, y[k]));
+            k += 1;
+        }
+        series.push(Series::line(format!("t = {t0:.4} s"), pts));
+    }
+    let out = plots.join(format!("{}.png", slug(stem)));
+    plot_series(
+        &out,
+        &format!("{scene}: velocity profiles ({stem}.csv)"),
+        &format!("u / {umax:.3e} m/s"),
+        "y (m)",
+        &series,
+    )?;
+    Ok(out)
+}
+
 /// Write the standard plots of run directory `dir` into `dir/plots/` and return their paths.
 ///
 /// * Reads `dir/summary.json` (required; its scene names the plots).
 /// * If `dir/frames.pvd` exists: snapshots of about four frames evenly spaced in time
 ///   (first, two between, last), coloured by pressure and by speed:
 ///   `plots/pressure_frame_NNNNN.png`, `plots/speed_frame_NNNNN.png`.
-/// * For each `*.csv` in `dir`: each column against the first, `plots/<file>_<column>.png`.
+/// * For each `*.csv` in `dir`: each column against the first, `plots/<file>_<column>.png`;
+///   velocity profiles (`t,y,u`) as one line per time instead, `plots/<file>.png`.
 /// * Dam break: if `front.csv` exists and the summary's extra values hold `column_width` (a, m)
 ///   and `gravity` (g, m/s², magnitude), also `plots/front_martin_moyce.png`: Z = front/a
 ///   against T = t·sqrt(2g/a) with the Martin & Moyce (1952) points (no time shift applied).
@@ -128,6 +167,10 @@ pub fn plot_run_dir(dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
         let Some(x_name) = table.header.first() else {
             continue;
         };
+        if table.header == ["t", "y", "u"] {
+            written.push(plot_profiles(&table, &plots, &scene, &stem)?);
+            continue;
+        }
         let x = table.column_at(0).unwrap_or_default();
         for (k, name) in table.header.iter().enumerate().skip(1) {
             let y = table.column_at(k).unwrap_or_default();

@@ -5,7 +5,7 @@
 use sph_boundary::Dbc;
 use sph_core::ParticleKind;
 use sph_kernels::WendlandC2;
-use sph_neighbors::{BruteForce, ListVisitor, NeighborSearch, NeighborVisitor, Octree};
+use sph_neighbors::{BruteForce, ListVisitor, NeighborVisitor, Octree};
 use sph_schemes::{ArtificialViscosity, NoDiffusion, Tait, Wcsph, Q2};
 use sph_solver::{build_particles, Scene, Simulation, Solver, SolverParams};
 
