@@ -14,6 +14,14 @@ pub trait DensityDiffusion<T: Real>: Copy + Send + Sync + std::fmt::Debug {
     const NEEDS_GRADIENT: bool = false;
     /// δ.
     fn delta(&self) -> T;
+    /// Whether the term is present, at run time ([`AnyDiffusion`] decides per value).
+    fn is_active(&self) -> bool {
+        Self::ACTIVE
+    }
+    /// Whether ψ reads the density gradients, at run time.
+    fn needs_gradient(&self) -> bool {
+        Self::NEEDS_GRADIENT
+    }
     /// ψ_ij of the pair (i, j); `pair.z_ij` = (x_i − x_j)·ê_up is the height of i above j.
     fn psi<const D: usize>(
         &self,
@@ -149,6 +157,54 @@ impl<T: Real> DensityDiffusion<T> for Antuono<T> {
     }
 }
 
+/// A density diffusion chosen at run time (scene key `physics.diffusion`). The scene driver
+/// compiles WCSPH once for all diffusion terms instead of once per term; the match is one
+/// predictable branch per pair, and `None` contributes ψ = 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AnyDiffusion<T: Real> {
+    /// [`NoDiffusion`].
+    None,
+    /// [`Molteni`].
+    Molteni(Molteni<T>),
+    /// [`Fourtakas`].
+    Fourtakas(Fourtakas<T>),
+    /// [`Antuono`].
+    Antuono(Antuono<T>),
+}
+
+impl<T: Real> DensityDiffusion<T> for AnyDiffusion<T> {
+    const ACTIVE: bool = true;
+    const NEEDS_GRADIENT: bool = true;
+    fn delta(&self) -> T {
+        match self {
+            Self::None => T::zero(),
+            Self::Molteni(d) => d.delta(),
+            Self::Fourtakas(d) => d.delta(),
+            Self::Antuono(d) => d.delta(),
+        }
+    }
+    fn is_active(&self) -> bool {
+        !matches!(self, Self::None)
+    }
+    fn needs_gradient(&self) -> bool {
+        matches!(self, Self::Antuono(_))
+    }
+    #[inline(always)]
+    fn psi<const D: usize>(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+    ) -> T {
+        match self {
+            Self::None => T::zero(),
+            Self::Molteni(d) => d.psi(i, j, pair),
+            Self::Fourtakas(d) => d.psi(i, j, pair),
+            Self::Antuono(d) => d.psi(i, j, pair),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -165,6 +221,7 @@ mod tests {
             mass: 1.0,
             c: 1.0,
             grad_rho,
+            ..ParticleData::new(V2::zeros(), rho, 0.0, 1.0, 1.0)
         }
     }
 

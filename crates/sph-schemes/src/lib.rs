@@ -38,7 +38,7 @@
 //!     Molteni::new(0.1),
 //!     0.01,
 //! );
-//! let a = ParticleData { vel: Vector::<f64, 2>::zeros(), rho: 1001.0, p: eos.pressure(1001.0), mass: 0.1, c: 20.0, grad_rho: Vector::zeros() };
+//! let a = ParticleData::new(Vector::<f64, 2>::zeros(), 1001.0, eos.pressure(1001.0), 0.1, 20.0);
 //! let b = ParticleData { rho: 1000.0, p: 0.0, ..a };
 //! let pair = PairData { x_ij: Vector::<f64, 2>::new(0.01, 0.0), r2: 1e-4, f: 1.0e5, z_ij: 0.0 };
 //! let r = scheme.fluid_pair(&a, &b, &pair);
@@ -50,22 +50,37 @@
 
 mod diffusion;
 mod eos;
+mod rale;
 pub mod reconstruct;
 pub mod riemann;
 mod rsph;
 mod viscosity;
 mod wcsph;
 
-pub use diffusion::{Antuono, DensityDiffusion, Fourtakas, Molteni, NoDiffusion};
+pub use diffusion::{Antuono, AnyDiffusion, DensityDiffusion, Fourtakas, Molteni, NoDiffusion};
 pub use eos::{EquationOfState, LinearEos, Tait};
+pub use rale::{RaleSph, Transport};
 pub use reconstruct::{
-    muscl_normal_velocity, muscl_scalar, reconstruct_pair, FirstOrder, Minmod, SlopeLimiter,
-    VanLeer,
+    muscl_normal_velocity, muscl_scalar, reconstruct_pair, FirstOrder, Minmod, Reconstruction,
+    SlopeLimiter, VanLeer,
 };
 pub use riemann::{
-    davis_wave_speeds, euler_flux, hllc_ale_flux, EulerState, EulerVector, Hllc, InterfaceState,
-    LinearisedRiemann, LowDissipationRiemann, RiemannSolver, RiemannState,
+    davis_wave_speeds, euler_flux, hllc_ale_flux, AnyRiemann, CentredRiemann, EulerState,
+    EulerVector, Hllc, InterfaceState, LinearisedRiemann, LowDissipationRiemann, RiemannSolver,
+    RiemannState,
 };
 pub use rsph::{first_order_states, interface_velocity, pair_axis, RiemannSph};
-pub use viscosity::{ArtificialViscosity, LaminarViscosity, NoViscosity, Viscosity};
-pub use wcsph::{FluidScheme, PairData, PairRates, ParticleData, PressureGradient, Wcsph, Q1, Q2};
+/// Which per-particle gradients a scheme's pair terms read (see
+/// [`FluidScheme::gradients`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Gradients {
+    /// ⟨∇ρ⟩^L ([`ParticleData::grad_rho`]).
+    pub density: bool,
+    /// ⟨∇v⟩^L ([`ParticleData::grad_vel`]).
+    pub velocity: bool,
+}
+
+pub use viscosity::{AnyViscosity, ArtificialViscosity, LaminarViscosity, NoViscosity, Viscosity};
+pub use wcsph::{
+    FluidScheme, PairData, PairRates, ParticleData, PressureForm, PressureGradient, Wcsph, Q1, Q2,
+};

@@ -117,3 +117,77 @@ pub fn muscl_normal_velocity<T: Real, const D: usize, L: SlopeLimiter>(
         n.dot(&(grad_v_j * x_ji)),
     )
 }
+
+/// A slope limiter chosen at run time (scene key `physics.reconstruction`): one type for every
+/// choice, so a solver is compiled once rather than once per limiter. The match costs one
+/// predictable branch per pair.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Reconstruction {
+    /// Particle values ([`FirstOrder`]).
+    #[default]
+    FirstOrder,
+    /// MUSCL with [`Minmod`].
+    Minmod,
+    /// MUSCL with [`VanLeer`].
+    VanLeer,
+}
+
+impl Reconstruction {
+    /// Parse a scene name: `first-order`, `minmod`, `van-leer`.
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "first-order" => Some(Self::FirstOrder),
+            "minmod" => Some(Self::Minmod),
+            "van-leer" => Some(Self::VanLeer),
+            _ => None,
+        }
+    }
+
+    /// The scene name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::FirstOrder => FirstOrder::NAME,
+            Self::Minmod => Minmod::NAME,
+            Self::VanLeer => VanLeer::NAME,
+        }
+    }
+
+    /// [`muscl_scalar`] with this limiter.
+    #[inline(always)]
+    pub fn scalar<T: Real, const D: usize>(
+        &self,
+        q_i: T,
+        q_j: T,
+        grad_i: &Vector<T, D>,
+        grad_j: &Vector<T, D>,
+        x_ij: &Vector<T, D>,
+    ) -> (T, T) {
+        match self {
+            Self::FirstOrder => (q_i, q_j),
+            Self::Minmod => muscl_scalar::<T, D, Minmod>(q_i, q_j, grad_i, grad_j, x_ij),
+            Self::VanLeer => muscl_scalar::<T, D, VanLeer>(q_i, q_j, grad_i, grad_j, x_ij),
+        }
+    }
+
+    /// [`muscl_normal_velocity`] with this limiter.
+    #[inline(always)]
+    pub fn normal_velocity<T: Real, const D: usize>(
+        &self,
+        v_i: &Vector<T, D>,
+        v_j: &Vector<T, D>,
+        grad_v_i: &Matrix<T, D>,
+        grad_v_j: &Matrix<T, D>,
+        x_ij: &Vector<T, D>,
+        n: &Vector<T, D>,
+    ) -> (T, T) {
+        match self {
+            Self::FirstOrder => (v_i.dot(n), v_j.dot(n)),
+            Self::Minmod => {
+                muscl_normal_velocity::<T, D, Minmod>(v_i, v_j, grad_v_i, grad_v_j, x_ij, n)
+            }
+            Self::VanLeer => {
+                muscl_normal_velocity::<T, D, VanLeer>(v_i, v_j, grad_v_i, grad_v_j, x_ij, n)
+            }
+        }
+    }
+}

@@ -56,6 +56,127 @@ pub trait RiemannSolver<T: Real>: Copy + Send + Sync + std::fmt::Debug {
     fn name(&self) -> &'static str;
     /// The interface state between `left` (particle i) and `right` (particle j).
     fn solve(&self, left: &RiemannState<T>, right: &RiemannState<T>) -> InterfaceState<T>;
+
+    /// The R-ALE-SPH numerical flux g = G_E(Φ_L, Φ_R)·n through a face of normal `n` (from
+    /// L = i to R = j) moving with normal speed λ0 (lecture, "R-ALE-SPH variants":
+    /// G_E = F_E(Φ_E(λ0)) − v0 ⊗ Φ_E(λ0)).
+    ///
+    /// The default samples the star region of [`solve`](Self::solve)'s (u*, p*) upwind of the
+    /// face: side K = L if u* ≥ λ0, else R, with the acoustic star density
+    /// ρ*_K = ρ_K + (p* − p_K)/c_K² and velocity v*_K = v_K + (u* − u_K) n, and returns
+    /// mass ρ*_K (u* − λ0) and momentum ρ*_K v*_K (u* − λ0) + p* n. It is consistent (equal
+    /// states give F_E·n − λ0 Φ), conservative for a mirror-symmetric solver
+    /// (g(R, L; −n, −λ0) = −g(L, R; n, λ0)) and continuous in λ0 (both sides give p* n at
+    /// λ0 = u*). At the low Mach numbers of weakly compressible flow λ0 lies between the
+    /// acoustic waves, so this is the complete sampled solution. [`Hllc`] overrides it with the
+    /// full HLLC flux, acoustic waves included ([`hllc_ale_flux`]).
+    #[inline(always)]
+    fn ale_flux<const D: usize>(
+        &self,
+        left: &EulerState<T, D>,
+        right: &EulerState<T, D>,
+        n: &Vector<T, D>,
+        lambda0: T,
+    ) -> EulerVector<T, D> {
+        let (l, r) = (left.project(n), right.project(n));
+        let star = self.solve(&l, &r);
+        let (side, k) = if star.u >= lambda0 {
+            (left, l)
+        } else {
+            (right, r)
+        };
+        let rho = k.rho + (star.p - k.p) / (k.c * k.c);
+        let vel = side.vel + n * (star.u - k.u);
+        let rate = rho * (star.u - lambda0);
+        EulerVector {
+            mass: rate,
+            momentum: vel * rate + n * star.p,
+        }
+    }
+}
+
+/// The centred interface state u* = (u_L + u_R)/2, p* = (p_L + p_R)/2: no numerical
+/// dissipation at all. With it R-SPH is WCSPH with the q = 1 pressure form and R-ALE-SPH with
+/// Lagrangian transport conserves energy exactly in the semi-discrete sense, which the property
+/// tests use; a simulation needs one of the dissipative solvers (or a viscosity).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CentredRiemann;
+
+impl<T: Real> RiemannSolver<T> for CentredRiemann {
+    fn name(&self) -> &'static str {
+        "centred"
+    }
+    #[inline(always)]
+    fn solve(&self, l: &RiemannState<T>, r: &RiemannState<T>) -> InterfaceState<T> {
+        let half = T::lit(0.5);
+        InterfaceState {
+            u: half * (l.u + r.u),
+            p: half * (l.p + r.p),
+        }
+    }
+}
+
+/// A Riemann solver chosen at run time (scene key `physics.riemann`). The scene driver
+/// compiles each scheme once with this type instead of once per solver; the match is one
+/// predictable branch per pair, not a trait-object call.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AnyRiemann<T: Real> {
+    /// [`LinearisedRiemann`].
+    Linearised,
+    /// [`LowDissipationRiemann`].
+    LowDissipation(LowDissipationRiemann<T>),
+    /// [`Hllc`].
+    Hllc,
+    /// [`CentredRiemann`].
+    Centred,
+}
+
+impl<T: Real> AnyRiemann<T> {
+    /// Parse a scene name: `linearised`, `low-dissipation`, `hllc`, `centred`.
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "linearised" => Some(Self::Linearised),
+            "low-dissipation" => Some(Self::LowDissipation(LowDissipationRiemann::default())),
+            "hllc" => Some(Self::Hllc),
+            "centred" => Some(Self::Centred),
+            _ => None,
+        }
+    }
+}
+
+impl<T: Real> RiemannSolver<T> for AnyRiemann<T> {
+    fn name(&self) -> &'static str {
+        match self {
+            Self::Linearised => RiemannSolver::<T>::name(&LinearisedRiemann),
+            Self::LowDissipation(s) => s.name(),
+            Self::Hllc => RiemannSolver::<T>::name(&Hllc),
+            Self::Centred => RiemannSolver::<T>::name(&CentredRiemann),
+        }
+    }
+    #[inline(always)]
+    fn solve(&self, l: &RiemannState<T>, r: &RiemannState<T>) -> InterfaceState<T> {
+        match self {
+            Self::Linearised => LinearisedRiemann.solve(l, r),
+            Self::LowDissipation(s) => s.solve(l, r),
+            Self::Hllc => Hllc.solve(l, r),
+            Self::Centred => CentredRiemann.solve(l, r),
+        }
+    }
+    #[inline(always)]
+    fn ale_flux<const D: usize>(
+        &self,
+        left: &EulerState<T, D>,
+        right: &EulerState<T, D>,
+        n: &Vector<T, D>,
+        lambda0: T,
+    ) -> EulerVector<T, D> {
+        match self {
+            Self::Linearised => LinearisedRiemann.ale_flux(left, right, n, lambda0),
+            Self::LowDissipation(s) => s.ale_flux(left, right, n, lambda0),
+            Self::Hllc => Hllc.ale_flux(left, right, n, lambda0),
+            Self::Centred => CentredRiemann.ale_flux(left, right, n, lambda0),
+        }
+    }
 }
 
 /// Arithmetic means ρ̄ = (ρ_L + ρ_R)/2 and c̄ = (c_L + c_R)/2.
@@ -181,6 +302,16 @@ impl<T: Real> RiemannSolver<T> for Hllc {
         let (s_l, s_r) = davis_wave_speeds(l, r);
         let (u, p) = hllc_star(l, r, s_l, s_r);
         InterfaceState { u, p }
+    }
+    #[inline(always)]
+    fn ale_flux<const D: usize>(
+        &self,
+        left: &EulerState<T, D>,
+        right: &EulerState<T, D>,
+        n: &Vector<T, D>,
+        lambda0: T,
+    ) -> EulerVector<T, D> {
+        hllc_ale_flux(left, right, n, lambda0)
     }
 }
 

@@ -2,6 +2,7 @@
 //! pressure and artificial viscosity (lecture, "R-SPH variant"; Vila 1999; Zhang, Hu & Adams
 //! 2017).
 
+use crate::reconstruct::Reconstruction;
 use crate::riemann::{InterfaceState, RiemannSolver, RiemannState};
 use crate::wcsph::{FluidScheme, PairData, PairRates, ParticleData};
 use crate::{EquationOfState, NoViscosity, Viscosity};
@@ -85,7 +86,7 @@ pub fn interface_velocity<T: Real, const D: usize>(
 /// let rsph = RiemannSph::<f64, 2, _, _, _>::new(eos, LowDissipationRiemann::default(), NoViscosity, 0.01);
 /// assert_eq!(rsph.name(), "rsph");
 /// // i sits at +x of j and moves towards it
-/// let i = ParticleData { vel: Vector::<f64, 2>::new(-1.0, 0.0), rho: 1000.0, p: 0.0, mass: 0.1, c: 20.0, grad_rho: Vector::zeros() };
+/// let i = ParticleData::new(Vector::<f64, 2>::new(-1.0, 0.0), 1000.0, 0.0, 0.1, 20.0);
 /// let j = ParticleData { vel: Vector::<f64, 2>::zeros(), ..i };
 /// let pair = PairData { x_ij: Vector::<f64, 2>::new(0.01, 0.0), r2: 1e-4, f: 1.0e5, z_ij: 0.0 };
 /// let r = rsph.fluid_pair(&i, &j, &pair);
@@ -101,6 +102,7 @@ pub struct RiemannSph<T: Real, const D: usize, E, R, V = NoViscosity> {
     riemann: R,
     visc: V,
     h: T,
+    reconstruction: Reconstruction,
 }
 
 impl<T, const D: usize, E, R, V> RiemannSph<T, D, E, R, V>
@@ -117,7 +119,46 @@ where
             riemann,
             visc,
             h,
+            reconstruction: Reconstruction::FirstOrder,
         }
+    }
+
+    /// The same scheme with MUSCL-reconstructed left/right states (density, and pressure and
+    /// sound speed from it through the equation of state; normal velocity) for fluid–fluid
+    /// pairs, from the solver's renormalised gradients ([`FluidScheme::gradients`]).
+    pub fn with_reconstruction(mut self, reconstruction: Reconstruction) -> Self {
+        self.reconstruction = reconstruction;
+        self
+    }
+
+    /// The reconstruction of the left/right states.
+    pub fn reconstruction(&self) -> Reconstruction {
+        self.reconstruction
+    }
+
+    /// Left/right states of a fluid–fluid pair on the axis `n`.
+    #[inline(always)]
+    fn pair_states(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+        n: &Vector<T, D>,
+    ) -> (RiemannState<T>, RiemannState<T>) {
+        let rec = self.reconstruction;
+        if rec == Reconstruction::FirstOrder {
+            return first_order_states(i, j, n);
+        }
+        let (rho_l, rho_r) = rec.scalar(i.rho, j.rho, &i.grad_rho, &j.grad_rho, &pair.x_ij);
+        let (u_l, u_r) =
+            rec.normal_velocity(&i.vel, &j.vel, &i.grad_vel, &j.grad_vel, &pair.x_ij, n);
+        let side = |rho: T, u: T| RiemannState {
+            rho,
+            u,
+            p: self.eos.pressure(rho),
+            c: self.eos.sound_speed(rho),
+        };
+        (side(rho_l, u_l), side(rho_r, u_r))
     }
 
     /// The Riemann solver.
@@ -182,7 +223,12 @@ where
         let h = self.h;
         let vx = (i.vel - j.vel).dot(&pair.x_ij);
         let mu = (h * vx / (pair.r2 + T::lit(0.01) * h * h)).abs().max(mu_v);
-        PairRates { drho, acc, mu }
+        PairRates {
+            drho,
+            acc,
+            mu,
+            dmass: T::zero(),
+        }
     }
 }
 
@@ -213,9 +259,17 @@ where
         pair: &PairData<T, D>,
     ) -> PairRates<T, D> {
         let n = pair_axis(pair);
-        let (l, r) = first_order_states(i, j, &n);
+        let (l, r) = self.pair_states(i, j, pair, &n);
         let star = self.riemann.solve(&l, &r);
         self.rates(i, j, pair, &n, star)
+    }
+
+    fn gradients(&self) -> crate::Gradients {
+        let on = self.reconstruction != Reconstruction::FirstOrder;
+        crate::Gradients {
+            density: on,
+            velocity: on,
+        }
     }
 
     /// Fluid i against wall particle j: the wall's right state mirrors the fluid (Zhang, Hu &

@@ -142,3 +142,40 @@ impl<T: Real, const D: usize> Viscosity<T, D> for LaminarViscosity<T> {
         T::lit(0.125) * h * h / self.nu
     }
 }
+
+/// A viscosity chosen at run time (scene key `physics.viscosity`): the scene driver compiles
+/// each scheme once for all viscosities; the match is one predictable branch per pair, and
+/// `None` contributes nothing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AnyViscosity<T: Real> {
+    /// [`NoViscosity`].
+    None,
+    /// [`ArtificialViscosity`].
+    Artificial(ArtificialViscosity<T>),
+    /// [`LaminarViscosity`].
+    Laminar(LaminarViscosity<T>),
+}
+
+impl<T: Real, const D: usize> Viscosity<T, D> for AnyViscosity<T> {
+    #[inline(always)]
+    fn pair_term(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+        h: T,
+    ) -> (Vector<T, D>, T) {
+        match self {
+            Self::None => (Vector::zeros(), T::zero()),
+            Self::Artificial(v) => v.pair_term(i, j, pair, h),
+            Self::Laminar(v) => v.pair_term(i, j, pair, h),
+        }
+    }
+    fn dt_limit(&self, h: T) -> T {
+        match self {
+            Self::None => T::lit(f64::INFINITY),
+            Self::Artificial(v) => Viscosity::<T, D>::dt_limit(v, h),
+            Self::Laminar(v) => Viscosity::<T, D>::dt_limit(v, h),
+        }
+    }
+}

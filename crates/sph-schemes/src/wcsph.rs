@@ -1,8 +1,7 @@
 //! WCSPH and δ-SPH pair physics, and the scheme seam the solver calls.
 
-use crate::{DensityDiffusion, EquationOfState, Viscosity};
-use sph_core::{Real, Vector};
-use std::marker::PhantomData;
+use crate::{DensityDiffusion, EquationOfState, Gradients, Transport, Viscosity};
+use sph_core::{Matrix, Real, Vector};
 
 /// What the pair physics reads of one particle.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -20,6 +19,28 @@ pub struct ParticleData<T: Real, const D: usize> {
     /// Renormalised density gradient ⟨∇ρ⟩^L_i, filled by the solver only for schemes with
     /// [`FluidScheme::NEEDS_DENSITY_GRADIENT`] (Antuono's δ-SPH); zero otherwise.
     pub grad_rho: Vector<T, D>,
+    /// Renormalised velocity gradient (∇v)_ab = ∂v_a/∂x_b, filled only for schemes whose
+    /// [`FluidScheme::gradients`] ask for it (MUSCL reconstruction); zero otherwise.
+    pub grad_vel: Matrix<T, D>,
+    /// Transport velocity v0 (the particle's own velocity for Lagrangian schemes, see
+    /// [`FluidScheme::transport`]; a wall particle's prescribed velocity).
+    pub v0: Vector<T, D>,
+}
+
+impl<T: Real, const D: usize> ParticleData<T, D> {
+    /// A particle moving with the fluid (v0 = v), without gradients.
+    pub fn new(vel: Vector<T, D>, rho: T, p: T, mass: T, c: T) -> Self {
+        Self {
+            vel,
+            rho,
+            p,
+            mass,
+            c,
+            grad_rho: Vector::zeros(),
+            grad_vel: Matrix::zeros(),
+            v0: vel,
+        }
+    }
 }
 
 /// Geometry of one pair (i, j), computed once by the solver's neighbour loop.
@@ -52,6 +73,8 @@ pub struct PairRates<T: Real, const D: usize> {
     pub acc: Vector<T, D>,
     /// |μ_ij| for the viscous time-step criterion.
     pub mu: T,
+    /// To dm_i/dt (only schemes with [`FluidScheme::EVOLVES_MASS`]; zero otherwise).
+    pub dmass: T,
 }
 
 impl<T: Real, const D: usize> Default for PairRates<T, D> {
@@ -60,6 +83,7 @@ impl<T: Real, const D: usize> Default for PairRates<T, D> {
             drho: T::zero(),
             acc: Vector::zeros(),
             mu: T::zero(),
+            dmass: T::zero(),
         }
     }
 }
@@ -67,9 +91,9 @@ impl<T: Real, const D: usize> Default for PairRates<T, D> {
 /// The pressure term P_ij of the momentum equation (lecture, q-form of ⟨∇p/ρ⟩).
 pub trait PressureGradient: Copy + Send + Sync + std::fmt::Debug + Default {
     /// The q of the form.
-    const Q: u32;
+    fn q(&self) -> u32;
     /// P_ij.
-    fn coefficient<T: Real>(p_i: T, rho_i: T, p_j: T, rho_j: T) -> T;
+    fn coefficient<T: Real>(&self, p_i: T, rho_i: T, p_j: T, rho_j: T) -> T;
 }
 
 /// q = 1: P_ij = (p_i + p_j)/(ρ_i ρ_j).
@@ -80,18 +104,60 @@ pub struct Q1;
 pub struct Q2;
 
 impl PressureGradient for Q1 {
-    const Q: u32 = 1;
+    fn q(&self) -> u32 {
+        1
+    }
     #[inline(always)]
-    fn coefficient<T: Real>(p_i: T, rho_i: T, p_j: T, rho_j: T) -> T {
+    fn coefficient<T: Real>(&self, p_i: T, rho_i: T, p_j: T, rho_j: T) -> T {
         (p_i + p_j) / (rho_i * rho_j)
     }
 }
 
 impl PressureGradient for Q2 {
-    const Q: u32 = 2;
+    fn q(&self) -> u32 {
+        2
+    }
     #[inline(always)]
-    fn coefficient<T: Real>(p_i: T, rho_i: T, p_j: T, rho_j: T) -> T {
+    fn coefficient<T: Real>(&self, p_i: T, rho_i: T, p_j: T, rho_j: T) -> T {
         p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j)
+    }
+}
+
+/// The q-form chosen at run time (scene key `physics.pressure_q`): the scene driver compiles
+/// WCSPH once for both forms; the match is one predictable branch per pair.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PressureForm {
+    /// [`Q1`].
+    Q1,
+    /// [`Q2`] (the default).
+    #[default]
+    Q2,
+}
+
+impl PressureForm {
+    /// The form of a given q (1 or 2).
+    pub fn of_q(q: u32) -> Option<Self> {
+        match q {
+            1 => Some(Self::Q1),
+            2 => Some(Self::Q2),
+            _ => None,
+        }
+    }
+}
+
+impl PressureGradient for PressureForm {
+    fn q(&self) -> u32 {
+        match self {
+            Self::Q1 => 1,
+            Self::Q2 => 2,
+        }
+    }
+    #[inline(always)]
+    fn coefficient<T: Real>(&self, p_i: T, rho_i: T, p_j: T, rho_j: T) -> T {
+        match self {
+            Self::Q1 => Q1.coefficient(p_i, rho_i, p_j, rho_j),
+            Self::Q2 => Q2.coefficient(p_i, rho_i, p_j, rho_j),
+        }
     }
 }
 
@@ -109,6 +175,23 @@ pub trait FluidScheme<T: Real, const D: usize>: Send + Sync {
     /// renormalised density gradient of every particle before the pair loop (one extra
     /// neighbour pass), and skips it otherwise.
     const NEEDS_DENSITY_GRADIENT: bool = false;
+    /// Whether particle masses evolve (R-ALE-SPH, where m_i = ω_iρ_i exchanges mass with its
+    /// neighbours): the solver then integrates [`PairRates::dmass`]. Compile-time, so other
+    /// schemes carry no mass update.
+    const EVOLVES_MASS: bool = false;
+    /// The per-particle gradients the pair terms read ([`ParticleData::grad_rho`],
+    /// [`ParticleData::grad_vel`]); the solver computes them in one neighbour pass before the
+    /// pair loop, and only those asked for.
+    fn gradients(&self) -> Gradients {
+        Gradients {
+            density: Self::NEEDS_DENSITY_GRADIENT,
+            velocity: false,
+        }
+    }
+    /// How particles move ([`Transport`]): with the fluid for every scheme but R-ALE-SPH.
+    fn transport(&self) -> Transport {
+        Transport::Lagrangian
+    }
     /// Scheme name (`wcsph`, `delta-sph`, …).
     fn name(&self) -> &'static str;
     /// The equation of state.
@@ -169,7 +252,7 @@ pub struct Wcsph<T: Real, const D: usize, E, P, V, Dd> {
     h: T,
     /// 2 δ h c0, the diffusion prefactor.
     diff_coef: T,
-    _p: PhantomData<P>,
+    pressure: P,
 }
 
 impl<T, const D: usize, E, P, V, Dd> Wcsph<T, D, E, P, V, Dd>
@@ -189,8 +272,19 @@ where
             diffusion,
             h,
             diff_coef,
-            _p: PhantomData,
+            pressure: P::default(),
         }
+    }
+
+    /// The same scheme with the pressure form `pressure` (for a run-time [`PressureForm`]).
+    pub fn with_pressure_form(mut self, pressure: P) -> Self {
+        self.pressure = pressure;
+        self
+    }
+
+    /// The pressure form.
+    pub fn pressure_form(&self) -> &P {
+        &self.pressure
     }
 
     /// The viscosity model.
@@ -216,10 +310,16 @@ where
     const NEEDS_DENSITY_GRADIENT: bool = Dd::NEEDS_GRADIENT;
 
     fn name(&self) -> &'static str {
-        if Dd::ACTIVE {
+        if self.diffusion.is_active() {
             "delta-sph"
         } else {
             "wcsph"
+        }
+    }
+    fn gradients(&self) -> Gradients {
+        Gradients {
+            density: self.diffusion.needs_gradient(),
+            velocity: false,
         }
     }
     fn eos(&self) -> &E {
@@ -257,7 +357,7 @@ where
         let c = -pair.f * v_ij.dot(&pair.x_ij);
         let (mut drho_i, mut drho_j) = (j.mass * c, i.mass * c);
         // momentum: a_i = m_j G, a_j = −m_i G with G = (P_ij F) x_ij + viscous G_ij
-        let p_ij = P::coefficient(i.p, i.rho, j.p, j.rho);
+        let p_ij = self.pressure.coefficient(i.p, i.rho, j.p, j.rho);
         let (visc, mu) = self.visc.pair_term(i, j, pair, self.h);
         let g = pair.x_ij * (p_ij * pair.f) + visc;
         if Dd::ACTIVE {
@@ -271,11 +371,13 @@ where
                 drho: drho_i,
                 acc: g * j.mass,
                 mu,
+                dmass: T::zero(),
             },
             PairRates {
                 drho: drho_j,
                 acc: g * (-i.mass),
                 mu,
+                dmass: T::zero(),
             },
         )
     }
@@ -291,11 +393,16 @@ where
         // Σ m_j v_ij·∇_iW = −m_j F (v_ij·x_ij)
         let drho = -j.mass * pair.f * v_ij.dot(&pair.x_ij);
         // −m_j P_ij ∇_iW = m_j P_ij F x_ij
-        let p_ij = P::coefficient(i.p, i.rho, j.p, j.rho);
+        let p_ij = self.pressure.coefficient(i.p, i.rho, j.p, j.rho);
         let mut acc = pair.x_ij * (j.mass * p_ij * pair.f);
         let (visc, mu) = self.visc.accel(i, j, pair, self.h);
         acc += visc;
-        PairRates { drho, acc, mu }
+        PairRates {
+            drho,
+            acc,
+            mu,
+            dmass: T::zero(),
+        }
     }
 
     #[inline(always)]
@@ -319,14 +426,13 @@ mod tests {
     use crate::{ArtificialViscosity, Fourtakas, LaminarViscosity, Molteni, NoDiffusion, Tait};
 
     fn data(v: [f64; 2], rho: f64, eos: &Tait<f64>) -> ParticleData<f64, 2> {
-        ParticleData {
-            vel: Vector::<f64, 2>::new(v[0], v[1]),
+        ParticleData::new(
+            Vector::<f64, 2>::new(v[0], v[1]),
             rho,
-            p: eos.pressure(rho),
-            mass: 0.4 + rho * 1e-4,
-            c: eos.sound_speed(rho),
-            grad_rho: Vector::zeros(),
-        }
+            eos.pressure(rho),
+            0.4 + rho * 1e-4,
+            eos.sound_speed(rho),
+        )
     }
 
     /// Newton's third law per pair: m_i a_ij = −m_j a_ji for pressure, artificial and laminar

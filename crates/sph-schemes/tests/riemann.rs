@@ -29,14 +29,7 @@ fn particle() -> impl Strategy<Value = ParticleData<f64, 2>> {
         0.05..0.5f64,
         10.0..50.0f64,
     )
-        .prop_map(|(vel, rho, p, mass, c)| ParticleData {
-            vel,
-            rho,
-            p,
-            mass,
-            c,
-            grad_rho: V2::zeros(),
-        })
+        .prop_map(|(vel, rho, p, mass, c)| ParticleData::new(vel, rho, p, mass, c))
 }
 
 fn offset() -> impl Strategy<Value = V2> {
@@ -364,14 +357,7 @@ fn rsph_signs() {
     let eos = LinearEos::new(1000.0, 20.0, 0.0);
     let s = RiemannSph::<f64, 2, _, _, _>::new(eos, LinearisedRiemann, NoViscosity, 0.01);
     assert_eq!(s.name(), "rsph");
-    let a = ParticleData {
-        vel: V2::new(-1.0, 0.0),
-        rho: 1001.0,
-        p: 400.0,
-        mass: 0.1,
-        c: 20.0,
-        grad_rho: V2::zeros(),
-    };
+    let a = ParticleData::new(V2::new(-1.0, 0.0), 1001.0, 400.0, 0.1, 20.0);
     let b = ParticleData {
         vel: V2::zeros(),
         rho: 1000.0,

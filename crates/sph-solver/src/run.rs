@@ -8,9 +8,9 @@ use sph_io::{CsvWriter, Frame, FrameWriter, RunStatus, Summary};
 use sph_kernels::{Kernel, KernelName, KernelVisitor, ScaledKernel, WendlandC2};
 use sph_neighbors::{NeighborVisitor, Periodicity};
 use sph_schemes::{
-    Antuono, ArtificialViscosity, EquationOfState, FluidScheme, Fourtakas, Hllc, LaminarViscosity,
-    LinearisedRiemann, LowDissipationRiemann, Molteni, NoDiffusion, NoViscosity, RiemannSph, Tait,
-    Wcsph, Q1, Q2,
+    Antuono, AnyDiffusion, AnyRiemann, AnyViscosity, ArtificialViscosity, EquationOfState,
+    FluidScheme, Fourtakas, LaminarViscosity, LowDissipationRiemann, Molteni, PressureForm,
+    RaleSph, Reconstruction, RiemannSph, Tait, Transport, Wcsph,
 };
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -234,96 +234,88 @@ fn eos_of(scene: &Scene) -> Tait<f64> {
     Tait::new(scene.physics.rho0, scene.c0(), gamma, scene.physics.p0)
 }
 
-macro_rules! with_pressure {
-    ($scene:expr, $opts:expr, $K:ty, $D:expr, $visc:expr, $diff:expr) => {
-        match $scene.physics.pressure_q {
-            1 => drive::<$K, $D, _>(
-                $scene,
-                $opts,
-                Wcsph::<f64, $D, _, Q1, _, _>::new(eos_of($scene), $visc, $diff, $scene.h()),
-            ),
-            _ => drive::<$K, $D, _>(
-                $scene,
-                $opts,
-                Wcsph::<f64, $D, _, Q2, _, _>::new(eos_of($scene), $visc, $diff, $scene.h()),
-            ),
-        }
-    };
+/// The viscosity of the scene (validated), as a run-time choice.
+fn viscosity_of(scene: &Scene) -> AnyViscosity<f64> {
+    let p = &scene.physics;
+    match p.viscosity.as_str() {
+        "artificial" => AnyViscosity::Artificial(ArtificialViscosity::new(p.alpha, p.beta, 0.01)),
+        "laminar" => AnyViscosity::Laminar(LaminarViscosity::new(p.nu, 0.01)),
+        _ => AnyViscosity::None,
+    }
 }
 
-macro_rules! with_diffusion {
-    ($scene:expr, $opts:expr, $K:ty, $D:expr, $visc:expr) => {{
-        let p = &$scene.physics;
-        let g = $scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
-        match p.diffusion.as_str() {
-            "molteni" => with_pressure!($scene, $opts, $K, $D, $visc, Molteni::new(p.delta)),
-            "antuono" => with_pressure!($scene, $opts, $K, $D, $visc, Antuono::new(p.delta)),
-            "fourtakas" => with_pressure!(
-                $scene,
-                $opts,
-                $K,
-                $D,
-                $visc,
-                Fourtakas::new(p.delta, p.rho0, g, $scene.c0())
-            ),
-            _ => with_pressure!($scene, $opts, $K, $D, $visc, NoDiffusion),
-        }
-    }};
+/// The density diffusion of the scene (validated), as a run-time choice.
+fn diffusion_of(scene: &Scene) -> AnyDiffusion<f64> {
+    let p = &scene.physics;
+    let g = scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
+    match p.diffusion.as_str() {
+        "molteni" => AnyDiffusion::Molteni(Molteni::new(p.delta)),
+        "antuono" => AnyDiffusion::Antuono(Antuono::new(p.delta)),
+        "fourtakas" => AnyDiffusion::Fourtakas(Fourtakas::new(p.delta, p.rho0, g, scene.c0())),
+        _ => AnyDiffusion::None,
+    }
 }
 
-macro_rules! with_riemann {
-    ($scene:expr, $opts:expr, $K:ty, $D:expr, $visc:expr) => {
-        match $scene.physics.riemann.as_str() {
-            "linearised" => drive::<$K, $D, _>(
-                $scene,
-                $opts,
-                RiemannSph::<f64, $D, _, _, _>::new(
-                    eos_of($scene),
-                    LinearisedRiemann,
-                    $visc,
-                    $scene.h(),
-                ),
-            ),
-            "hllc" => drive::<$K, $D, _>(
-                $scene,
-                $opts,
-                RiemannSph::<f64, $D, _, _, _>::new(eos_of($scene), Hllc, $visc, $scene.h()),
-            ),
-            _ => drive::<$K, $D, _>(
-                $scene,
-                $opts,
-                RiemannSph::<f64, $D, _, _, _>::new(
-                    eos_of($scene),
-                    LowDissipationRiemann::default(),
-                    $visc,
-                    $scene.h(),
-                ),
-            ),
-        }
-    };
+/// The Riemann solver and reconstruction of `rsph` / `rale-sph` (validated by the scene).
+fn riemann_of(scene: &Scene) -> (AnyRiemann<f64>, Reconstruction) {
+    let p = &scene.physics;
+    (
+        AnyRiemann::parse(&p.riemann)
+            .unwrap_or(AnyRiemann::LowDissipation(LowDissipationRiemann::default())),
+        Reconstruction::parse(&p.reconstruction).unwrap_or_default(),
+    )
 }
 
+/// The transport velocity of `rale-sph`: the scene's, else shifted when shifting is on.
+fn transport_of(scene: &Scene) -> Transport {
+    match scene
+        .physics
+        .transport
+        .as_deref()
+        .and_then(Transport::parse)
+    {
+        Some(t) => t,
+        None if scene.physics.shifting > 0.0 => Transport::Shifted,
+        None => Transport::Lagrangian,
+    }
+}
+
+/// One compiled solver per scheme family, kernel and dimension: the models inside a scheme
+/// (viscosity, diffusion, q-form, Riemann solver, limiter) are run-time choices, one
+/// predictable branch per pair, which keeps the build to a few dozen solver instances.
 fn choose_models<K: Kernel, const D: usize>(
     scene: &Scene,
     opts: RunOptions<'_>,
 ) -> SphResult<Summary> {
-    let p = &scene.physics;
-    if scene.scheme == "rsph" {
-        return match p.viscosity.as_str() {
-            "laminar" => with_riemann!(scene, opts, K, D, LaminarViscosity::new(p.nu, 0.01)),
-            _ => with_riemann!(scene, opts, K, D, NoViscosity),
-        };
-    }
-    match p.viscosity.as_str() {
-        "artificial" => with_diffusion!(
-            scene,
-            opts,
-            K,
-            D,
-            ArtificialViscosity::new(p.alpha, p.beta, 0.01)
-        ),
-        "laminar" => with_diffusion!(scene, opts, K, D, LaminarViscosity::new(p.nu, 0.01)),
-        _ => with_diffusion!(scene, opts, K, D, NoViscosity),
+    let h = scene.h();
+    let visc = viscosity_of(scene);
+    match scene.scheme.as_str() {
+        "rsph" | "rale-sph" => {
+            let (riemann, rec) = riemann_of(scene);
+            if scene.scheme == "rale-sph" {
+                let s = RaleSph::<f64, D, _, _, _>::new(
+                    eos_of(scene),
+                    riemann,
+                    visc,
+                    h,
+                    transport_of(scene),
+                );
+                drive::<K, D, _>(scene, opts, s.with_reconstruction(rec))
+            } else {
+                let s = RiemannSph::<f64, D, _, _, _>::new(eos_of(scene), riemann, visc, h);
+                drive::<K, D, _>(scene, opts, s.with_reconstruction(rec))
+            }
+        }
+        _ => {
+            let s = Wcsph::<f64, D, _, PressureForm, _, _>::new(
+                eos_of(scene),
+                visc,
+                diffusion_of(scene),
+                h,
+            )
+            .with_pressure_form(PressureForm::of_q(scene.physics.pressure_q).unwrap_or_default());
+            drive::<K, D, _>(scene, opts, s)
+        }
     }
 }
 

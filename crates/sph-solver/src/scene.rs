@@ -7,6 +7,7 @@
 use serde::{Deserialize, Serialize};
 use sph_core::SphError;
 use sph_kernels::KernelName;
+use sph_schemes::{AnyRiemann, Reconstruction, Transport};
 
 /// Built-in scenes: name and TOML text (the same files as in `scenes/`).
 pub const BUILTIN_SCENES: &[(&str, &str)] = &[
@@ -112,8 +113,17 @@ pub struct Physics {
     pub p0: f64,
     /// `artificial` | `laminar` | `none` (R-SPH: `laminar` or `none`).
     pub viscosity: String,
-    /// R-SPH Riemann solver: `low-dissipation` (Zhang, Hu & Adams 2017) | `linearised` | `hllc`.
+    /// Riemann solver of `rsph` and `rale-sph`: `low-dissipation` (Zhang, Hu & Adams 2017) |
+    /// `linearised` | `hllc` | `centred` (no dissipation; for tests).
     pub riemann: String,
+    /// Left/right states of `rsph` and `rale-sph`: `first-order` (the particle values) or MUSCL
+    /// reconstruction with the `minmod` or `van-leer` limiter (renormalised gradients of ρ and
+    /// v, one extra neighbour pass).
+    pub reconstruction: String,
+    /// Transport velocity v0 of `rale-sph`: `lagrangian` (v0 = v), `eulerian` (v0 = 0, no free
+    /// surface) or `shifted` (v0 = v + δv with the shifting coefficient physics.shifting).
+    /// Default: `shifted` when physics.shifting > 0, else `lagrangian`.
+    pub transport: Option<String>,
     /// Artificial viscosity α.
     pub alpha: f64,
     /// Artificial viscosity β.
@@ -155,6 +165,8 @@ impl Default for Physics {
             p0: 0.0,
             viscosity: "artificial".into(),
             riemann: "low-dissipation".into(),
+            reconstruction: "first-order".into(),
+            transport: None,
             alpha: 0.02,
             beta: 0.0,
             nu: 1e-6,
@@ -418,37 +430,43 @@ impl Scene {
         }
         match self.scheme.as_str() {
             "wcsph" | "delta-sph" => {}
-            "rsph" => {
+            s @ ("rsph" | "rale-sph") => {
                 if self.time.integrator == "verlet" {
                     return Err(bad(
                         "time.integrator",
-                        "rsph needs `symplectic` or `predictor-corrector`: the leapfrog of \
-                         `verlet` is unstable with the Riemann solver's dissipation",
+                        format!(
+                            "{s} needs `symplectic` or `predictor-corrector`: the leapfrog of \
+                             `verlet` is unstable with the Riemann solver's dissipation"
+                        ),
                     ));
                 }
                 if self.physics.viscosity == "artificial" {
                     return Err(bad(
                         "physics.viscosity",
-                        "rsph takes its dissipation from the Riemann solver: use `none` or `laminar`",
+                        format!(
+                            "{s} takes its dissipation from the Riemann solver: use `none` or \
+                             `laminar`"
+                        ),
                     ));
                 }
-                if !["low-dissipation", "linearised", "hllc"]
-                    .contains(&self.physics.riemann.as_str())
-                {
+                if AnyRiemann::<f64>::parse(&self.physics.riemann).is_none() {
                     return Err(bad(
                         "physics.riemann",
                         format!(
-                            "unknown `{}`; expected low-dissipation, linearised or hllc",
+                            "unknown `{}`; expected low-dissipation, linearised, hllc or centred",
                             self.physics.riemann
                         ),
                     ));
                 }
-            }
-            "rale-sph" => {
-                return Err(bad(
-                    "scheme",
-                    "`rale-sph` is not available yet in this build (wcsph, delta-sph, rsph are)",
-                ))
+                if Reconstruction::parse(&self.physics.reconstruction).is_none() {
+                    return Err(bad(
+                        "physics.reconstruction",
+                        format!(
+                            "unknown `{}`; expected first-order, minmod or van-leer",
+                            self.physics.reconstruction
+                        ),
+                    ));
+                }
             }
             s => {
                 return Err(bad(
@@ -458,6 +476,33 @@ impl Scene {
             }
         }
         KernelName::parse(&self.kernel)?;
+        match (self.scheme.as_str(), self.physics.transport.as_deref()) {
+            (_, None) => {}
+            ("rale-sph", Some(t)) => match Transport::parse(t) {
+                Some(Transport::Shifted) if !(self.physics.shifting > 0.0) => {
+                    return Err(bad(
+                        "physics.transport",
+                        "`shifted` needs physics.shifting > 0 (the shifting coefficient A)",
+                    ))
+                }
+                Some(_) => {}
+                None => {
+                    return Err(bad(
+                        "physics.transport",
+                        format!("unknown `{t}`; expected lagrangian, eulerian or shifted"),
+                    ))
+                }
+            },
+            (s, Some(_)) => {
+                return Err(bad(
+                    "physics.transport",
+                    format!(
+                        "only rale-sph has a transport velocity; {s} particles move with the \
+                         fluid (use physics.shifting for particle shifting)"
+                    ),
+                ))
+            }
+        }
         match self.boundary.as_str() {
             "dbc" => {}
             "mdbc" => {
@@ -543,7 +588,7 @@ impl Scene {
             }
         }
         match (self.scheme.as_str(), p.diffusion.as_str()) {
-            ("wcsph" | "rsph", "none") => {}
+            ("wcsph" | "rsph" | "rale-sph", "none") => {}
             ("wcsph", x) => {
                 return Err(bad(
                     "physics.diffusion",

@@ -8,7 +8,7 @@ use sph_core::{
 use sph_kernels::{Kernel, ScaledKernel};
 use sph_neighbors::{CellLinkedList, NeighborVisitor, Periodicity};
 use sph_operators::{pair, Renormalization, RenormalizationConfig};
-use sph_schemes::{EquationOfState, FluidScheme, PairData, PairRates, ParticleData};
+use sph_schemes::{EquationOfState, FluidScheme, PairData, PairRates, ParticleData, Transport};
 
 /// Time integrators (lecture, "WCSPH scheme"; DualSPHysics' Verlet).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -98,23 +98,96 @@ pub struct SolverParams<T: Real, const D: usize> {
     pub shifting: T,
 }
 
-/// What the pair physics reads of particle `i`.
-#[inline(always)]
-fn particle_data<T: Real, const D: usize>(
-    p: &Particles<T, D>,
-    sound: &[T],
-    grad_rho: Option<&Vec<Vector<T, D>>>,
-    i: usize,
-) -> ParticleData<T, D> {
-    ParticleData {
-        vel: p.vel[i],
-        rho: p.rho[i],
-        p: p.pressure[i],
-        mass: p.mass[i],
-        c: sound[i],
-        // `None` is a compile-time constant for schemes without the gradient.
-        grad_rho: grad_rho.map_or_else(Vector::zeros, |g| g[i]),
+/// What the pair physics reads of the particles: the state arrays and the optional per-particle
+/// fields of the pre-passes (each empty unless the scheme or the parameters use it).
+struct DataView<'a, T: Real, const D: usize> {
+    p: &'a Particles<T, D>,
+    sound: &'a [T],
+    /// (⟨∇ρ⟩^L, ⟨∇v⟩^L) per particle.
+    grads: &'a [(Vector<T, D>, Matrix<T, D>)],
+    /// Shifting velocity δv of the shifted transport.
+    shift_dv: &'a [Vector<T, D>],
+    /// No-slip wall velocities.
+    wall_vel: &'a [Vector<T, D>],
+    transport: Transport,
+}
+
+impl<T: Real, const D: usize> DataView<'_, T, D> {
+    /// Particle `i` as the pair physics sees it.
+    #[inline(always)]
+    fn get(&self, i: usize) -> ParticleData<T, D> {
+        let p = self.p;
+        let vel = p.vel[i];
+        let fluid = p.kind[i] == ParticleKind::Fluid;
+        let v0 = if !fluid {
+            vel
+        } else {
+            match self.transport {
+                Transport::Lagrangian => vel,
+                Transport::Eulerian => Vector::zeros(),
+                Transport::Shifted => {
+                    vel + self.shift_dv.get(i).copied().unwrap_or_else(Vector::zeros)
+                }
+            }
+        };
+        let (grad_rho, grad_vel) = self
+            .grads
+            .get(i)
+            .copied()
+            .unwrap_or((Vector::zeros(), Matrix::zeros()));
+        ParticleData {
+            vel: if fluid {
+                vel
+            } else {
+                self.wall_vel.get(i).copied().unwrap_or(vel)
+            },
+            rho: p.rho[i],
+            p: p.pressure[i],
+            mass: p.mass[i],
+            c: self.sound[i],
+            grad_rho,
+            grad_vel,
+            v0,
+        }
     }
+}
+
+/// The velocity with which a fluid particle is drifted ([`Transport`]).
+#[derive(Clone, Copy)]
+struct Drift<'a, T: Real, const D: usize> {
+    transport: Transport,
+    shift_dv: &'a [Vector<T, D>],
+}
+
+impl<'a, T: Real, const D: usize> Drift<'a, T, D> {
+    fn new(transport: Transport, shift_dv: &'a [Vector<T, D>]) -> Self {
+        Self {
+            transport,
+            shift_dv,
+        }
+    }
+
+    /// v0 of particle `i` with fluid velocity `v`; `None` when particles do not move.
+    #[inline(always)]
+    fn velocity(&self, i: usize, v: &Vector<T, D>) -> Option<Vector<T, D>> {
+        match self.transport {
+            Transport::Lagrangian => Some(*v),
+            Transport::Eulerian => None,
+            Transport::Shifted => {
+                Some(v + self.shift_dv.get(i).copied().unwrap_or_else(Vector::zeros))
+            }
+        }
+    }
+}
+
+/// The largest fluid speed.
+fn max_fluid_speed<T: Real, const D: usize>(p: &Particles<T, D>) -> T {
+    p.vel
+        .par_iter()
+        .zip(p.kind.par_iter())
+        .filter(|(_, k)| **k == ParticleKind::Fluid)
+        .map(|(v, _)| v.norm())
+        .reduce(T::zero, T::max)
 }
 
 /// Per-block buffers of the symmetric pair loop: contributions to particles after the block
@@ -123,7 +196,8 @@ fn particle_data<T: Real, const D: usize>(
 struct BlockScratch<T: Real, const D: usize> {
     acc: Vec<Vector<T, D>>,
     drho: Vec<T>,
-    overflow: Vec<(u32, Vector<T, D>, T)>,
+    dmass: Vec<T>,
+    overflow: Vec<(u32, Vector<T, D>, T, T)>,
     mu: T,
 }
 
@@ -132,6 +206,7 @@ impl<T: Real, const D: usize> Default for BlockScratch<T, D> {
         Self {
             acc: Vec::new(),
             drho: Vec::new(),
+            dmass: Vec::new(),
             overflow: Vec::new(),
             mu: T::zero(),
         }
@@ -143,6 +218,8 @@ impl<T: Real, const D: usize> Default for BlockScratch<T, D> {
 struct Rates<T: Real, const D: usize> {
     acc: Vec<Vector<T, D>>,
     drho: Vec<T>,
+    /// dm/dt (zero unless the scheme evolves masses).
+    dmass: Vec<T>,
 }
 
 /// A WCSPH-family solver generic over float `T`, dimension `D`, kernel `K`, scheme `S`,
@@ -169,15 +246,20 @@ pub struct Solver<
     sound: Vec<T>,
     /// Wall velocities of the no-slip extrapolation (empty unless used).
     wall_vel: Vec<Vector<T, D>>,
-    /// ⟨∇ρ⟩^L per particle, only for schemes with `NEEDS_DENSITY_GRADIENT`.
-    grad_rho: Vec<Vector<T, D>>,
+    /// (⟨∇ρ⟩^L, ⟨∇v⟩^L) per particle, only for schemes whose `gradients()` ask for them.
+    grads: Vec<(Vector<T, D>, Matrix<T, D>)>,
+    /// Shifting velocity δv per particle, only for the shifted transport of R-ALE-SPH.
+    shift_dv: Vec<Vector<T, D>>,
     rates: Rates<T, D>,
     // integrator state
     vel_prev: Vec<Vector<T, D>>,
     rho_prev: Vec<T>,
+    /// Verlet: masses one step back (schemes that evolve masses).
+    mass_prev: Vec<T>,
     pos0: Vec<Vector<T, D>>,
     vel0: Vec<Vector<T, D>>,
     rho0_state: Vec<T>,
+    mass0: Vec<T>,
     have_rates: bool,
     up: Vector<T, D>,
     time: T,
@@ -188,6 +270,8 @@ pub struct Solver<
     next_dt: T,
     scratch: PermuteScratch<T, D>,
     tmp_vec: Vec<Vector<T, D>>,
+    /// Particle shifting: (δx, δv, δρ) per particle.
+    shift_buf: Vec<(Vector<T, D>, Vector<T, D>, T)>,
     tmp_scalar: Vec<T>,
     tmp_ids: Vec<u32>,
     order: Vec<u32>,
@@ -244,6 +328,12 @@ where
         if !(h > T::zero()) {
             return Err(SphError::invalid("h", "smoothing length must be positive"));
         }
+        if scheme.transport() == Transport::Shifted && !(params.shifting > T::zero()) {
+            return Err(SphError::invalid(
+                "physics.shifting",
+                "the shifted transport velocity needs a positive shifting coefficient",
+            ));
+        }
         let kernel = ScaledKernel::<K, T, D>::new(h);
         let n = particles.len();
         let gnorm = params.gravity.norm();
@@ -261,20 +351,24 @@ where
             boundary,
             sound: vec![T::zero(); n],
             wall_vel: Vec::new(),
-            grad_rho: if S::NEEDS_DENSITY_GRADIENT {
-                vec![Vector::zeros(); n]
-            } else {
-                Vec::new()
-            },
+            grads: Vec::new(),
+            shift_dv: Vec::new(),
             rates: Rates {
                 acc: vec![Vector::zeros(); n],
                 drho: vec![T::zero(); n],
+                dmass: vec![T::zero(); n],
             },
             vel_prev: particles.vel.clone(),
             rho_prev: particles.rho.clone(),
+            mass_prev: if S::EVOLVES_MASS {
+                particles.mass.clone()
+            } else {
+                Vec::new()
+            },
             pos0: Vec::new(),
             vel0: Vec::new(),
             rho0_state: Vec::new(),
+            mass0: Vec::new(),
             have_rates: false,
             up,
             time: T::zero(),
@@ -284,6 +378,7 @@ where
             next_dt: T::zero(),
             scratch: PermuteScratch::default(),
             tmp_vec: Vec::new(),
+            shift_buf: Vec::new(),
             tmp_scalar: Vec::new(),
             tmp_ids: Vec::new(),
             order: Vec::new(),
@@ -376,7 +471,9 @@ where
         gather(&mut self.vel_prev, order, &mut self.tmp_vec);
         gather(&mut self.rates.acc, order, &mut self.tmp_vec);
         gather(&mut self.rho_prev, order, &mut self.tmp_scalar);
+        gather(&mut self.mass_prev, order, &mut self.tmp_scalar);
         gather(&mut self.rates.drho, order, &mut self.tmp_scalar);
+        gather(&mut self.rates.dmass, order, &mut self.tmp_scalar);
         gather(&mut self.sound, order, &mut self.tmp_scalar);
         // The cell structure already describes the permuted arrays.
         self.cll.mark_permuted();
@@ -508,22 +605,73 @@ where
             });
     }
 
-    /// Renormalised density gradients of the fluid particles (Antuono et al. 2010):
-    /// ⟨∇ρ⟩^L_i = L_i Σ_j (ρ_j − ρ_i) ∇_iW_ij V_j with L_i = [Σ_j V_j ∇_iW_ij ⊗ (x_j − x_i)]⁻¹
-    /// over fluid neighbours; where that moment matrix is singular or ill-conditioned (isolated
-    /// or splashing particles) L_i falls back to the identity
-    /// ([`Renormalization::from_moment`]). Only for schemes that ask for it.
-    fn density_gradient_pass(&mut self) {
-        if !S::NEEDS_DENSITY_GRADIENT {
+    /// Renormalised gradients of the fluid particles, those the scheme asks for
+    /// ([`FluidScheme::gradients`]): ⟨∇ρ⟩^L_i = L_i Σ_j (ρ_j − ρ_i) ∇_iW_ij V_j (Antuono et al.
+    /// 2010) and ⟨∇v⟩^L_i with rows L_i Σ_j (v_j − v_i)_a ∇_iW_ij V_j, where
+    /// L_i = [Σ_j V_j ∇_iW_ij ⊗ (x_j − x_i)]⁻¹ over fluid neighbours (lecture, "MLS /
+    /// renormalisation"); where that moment matrix is singular or ill-conditioned (isolated or
+    /// splashing particles) L_i falls back to the identity ([`Renormalization::from_moment`]).
+    /// One neighbour pass for both.
+    fn gradient_pass(&mut self) {
+        let need = self.scheme.gradients();
+        if !need.density && !need.velocity {
+            return;
+        }
+        let k = self.kernel;
+        let cll = &self.cll;
+        let p = &self.particles;
+        let (pos, vel, rho, mass, kind) = (&p.pos, &p.vel, &p.rho, &p.mass, &p.kind);
+        let cfg = RenormalizationConfig::default();
+        self.grads
+            .resize(p.len(), (Vector::zeros(), Matrix::zeros()));
+        self.grads
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(i, out)| {
+                *out = (Vector::zeros(), Matrix::zeros());
+                if kind[i] != ParticleKind::Fluid {
+                    return;
+                }
+                let mut m = Matrix::<T, D>::zeros();
+                let mut g = Vector::<T, D>::zeros();
+                let mut gv = Matrix::<T, D>::zeros();
+                cll.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
+                    if kind[j] != ParticleKind::Fluid {
+                        return;
+                    }
+                    let grad = x_ij * (-k.f(r2.sqrt()));
+                    let vol = mass[j] / rho[j];
+                    m += pair::renormalization_moment(&grad, &x_ij, vol);
+                    if need.density {
+                        g += grad * ((rho[j] - rho[i]) * vol);
+                    }
+                    if need.velocity {
+                        gv += grad * (vel[j] - vel[i]).transpose() * vol;
+                    }
+                });
+                let l = Renormalization::from_moment(&m, &cfg).matrix;
+                *out = (l * g, (l * gv).transpose());
+            });
+    }
+
+    /// The shifting velocity of the shifted transport (R-ALE-SPH, [`Transport::Shifted`]):
+    /// δv_i = −A h U ∇C_i, ∇C_i = Σ_j V_j ∇_iW_ij, U the largest fluid speed (the displacement of
+    /// [`SolverParams::shifting`] per unit time); zero where the Shepard sum is below 0.95
+    /// (free surface).
+    fn transport_pass(&mut self) {
+        if self.scheme.transport() != Transport::Shifted {
             return;
         }
         let k = self.kernel;
         let cll = &self.cll;
         let p = &self.particles;
         let (pos, rho, mass, kind) = (&p.pos, &p.rho, &p.mass, &p.kind);
-        let cfg = RenormalizationConfig::default();
-        self.grad_rho.resize(p.len(), Vector::zeros());
-        self.grad_rho
+        let u_max = max_fluid_speed(p);
+        let scale = self.params.shifting * k.h() * u_max;
+        let w0 = k.w(T::zero());
+        self.shift_dv.resize(p.len(), Vector::zeros());
+        self.shift_dv
             .par_iter_mut()
             .enumerate()
             .with_min_len(256)
@@ -532,18 +680,17 @@ where
                 if kind[i] != ParticleKind::Fluid {
                     return;
                 }
-                let mut m = Matrix::<T, D>::zeros();
-                let mut g = Vector::<T, D>::zeros();
+                let mut grad_c = Vector::<T, D>::zeros();
+                let mut shepard = mass[i] / rho[i] * w0;
                 cll.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
-                    if kind[j] != ParticleKind::Fluid {
-                        return;
-                    }
-                    let grad = x_ij * (-k.f(r2.sqrt()));
+                    let r = r2.sqrt();
                     let vol = mass[j] / rho[j];
-                    m += pair::renormalization_moment(&grad, &x_ij, vol);
-                    g += grad * ((rho[j] - rho[i]) * vol);
+                    grad_c += x_ij * (-k.f(r) * vol);
+                    shepard += vol * k.w(r);
                 });
-                *out = Renormalization::from_moment(&m, &cfg).matrix * g;
+                if shepard >= T::lit(0.95) {
+                    *out = grad_c * (-scale);
+                }
             });
     }
 
@@ -569,34 +716,32 @@ where
     /// Density rates Dρ/Dt only, at the current positions and velocities (the cell list must be
     /// current). Used by the kick–drift–kick integrator to drift ρ with the half-step velocity.
     fn density_pass(&mut self) {
-        self.density_gradient_pass();
+        self.gradient_pass();
+        self.transport_pass();
         self.wall_velocity_pass();
         let kernel = self.kernel;
         let scheme = &self.scheme;
         let cll = &self.cll;
-        let p = &self.particles;
-        let sound = &self.sound;
         let up = self.up;
         let walls_evolve = self.boundary.evolves_wall_density();
-        let (pos, kind) = (&p.pos, &p.kind);
-        let grad_rho = &self.grad_rho;
-        let wall_vel = &self.wall_vel;
-        let no_slip = !wall_vel.is_empty();
-        let data = |i: usize| {
-            let mut d = particle_data(p, sound, S::NEEDS_DENSITY_GRADIENT.then_some(grad_rho), i);
-            if no_slip && p.kind[i] != ParticleKind::Fluid {
-                d.vel = wall_vel[i];
-            }
-            d
+        let view = DataView {
+            p: &self.particles,
+            sound: &self.sound,
+            grads: &self.grads,
+            shift_dv: &self.shift_dv,
+            wall_vel: &self.wall_vel,
+            transport: scheme.transport(),
         };
+        let (pos, kind) = (&self.particles.pos, &self.particles.kind);
         self.rates
             .drho
             .par_iter_mut()
+            .zip(self.rates.dmass.par_iter_mut())
             .enumerate()
             .with_min_len(128)
-            .for_each(|(i, drho)| {
-                let pi = data(i);
-                let mut d = T::zero();
+            .for_each(|(i, (drho, dmass))| {
+                let pi = view.get(i);
+                let (mut d, mut dm) = (T::zero(), T::zero());
                 if kind[i] == ParticleKind::Fluid || walls_evolve {
                     cll.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
                         let pair = PairData {
@@ -605,19 +750,27 @@ where
                             f: kernel.f(r2.sqrt()),
                             z_ij: x_ij.dot(&up),
                         };
-                        let pj = data(j);
-                        d += match (
+                        let pj = view.get(j);
+                        let r = match (
                             kind[i] == ParticleKind::Fluid,
                             kind[j] == ParticleKind::Fluid,
                         ) {
-                            (true, true) => scheme.fluid_pair(&pi, &pj, &pair).drho,
-                            (true, false) => scheme.wall_pair(&pi, &pj, &pair).drho,
-                            (false, true) => scheme.wall_density_rate(&pi, &pj, &pair),
-                            (false, false) => T::zero(),
+                            (true, true) => scheme.fluid_pair(&pi, &pj, &pair),
+                            (true, false) => scheme.wall_pair(&pi, &pj, &pair),
+                            (false, true) => PairRates {
+                                drho: scheme.wall_density_rate(&pi, &pj, &pair),
+                                ..PairRates::default()
+                            },
+                            (false, false) => PairRates::default(),
                         };
+                        d += r.drho;
+                        if S::EVOLVES_MASS {
+                            dm += r.dmass;
+                        }
                     });
                 }
                 *drho = d;
+                *dmass = dm;
             });
     }
 
@@ -628,7 +781,8 @@ where
             self.summation_density();
         }
         self.update_pressure();
-        self.density_gradient_pass();
+        self.gradient_pass();
+        self.transport_pass();
         self.wall_velocity_pass();
         let gravity = self.gravity_at(t);
         let kernel = self.kernel;
@@ -639,16 +793,15 @@ where
         let up = self.up;
         let walls_evolve = self.boundary.evolves_wall_density();
         let (pos, kind) = (&p.pos, &p.kind);
-        let grad_rho = &self.grad_rho;
-        let wall_vel = &self.wall_vel;
-        let no_slip = !wall_vel.is_empty();
-        let data = |i: usize| {
-            let mut d = particle_data(p, sound, S::NEEDS_DENSITY_GRADIENT.then_some(grad_rho), i);
-            if no_slip && p.kind[i] != ParticleKind::Fluid {
-                d.vel = wall_vel[i];
-            }
-            d
+        let view = DataView {
+            p,
+            sound,
+            grads: &self.grads,
+            shift_dv: &self.shift_dv,
+            wall_vel: &self.wall_vel,
+            transport: scheme.transport(),
         };
+        let data = |i: usize| view.get(i);
         // Symmetric pair loop: every pair is evaluated once, from its lower index, and both
         // particles receive their share (Newton's third law by construction). Particles are
         // split into contiguous blocks; a block owns its slice of the rate arrays and spills
@@ -667,18 +820,24 @@ where
             .acc
             .par_chunks_mut(block_len)
             .zip(self.rates.drho.par_chunks_mut(block_len))
+            .zip(self.rates.dmass.par_chunks_mut(block_len))
             .zip(self.blocks.par_iter_mut())
             .enumerate()
-            .for_each(|(b, ((acc, drho), scratch))| {
+            .for_each(|(b, (((acc, drho), dmass), scratch))| {
                 let start = b * block_len;
                 let end = start + acc.len();
                 let spill_len = window.min(n - end);
                 acc.fill(zero);
                 drho.fill(T::zero());
+                dmass.fill(T::zero());
                 scratch.acc.clear();
                 scratch.acc.resize(spill_len, zero);
                 scratch.drho.clear();
                 scratch.drho.resize(spill_len, T::zero());
+                scratch.dmass.clear();
+                if S::EVOLVES_MASS {
+                    scratch.dmass.resize(spill_len, T::zero());
+                }
                 scratch.overflow.clear();
                 scratch.mu = T::zero();
                 for i in start..end {
@@ -687,7 +846,8 @@ where
                         continue;
                     }
                     let pi = data(i);
-                    let (mut a_i, mut d_i, mut mu) = (zero, T::zero(), scratch.mu);
+                    let (mut a_i, mut d_i, mut m_i, mut mu) =
+                        (zero, T::zero(), T::zero(), scratch.mu);
                     cll.for_each_neighbor_after(&pos[i], i, |j, x_ij, r2| {
                         let fluid_j = kind[j] == ParticleKind::Fluid;
                         if !fluid_i && !fluid_j {
@@ -718,8 +878,7 @@ where
                                     ri,
                                     PairRates {
                                         drho: dj,
-                                        acc: zero,
-                                        mu: T::zero(),
+                                        ..PairRates::default()
                                     },
                                 )
                             }
@@ -729,8 +888,8 @@ where
                                 (
                                     PairRates {
                                         drho: di,
-                                        acc: zero,
                                         mu: rj.mu,
+                                        ..PairRates::default()
                                     },
                                     rj,
                                 )
@@ -739,18 +898,28 @@ where
                         a_i += ri.acc;
                         d_i += ri.drho;
                         mu = mu.max(ri.mu);
+                        if S::EVOLVES_MASS {
+                            m_i += ri.dmass;
+                        }
                         if j < end {
                             acc[j - start] += rj.acc;
                             drho[j - start] += rj.drho;
+                            if S::EVOLVES_MASS {
+                                dmass[j - start] += rj.dmass;
+                            }
                         } else if j - end < spill_len {
                             scratch.acc[j - end] += rj.acc;
                             scratch.drho[j - end] += rj.drho;
+                            if S::EVOLVES_MASS {
+                                scratch.dmass[j - end] += rj.dmass;
+                            }
                         } else {
-                            scratch.overflow.push((j as u32, rj.acc, rj.drho));
+                            scratch.overflow.push((j as u32, rj.acc, rj.drho, rj.dmass));
                         }
                     });
                     acc[i - start] += a_i;
                     drho[i - start] += d_i;
+                    dmass[i - start] += m_i;
                     scratch.mu = mu;
                 }
             });
@@ -761,9 +930,13 @@ where
                 self.rates.acc[end + k] += *a;
                 self.rates.drho[end + k] += *d;
             }
-            for &(j, a, d) in &scratch.overflow {
+            for (k, m) in scratch.dmass.iter().enumerate() {
+                self.rates.dmass[end + k] += *m;
+            }
+            for &(j, a, d, m) in &scratch.overflow {
                 self.rates.acc[j as usize] += a;
                 self.rates.drho[j as usize] += d;
+                self.rates.dmass[j as usize] += m;
             }
             mu_max = mu_max.max(scratch.mu);
         }
@@ -811,7 +984,9 @@ where
             Integrator::Symplectic => self.step_symplectic(rho0)?,
             Integrator::PredictorCorrector => self.step_predictor_corrector(rho0)?,
         };
-        self.shift_particles(dt)?;
+        if self.scheme.transport() == Transport::Lagrangian {
+            self.shift_particles(dt)?;
+        }
         self.time += dt;
         self.steps += 1;
         self.last_dt = dt;
@@ -827,6 +1002,25 @@ where
         let two_dt = dt + dt;
         let half_dt2 = T::lit(0.5) * dt * dt;
         let b = self.boundary;
+        if S::EVOLVES_MASS {
+            let p = &mut self.particles;
+            let rates = &self.rates;
+            p.mass
+                .par_iter_mut()
+                .zip(self.mass_prev.par_iter_mut())
+                .enumerate()
+                .with_min_len(1024)
+                .for_each(|(i, (m, mp))| {
+                    let m_old = *m;
+                    *m = if euler {
+                        *m + rates.dmass[i] * dt
+                    } else {
+                        *mp + rates.dmass[i] * two_dt
+                    };
+                    *mp = m_old;
+                });
+        }
+        let drift = Drift::new(self.scheme.transport(), &self.shift_dv);
         let p = &mut self.particles;
         let rates = &self.rates;
         p.pos
@@ -841,7 +1035,9 @@ where
                 let (a, d) = (rates.acc[i], rates.drho[i]);
                 let (v_old, rho_old) = (*v, *rho);
                 if p.kind[i] == ParticleKind::Fluid {
-                    *x += *v * dt + a * half_dt2;
+                    if let Some(v0) = drift.velocity(i, v) {
+                        *x += v0 * dt + a * half_dt2;
+                    }
                     *v = if euler { *v + a * dt } else { *vp + a * two_dt };
                     *rho = if euler {
                         *rho + d * dt
@@ -877,6 +1073,7 @@ where
         let half = T::lit(0.5) * dt;
         let b = self.boundary;
         {
+            let drift = Drift::new(self.scheme.transport(), &self.shift_dv);
             let p = &mut self.particles;
             let rates = &self.rates;
             p.pos
@@ -887,7 +1084,9 @@ where
                 .for_each(|(i, (x, v))| {
                     if p.kind[i] == ParticleKind::Fluid {
                         *v += rates.acc[i] * half;
-                        *x += *v * dt;
+                        if let Some(v0) = drift.velocity(i, v) {
+                            *x += v0 * dt;
+                        }
                     }
                 });
         }
@@ -909,6 +1108,13 @@ where
                         b.correct_wall_density(r, rho0)
                     };
                 });
+            if S::EVOLVES_MASS {
+                p.mass
+                    .par_iter_mut()
+                    .zip(rates.dmass.par_iter())
+                    .with_min_len(1024)
+                    .for_each(|(m, dm)| *m += *dm * dt);
+            }
         }
         self.next_dt = self.force_pass(self.time + dt)?;
         let p = &mut self.particles;
@@ -932,7 +1138,17 @@ where
         self.pos0.clone_from(&self.particles.pos);
         self.vel0.clone_from(&self.particles.vel);
         self.rho0_state.clone_from(&self.particles.rho);
+        if S::EVOLVES_MASS {
+            self.mass0.clone_from(&self.particles.mass);
+            let p = &mut self.particles;
+            p.mass
+                .par_iter_mut()
+                .zip(self.rates.dmass.par_iter())
+                .with_min_len(1024)
+                .for_each(|(m, dm)| *m += *dm * half);
+        }
         {
+            let drift = Drift::new(self.scheme.transport(), &self.shift_dv);
             let p = &mut self.particles;
             let rates = &self.rates;
             p.pos
@@ -943,7 +1159,9 @@ where
                 .with_min_len(1024)
                 .for_each(|(i, ((x, v), rho))| {
                     if p.kind[i] == ParticleKind::Fluid {
-                        *x += *v * half;
+                        if let Some(v0) = drift.velocity(i, v) {
+                            *x += v0 * half;
+                        }
                         *v += rates.acc[i] * half;
                         *rho += rates.drho[i] * half;
                     } else {
@@ -953,6 +1171,16 @@ where
         }
         self.wrap_positions();
         self.evaluate(self.time + half)?;
+        if S::EVOLVES_MASS {
+            let p = &mut self.particles;
+            p.mass
+                .par_iter_mut()
+                .zip(self.rates.dmass.par_iter())
+                .zip(self.mass0.par_iter())
+                .with_min_len(1024)
+                .for_each(|((m, dm), m0)| *m = *m0 + *dm * dt);
+        }
+        let drift = Drift::new(self.scheme.transport(), &self.shift_dv);
         let p = &mut self.particles;
         let rates = &self.rates;
         let (x0, v0, r0) = (&self.pos0, &self.vel0, &self.rho0_state);
@@ -965,7 +1193,10 @@ where
             .for_each(|(i, ((x, v), rho))| {
                 if p.kind[i] == ParticleKind::Fluid {
                     *v = v0[i] + rates.acc[i] * dt;
-                    *x = x0[i] + (v0[i] + *v) * half;
+                    let v_mid = (v0[i] + *v) * T::lit(0.5);
+                    if let Some(u) = drift.velocity(i, &v_mid) {
+                        *x = x0[i] + u * dt;
+                    }
                     *rho = r0[i] + rates.drho[i] * dt;
                 } else {
                     *rho = b.correct_wall_density(r0[i] + rates.drho[i] * dt, rho0);
@@ -990,16 +1221,13 @@ where
         let p = &self.particles;
         let (pos, vel, rho, mass, kind) = (&p.pos, &p.vel, &p.rho, &p.mass, &p.kind);
         let w0 = k.w(T::zero());
-        let u_max = vel
-            .par_iter()
-            .zip(kind.par_iter())
-            .filter(|(_, k)| **k == ParticleKind::Fluid)
-            .map(|(v, _)| v.norm())
-            .reduce(T::zero, T::max);
+        let u_max = max_fluid_speed(p);
         let scale = a * h * u_max * dt;
-        self.tmp_vec.clear();
-        self.tmp_vec.resize(p.len(), Vector::zeros());
-        self.tmp_vec
+        let cfg = RenormalizationConfig::default();
+        let zero = Vector::<T, D>::zeros();
+        self.shift_buf.clear();
+        self.shift_buf.resize(p.len(), (zero, zero, T::zero()));
+        self.shift_buf
             .par_iter_mut()
             .enumerate()
             .with_min_len(256)
@@ -1009,24 +1237,45 @@ where
                 }
                 let mut grad_c = Vector::<T, D>::zeros();
                 let mut shepard = mass[i] / rho[i] * w0;
+                let mut moment = Matrix::<T, D>::zeros();
+                let mut dv = Matrix::<T, D>::zeros();
+                let mut drho = Vector::<T, D>::zeros();
                 cll.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
                     let r = r2.sqrt();
                     let vol = mass[j] / rho[j];
-                    grad_c += x_ij * (-k.f(r) * vol);
+                    let grad = x_ij * (-k.f(r));
+                    grad_c += grad * vol;
                     shepard += vol * k.w(r);
+                    if kind[j] == ParticleKind::Fluid {
+                        moment += pair::renormalization_moment(&grad, &x_ij, vol);
+                        dv += grad * (vel[j] - vel[i]).transpose() * vol;
+                        drho += grad * ((rho[j] - rho[i]) * vol);
+                    }
                 });
                 if shepard >= T::lit(0.95) {
-                    *out = grad_c * (-scale);
+                    let dx = grad_c * (-scale);
+                    // Taylor correction to the new position (Xu et al. 2009; Lind et al. 2012):
+                    // φ(x + δx) ≈ φ + δx·∇φ with renormalised gradients, so that shifting moves
+                    // the particle without dragging its velocity and density along.
+                    let l = Renormalization::from_moment(&moment, &cfg).matrix;
+                    let grad_v = l * dv;
+                    *out = (dx, grad_v.transpose() * dx, (l * drho).dot(&dx));
                 }
             });
         let per = self.params.periodicity;
-        let shift = &self.tmp_vec;
-        self.particles
-            .pos
+        let shift = &self.shift_buf;
+        let p = &mut self.particles;
+        p.pos
             .par_iter_mut()
+            .zip(p.vel.par_iter_mut())
+            .zip(p.rho.par_iter_mut())
             .zip(shift.par_iter())
             .with_min_len(4096)
-            .for_each(|(x, d)| *x = per.wrap(&(*x + *d)));
+            .for_each(|(((x, v), r), (dx, dv, drho))| {
+                *x = per.wrap(&(*x + *dx));
+                *v += *dv;
+                *r += *drho;
+            });
         Ok(())
     }
 
@@ -1053,10 +1302,14 @@ where
                 .iter()
                 .chain(p.vel[i].iter())
                 .all(|c| c.is_finite());
-            !(finite && p.rho[i] >= lo && p.rho[i] <= hi)
+            // R-ALE-SPH exchanges mass between particles; a particle emptied of it has no volume
+            let mass_ok = !S::EVOLVES_MASS || p.mass[i] > T::zero();
+            !(finite && mass_ok && p.rho[i] >= lo && p.rho[i] <= hi)
         });
         if let Some(i) = bad {
-            let reason = if !p.rho[i].is_finite() || !p.pos[i].iter().all(|c| c.is_finite()) {
+            let reason = if !(p.mass[i] > T::zero()) {
+                format!("mass {} is no longer positive", p.mass[i])
+            } else if !p.rho[i].is_finite() || !p.pos[i].iter().all(|c| c.is_finite()) {
                 format!(
                     "non-finite state (density {}, position {:?})",
                     p.rho[i],

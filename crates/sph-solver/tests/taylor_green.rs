@@ -1,0 +1,192 @@
+//! The 2D Taylor–Green vortex (Re = 100, periodic unit box) with all four schemes, against the
+//! exact decay (data/reference/tgv_2d_analytic_decay.csv).
+//!
+//! # What the error should be
+//!
+//! Even on a perfect lattice the Morris viscous term is not the exact Laplacian: for the
+//! vortex mode (|k|² = 8π²) it gives a decay rate λ b, b = −8π²/Re, where λ is the lattice sum
+//! λ = Σ_j 2 V_j F(r_j) (1 − cos k·x_j) r_j²/(r_j² + 0.01h²) / |k|² over the initial lattice
+//! (computed below from the kernel formula alone: at nx = 50, h = 1.3 dp, Wendland C2,
+//! λ ≈ 0.959, i.e. 4 % too little viscosity, the smoothing error of fixed h/dp). The maximum
+//! speed of a scheme that keeps the particles regular therefore follows U e^{λbt}, and its
+//! ratio to the exact e^{bt} grows to e^{(λ−1)bt} ≈ 1.033 by t = 1. The tests compare with that
+//! prediction. What remains is the error of the scheme itself: weak compressibility
+//! (O(Ma²) = 1 % at c0 = 10 U), numerical dissipation (Riemann solvers, shifting) and the
+//! particle disorder that Lagrangian particles develop near the stagnation points.
+
+use sph_io::{read_csv, read_csv_str, RunStatus};
+use sph_solver::{run_scene, RunOptions, Scene};
+use std::f64::consts::PI;
+
+const DECAY: &str = include_str!("../../../data/reference/tgv_2d_analytic_decay.csv");
+const RE: f64 = 100.0;
+
+/// Wendland C2 in 2D: F(r) = −W'(r)/r, W = 7/(4πh²) (1 − q/2)⁴ (2q + 1), q = r/h.
+fn wendland_c2_f(r: f64, h: f64) -> f64 {
+    let q = r / h;
+    if q >= 2.0 {
+        return 0.0;
+    }
+    let ad = 7.0 / (4.0 * PI * h * h);
+    5.0 * ad * q * (1.0 - 0.5 * q).powi(3) / (h * r)
+}
+
+/// λ: the Morris operator's decay rate over the exact one for the vortex mode on the lattice.
+fn lattice_viscosity_ratio(nx: usize, h_over_dp: f64) -> f64 {
+    let dp = 1.0 / nx as f64;
+    let h = h_over_dp * dp;
+    let (k, eta2) = (2.0 * PI, 0.01 * h * h);
+    let reach = (2.0 * h / dp).ceil() as i64 + 1;
+    let mut lam = 0.0;
+    for i in -reach..=reach {
+        for j in -reach..=reach {
+            if i == 0 && j == 0 {
+                continue;
+            }
+            let (x, y) = (i as f64 * dp, j as f64 * dp);
+            let r2 = x * x + y * y;
+            let f = wendland_c2_f(r2.sqrt(), h);
+            lam += 2.0 * dp * dp * f * (1.0 - (k * x + k * y).cos()) * r2 / (r2 + eta2);
+        }
+    }
+    lam / (8.0 * PI * PI)
+}
+
+/// The reference table is the exact decay (checked here against the formula), so the test below
+/// may use e^{bt} at the output times.
+#[test]
+fn reference_table_is_the_exact_decay() {
+    let r = read_csv_str(DECAY).unwrap();
+    let b = -8.0 * PI * PI / RE;
+    let t = r.column("t").unwrap();
+    let u = r.column("umax_ratio_Re100").unwrap();
+    assert!(t.len() > 10);
+    for (t, u) in t.iter().zip(&u) {
+        assert!(((b * t).exp() - u).abs() < 1e-6, "t = {t}: {u}");
+    }
+    // and the lattice sum is what the module docs say
+    let lam = lattice_viscosity_ratio(50, 1.3);
+    assert!((lam - 0.959).abs() < 1e-3, "λ = {lam}");
+}
+
+struct Decay {
+    /// max over the run of |u_max / (U e^{λbt}) − 1|.
+    err_vs_lattice: f64,
+    /// max over the run of |u_max / (U e^{bt}) − 1|.
+    err_vs_exact: f64,
+    /// E_kin(t_end) / E_kin,exact(t_end).
+    ke_ratio: f64,
+}
+
+fn run(scheme: &str, extra: &[&str], t_end: f64) -> Decay {
+    run_nx(scheme, extra, t_end, 50)
+}
+
+/// Run the scene (its `dp` must be 1/nx) and measure the decay.
+fn run_nx(scheme: &str, extra: &[&str], t_end: f64, nx: usize) -> Decay {
+    let mut sets = vec![format!("scheme={scheme}"), format!("t_end={t_end}")];
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    let scene = Scene::load("taylor_green_2d", &sets).unwrap();
+    let dir = std::env::temp_dir().join(format!(
+        "sph_tgv_{scheme}_{}_{}",
+        std::process::id(),
+        extra.join("_").replace(['=', '.', '"'], "")
+    ));
+    let mut opts = RunOptions::new(&dir);
+    opts.write_frames = false;
+    let s = run_scene(&scene, opts).unwrap();
+    assert_eq!(s.status, RunStatus::Completed, "{scheme}: {:?}", s.error);
+    let csv = read_csv(dir.join("decay.csv")).unwrap();
+    let (t, ke, um) = (
+        csv.column("t").unwrap(),
+        csv.column("kinetic_energy").unwrap(),
+        csv.column("max_speed").unwrap(),
+    );
+    let b = -8.0 * PI * PI / RE;
+    let lam = lattice_viscosity_ratio(nx, 1.3);
+    let mut d = Decay {
+        err_vs_lattice: 0.0,
+        err_vs_exact: 0.0,
+        ke_ratio: 0.0,
+    };
+    for k in 0..t.len() {
+        d.err_vs_lattice = d
+            .err_vs_lattice
+            .max((um[k] / (lam * b * t[k]).exp() - 1.0).abs());
+        d.err_vs_exact = d.err_vs_exact.max((um[k] / (b * t[k]).exp() - 1.0).abs());
+    }
+    let last = t.len() - 1;
+    // E_kin(0) = ρ U² L²/4 = 0.25 for the unit box
+    d.ke_ratio = ke[last] / (0.25 * (2.0 * b * t[last]).exp());
+    eprintln!(
+        "TGV {scheme} {extra:?}: max |u/u_lattice − 1| = {:.4}, max |u/u_exact − 1| = {:.4}, \
+         E/E_exact(t_end) = {:.4}",
+        d.err_vs_lattice, d.err_vs_exact, d.ke_ratio
+    );
+    d
+}
+
+/// R-ALE-SPH with Eulerian transport keeps the particles on their lattice, so the lattice
+/// prediction U e^{λbt} holds up to the weak compressibility error O(Ma²) = (U/c0)² = 1 %:
+/// that is the bound. With MUSCL states (van Leer) the Riemann dissipation is of higher order;
+/// from nx = 25 to 50 the error must fall at least as fast as first order (MUSCL is second
+/// order in smooth flow).
+#[test]
+fn eulerian_rale_sph_follows_the_lattice_decay_and_converges() {
+    let common = [
+        "physics.transport=eulerian",
+        "physics.reconstruction=van-leer",
+    ];
+    let fine = run("rale-sph", &common, 0.5);
+    assert!(
+        fine.err_vs_lattice <= 0.01,
+        "max |u/u_lattice − 1| = {}",
+        fine.err_vs_lattice
+    );
+    let mut coarse_sets = common.to_vec();
+    coarse_sets.push("dp=0.04");
+    // at nx = 25 the lattice ratio differs (λ = 0.948): compare with the exact decay there and
+    // here, both corrected by their own λ
+    let coarse = run_nx("rale-sph", &coarse_sets, 0.5, 25);
+    assert!(
+        fine.err_vs_lattice < 0.5 * coarse.err_vs_lattice,
+        "nx 25 → 50: {} → {}",
+        coarse.err_vs_lattice,
+        fine.err_vs_lattice
+    );
+}
+
+/// Lagrangian particles (WCSPH, δ-SPH, R-SPH, and R-ALE-SPH with v0 = v + δv) bunch along the
+/// outflow lines of the stagnation points; without a remedy the vortex breaks up within
+/// t ≈ 0.3 (max-speed error above 60 % at nx = 25 and E_kin ≈ 0.1 of the exact value by t = 1).
+/// With particle shifting (the scene default, A = 10) every scheme must keep the vortex:
+/// this is a breakdown detector, not an accuracy bound (a quarter of the speed, far from the
+/// broken-up state). The accuracy each scheme reaches is reported by the sweep
+/// (docs/accuracy.md); at nx = 25 R-ALE-SPH stays within 5 % of the lattice decay and the
+/// others within 15 %.
+#[test]
+fn every_scheme_keeps_the_vortex_with_shifting_and_loses_it_without() {
+    const BREAKDOWN: f64 = 0.25;
+    for (scheme, extra) in [
+        ("wcsph", vec![]),
+        ("delta-sph", vec!["physics.diffusion=molteni"]),
+        ("rsph", vec!["physics.reconstruction=van-leer"]),
+        ("rale-sph", vec!["physics.reconstruction=van-leer"]),
+    ] {
+        let mut sets = extra.clone();
+        sets.push("dp=0.04");
+        let d = run_nx(scheme, &sets, 1.0, 25);
+        assert!(
+            d.err_vs_lattice < BREAKDOWN && d.ke_ratio > 0.5,
+            "{scheme}: max |u/u_lattice − 1| = {}, E/E_exact = {}",
+            d.err_vs_lattice,
+            d.ke_ratio
+        );
+    }
+    let broken = run_nx("wcsph", &["dp=0.04", "physics.shifting=0"], 1.0, 25);
+    assert!(
+        broken.err_vs_lattice > BREAKDOWN,
+        "without shifting the vortex should break up (max error {})",
+        broken.err_vs_lattice
+    );
+}
