@@ -69,7 +69,9 @@ pub use riemann::{
     EulerVector, Hllc, InterfaceState, LinearisedRiemann, LowDissipationRiemann, RiemannSolver,
     RiemannState,
 };
-pub use rsph::{first_order_states, interface_velocity, pair_axis, RiemannSph};
+pub use rsph::{
+    first_order_states, interface_velocity, mirrored_normal_velocity, pair_axis, RiemannSph,
+};
 /// Which per-particle gradients a scheme's pair terms read (see
 /// [`FluidScheme::gradients`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

@@ -3,8 +3,8 @@
 //! particles from a Riemann problem on a face that moves with the transport velocity v0.
 
 use crate::reconstruct::Reconstruction;
-use crate::riemann::{EulerState, RiemannSolver};
-use crate::rsph::pair_axis;
+use crate::riemann::{EulerState, RiemannSolver, RiemannState};
+use crate::rsph::{mirrored_normal_velocity, pair_axis};
 use crate::wcsph::{FluidScheme, PairData, PairRates, ParticleData};
 use crate::{EquationOfState, NoViscosity, Viscosity};
 use sph_core::{Real, Vector};
@@ -62,9 +62,11 @@ impl Transport {
 /// energy; the Riemann dissipation of the other solvers adds a mass flux from high to low
 /// pressure (a density diffusion) and the acoustic pressure jump (a viscosity).
 ///
-/// Walls (dynamic boundary particles) take the mirrored state of R-SPH (ρ_R = ρ_i, p_R = p_i,
-/// u_R = 2 v_w·n − u_L) on a face moving with the wall (λ0 = v_w·n), so that no mass crosses
-/// the wall and the wall contributes the star pressure only; the wall volume enters ω̇_i.
+/// Walls (dynamic boundary particles) are impermeable faces: no mass crosses them, and they
+/// contribute the star pressure of the mirrored Riemann problem of R-SPH
+/// ([`RiemannSph`](crate::RiemannSph)'s `wall_pair`: normal velocity mirrored on the pair axis,
+/// hydrostatic wall pressure) as −2 ω_iω_j p* ∇_iW; the wall volume enters ω̇_i with the wall
+/// velocity.
 ///
 /// States are first order by default; [`with_reconstruction`](Self::with_reconstruction)
 /// selects MUSCL reconstruction of ρ and the normal velocity with the solver's renormalised
@@ -77,6 +79,7 @@ pub struct RaleSph<T: Real, const D: usize, E, R, V = NoViscosity> {
     h: T,
     transport: Transport,
     reconstruction: Reconstruction,
+    hydrostatic: T,
 }
 
 impl<T, const D: usize, E, R, V> RaleSph<T, D, E, R, V>
@@ -95,7 +98,17 @@ where
             h,
             transport,
             reconstruction: Reconstruction::FirstOrder,
+            hydrostatic: T::zero(),
         }
+    }
+
+    /// The same scheme, well balanced for gravity (ρ0 g = `rho0_g`), as
+    /// [`RiemannSph::with_hydrostatic`](crate::RiemannSph::with_hydrostatic): the Riemann problem
+    /// sees p_j − ρ0 g z_ij, so a column at rest exchanges no mass, and the momentum flux gets
+    /// ½ρ0 g z_ij n back.
+    pub fn with_hydrostatic(mut self, rho0_g: T) -> Self {
+        self.hydrostatic = rho0_g;
+        self
     }
 
     /// The same scheme with MUSCL reconstruction of the left/right states.
@@ -169,9 +182,12 @@ where
         pair: &PairData<T, D>,
     ) -> (crate::EulerVector<T, D>, Vector<T, D>, T) {
         let n = pair_axis(pair);
-        let (l, r) = self.states(i, j, pair);
+        let (l, mut r) = self.states(i, j, pair);
+        let dp_h = self.hydrostatic * pair.z_ij;
+        r.p -= dp_h;
         let lambda0 = (i.v0 + j.v0).dot(&n) * T::lit(0.5);
-        let g = self.riemann.ale_flux(&l, &r, &n, lambda0);
+        let mut g = self.riemann.ale_flux(&l, &r, &n, lambda0);
+        g.momentum += n * (T::lit(0.5) * dp_h);
         (g, n, pair.r2.sqrt() * pair.f)
     }
 
@@ -275,16 +291,23 @@ where
     ) -> PairRates<T, D> {
         let n = pair_axis(pair);
         let rf = pair.r2.sqrt() * pair.f;
-        let left = self.state(i, i.rho, i.vel);
-        let u_w = j.v0.dot(&n);
-        let right = EulerState {
-            vel: i.vel + n * (T::lit(2.0) * (u_w - i.vel.dot(&n))),
+        let left = RiemannState {
+            rho: i.rho,
+            u: i.vel.dot(&n),
+            p: i.p,
+            c: i.c,
+        };
+        let wall = ParticleData { vel: j.v0, ..*j };
+        let right = RiemannState {
+            u: mirrored_normal_velocity(i, &wall, &n),
             ..left
         };
-        let g = self.riemann.ale_flux(&left, &right, &n, u_w);
+        let p_star =
+            self.riemann.solve(&left, &right).p + T::lit(0.5) * self.hydrostatic * pair.z_ij;
         let (w_i, w_j) = (i.mass / i.rho, j.mass / j.rho);
         let k = T::lit(2.0) * w_i * w_j * rf;
-        let (dm, dp) = (-k * g.mass, g.momentum * (-k));
+        // an impermeable wall: no mass crosses it, only the star pressure acts
+        let (dm, dp) = (T::zero(), n * (-k * p_star));
         let dw = w_i * w_j * rf * n.dot(&(j.v0 - i.v0));
         let (drho, acc) = Self::rates_of(i, dm, dp, dw);
         let (visc, mu_v) = self.visc.accel(i, j, pair, self.h);

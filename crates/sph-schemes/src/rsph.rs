@@ -36,6 +36,21 @@ pub fn first_order_states<T: Real, const D: usize>(
     (side(i), side(j))
 }
 
+/// The normal velocity of the mirrored wall state on the pair axis `n` (from fluid particle i
+/// to wall particle j): u_R = 2 v_j·n − v_i·n, so that the interface moves with the wall.
+/// DBC particles carry no normal, so the reflection is along the pair axis; for fluid sliding
+/// along a wall this brakes the tangential motion a little (oblique pairs see a jump). A
+/// reflection at a geometric wall normal (mDBC) would remove that; estimating normals from the
+/// particles made the dam-break front slower, so it is not done.
+#[inline(always)]
+pub fn mirrored_normal_velocity<T: Real, const D: usize>(
+    i: &ParticleData<T, D>,
+    j: &ParticleData<T, D>,
+    n: &Vector<T, D>,
+) -> T {
+    T::lit(2.0) * j.vel.dot(n) - i.vel.dot(n)
+}
+
 /// The interface velocity v* = u* n + (v̄ − (v̄·n) n): the Riemann normal component along the
 /// axis `n` and the tangential part of the mean velocity v̄ = (v_i + v_j)/2 (Zhang, Hu & Adams
 /// 2017, eq. (9), with ū = v̄·n).
@@ -103,6 +118,8 @@ pub struct RiemannSph<T: Real, const D: usize, E, R, V = NoViscosity> {
     visc: V,
     h: T,
     reconstruction: Reconstruction,
+    /// ρ0 |g| of the hydrostatic balance (0 without gravity).
+    hydrostatic: T,
 }
 
 impl<T, const D: usize, E, R, V> RiemannSph<T, D, E, R, V>
@@ -120,7 +137,20 @@ where
             visc,
             h,
             reconstruction: Reconstruction::FirstOrder,
+            hydrostatic: T::zero(),
         }
+    }
+
+    /// The same scheme, well balanced for gravity of magnitude `g` (ρ0 g = `rho0_g`): the
+    /// Riemann problem sees the pressure jump less its hydrostatic part ρ0 g z_ij, and p* gets
+    /// the hydrostatic mean back, p* = p*(p_i, p_j − ρ0 g z_ij) + ½ρ0 g z_ij. At rest in a
+    /// column the jump, and with it the interface velocity's pressure term u* − ū (a density
+    /// diffusion) and the acoustic dissipation, vanish, as for Fourtakas' δ-SPH term; the
+    /// pressure force keeps the mean (p_i + p_j)/2 that balances gravity. Walls get the
+    /// hydrostatic correction of Zhang, Hu & Adams (2017), p_w = p_i + ρ0 g z_iw.
+    pub fn with_hydrostatic(mut self, rho0_g: T) -> Self {
+        self.hydrostatic = rho0_g;
+        self
     }
 
     /// The same scheme with MUSCL-reconstructed left/right states (density, and pressure and
@@ -259,8 +289,11 @@ where
         pair: &PairData<T, D>,
     ) -> PairRates<T, D> {
         let n = pair_axis(pair);
-        let (l, r) = self.pair_states(i, j, pair, &n);
-        let star = self.riemann.solve(&l, &r);
+        let (l, mut r) = self.pair_states(i, j, pair, &n);
+        let dp_h = self.hydrostatic * pair.z_ij;
+        r.p -= dp_h;
+        let mut star = self.riemann.solve(&l, &r);
+        star.p += T::lit(0.5) * dp_h;
         self.rates(i, j, pair, &n, star)
     }
 
@@ -273,10 +306,11 @@ where
     }
 
     /// Fluid i against wall particle j: the wall's right state mirrors the fluid (Zhang, Hu &
-    /// Adams 2017, sec. 3.3, without the hydrostatic correction): ρ_R = ρ_i, p_R = p_i,
-    /// c_R = c_i and u_R = 2 v_j·n − u_L, so that u* is the wall's normal velocity and p* rises
-    /// above p_i only when the fluid approaches the wall. A DBC wall's own (clamped) pressure
-    /// would instead pull the fluid into the wall.
+    /// Adams 2017, sec. 3.3): ρ_R = ρ_i, c_R = c_i, p_R = p_i + ρ0 g z_ij (hydrostatic, see
+    /// [`with_hydrostatic`](Self::with_hydrostatic)) and u_R = 2 v_w·n − u_L
+    /// ([`mirrored_normal_velocity`]), so that u* is the wall's normal velocity and p* rises
+    /// above the mean only when the fluid approaches the wall. A DBC wall's own (clamped)
+    /// pressure would instead pull the fluid into the wall.
     #[inline(always)]
     fn wall_pair(
         &self,
@@ -287,10 +321,11 @@ where
         let n = pair_axis(pair);
         let (l, _) = first_order_states(i, j, &n);
         let r = RiemannState {
-            u: T::lit(2.0) * j.vel.dot(&n) - l.u,
+            u: mirrored_normal_velocity(i, j, &n),
             ..l
         };
-        let star = self.riemann.solve(&l, &r);
+        let mut star = self.riemann.solve(&l, &r);
+        star.p += T::lit(0.5) * self.hydrostatic * pair.z_ij;
         let mirrored = ParticleData {
             rho: i.rho,
             p: i.p,

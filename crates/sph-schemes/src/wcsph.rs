@@ -185,7 +185,7 @@ pub trait FluidScheme<T: Real, const D: usize>: Send + Sync {
     fn gradients(&self) -> Gradients {
         Gradients {
             density: Self::NEEDS_DENSITY_GRADIENT,
-            velocity: false,
+            ..Gradients::default()
         }
     }
     /// How particles move ([`Transport`]): with the fluid for every scheme but R-ALE-SPH.
@@ -319,7 +319,7 @@ where
     fn gradients(&self) -> Gradients {
         Gradients {
             density: self.diffusion.needs_gradient(),
-            velocity: false,
+            ..Gradients::default()
         }
     }
     fn eos(&self) -> &E {

@@ -292,6 +292,8 @@ fn choose_models<K: Kernel, const D: usize>(
     match scene.scheme.as_str() {
         "rsph" | "rale-sph" => {
             let (riemann, rec) = riemann_of(scene);
+            let g = scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
+            let rho0_g = scene.physics.rho0 * g;
             if scene.scheme == "rale-sph" {
                 let s = RaleSph::<f64, D, _, _, _>::new(
                     eos_of(scene),
@@ -300,10 +302,18 @@ fn choose_models<K: Kernel, const D: usize>(
                     h,
                     transport_of(scene),
                 );
-                drive::<K, D, _>(scene, opts, s.with_reconstruction(rec))
+                drive::<K, D, _>(
+                    scene,
+                    opts,
+                    s.with_reconstruction(rec).with_hydrostatic(rho0_g),
+                )
             } else {
                 let s = RiemannSph::<f64, D, _, _, _>::new(eos_of(scene), riemann, visc, h);
-                drive::<K, D, _>(scene, opts, s.with_reconstruction(rec))
+                drive::<K, D, _>(
+                    scene,
+                    opts,
+                    s.with_reconstruction(rec).with_hydrostatic(rho0_g),
+                )
             }
         }
         _ => {
