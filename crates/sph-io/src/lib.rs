@@ -61,6 +61,7 @@
 //! keeps the crate free of heavy dependencies.
 
 mod base64;
+pub mod compare;
 mod csv;
 mod error;
 mod fsutil;

@@ -5,12 +5,13 @@
 //! lift (shared refdata README); as several codes do, the simulated front is compared at
 //! T − 0.175, i.e. Z_sim(T − 0.175) against Z_exp(T).
 
+use sph_io::compare::{front_error as front_error_of, MARTIN_MOYCE_SHIFT};
 use sph_io::{read_csv, read_csv_str, RunStatus, Summary};
 use sph_solver::{run_scene, RunOptions, Scene};
 use std::path::PathBuf;
 
 const MM: &str = include_str!("../../../data/reference/martin_moyce_1952_n2_2_front.csv");
-const SHIFT: f64 = 0.175;
+const SHIFT: f64 = MARTIN_MOYCE_SHIFT;
 
 fn out_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("sph_solver_test_{name}_{}", std::process::id()));
@@ -18,32 +19,16 @@ fn out_dir(name: &str) -> PathBuf {
     d
 }
 
-/// Mean and max |Z_sim(T − shift) − Z_exp(T)| over the experimental points after T = 0.
+/// Mean and max |Z_sim(T − shift) − Z_exp(T)| over the experimental points after T = 0 (the
+/// comparison lives in `sph_io::compare`, shared with the accuracy benchmark `sph-bench`).
 fn front_error(dir: &std::path::Path, summary: &Summary) -> (f64, f64) {
     let a = summary.extra_f64("column_width").unwrap();
     let g = summary.extra_f64("gravity").unwrap();
     let sim = read_csv(dir.join("front.csv")).unwrap();
-    let (t, x) = (sim.column("t").unwrap(), sim.column("front").unwrap());
-    let ts: Vec<f64> = t.iter().map(|t| t * (2.0 * g / a).sqrt()).collect();
     let reference = read_csv_str(MM).unwrap();
-    let (tr, zr) = (
-        reference.column("T").unwrap(),
-        reference.column("Z").unwrap(),
-    );
-    let mut errs = Vec::new();
-    for (&t_exp, &z_exp) in tr.iter().zip(&zr).skip(1) {
-        let t_sim = t_exp - SHIFT;
-        let k = ts
-            .windows(2)
-            .position(|w| w[0] <= t_sim && t_sim <= w[1])
-            .unwrap();
-        let s = (t_sim - ts[k]) / (ts[k + 1] - ts[k]);
-        let z = (x[k] + s * (x[k + 1] - x[k])) / a;
-        errs.push((z - z_exp).abs());
-    }
-    assert_eq!(errs.len(), 15, "every experimental point is covered");
-    let mean = errs.iter().sum::<f64>() / errs.len() as f64;
-    (mean, errs.iter().cloned().fold(0.0, f64::max))
+    let e = front_error_of(&sim, &reference, a, g, SHIFT).unwrap();
+    assert_eq!(e.points, 15, "every experimental point is covered");
+    (e.mean, e.max)
 }
 
 fn dam_break(name: &str, extra: &[&str]) -> (f64, f64, Summary) {

@@ -1,0 +1,456 @@
+//! The validation cases, one run of a case ([`RunSpec`]) and its error against the reference.
+
+use serde::{Deserialize, Serialize};
+use sph_io::compare::{front_error, MARTIN_MOYCE_SHIFT};
+use sph_io::{read_csv, read_csv_str, Summary};
+use sph_kernels::KernelName;
+use sph_solver::Scene;
+use std::f64::consts::PI;
+use std::path::Path;
+
+/// Martin & Moyce (1952), n² = 2: `T,Z` (front over column width against scaled time).
+pub const MARTIN_MOYCE: &str =
+    include_str!("../../../data/reference/martin_moyce_1952_n2_2_front.csv");
+/// Morris et al. (1997) start-up Poiseuille series, `y_m` and one `u_t<time>s` column per time.
+pub const MORRIS_POISEUILLE: &str =
+    include_str!("../../../data/reference/morris_1997_poiseuille_series.csv");
+/// The analytic decay of the 2D Taylor–Green vortex (`t`, `umax_ratio_Re<Re>`, `ke_ratio_Re<Re>`
+/// for Re = 100 … 1e6).
+pub const TGV_DECAY: &str = include_str!("../../../data/reference/tgv_2d_analytic_decay.csv");
+
+/// Every scheme the sweep and the stability tests try, with its density diffusion. A scheme a
+/// build does not have (the scene is rejected before the run) is recorded as `skipped`, so
+/// adding a scheme to the solver needs no change here once its name is in this list.
+pub const SCHEMES: &[(&str, &str)] = &[
+    ("wcsph", "none"),
+    ("delta-sph", "molteni"),
+    ("delta-sph", "fourtakas"),
+    ("delta-sph", "antuono"),
+    ("rsph", "none"),
+    ("rale-sph", "none"),
+];
+
+/// Boundary models of the sweep (`dbc` only for now; `mdbc` joins when it exists).
+pub const BOUNDARIES: &[&str] = &["dbc"];
+
+/// A validation case: a built-in scene, how its error is measured and what theory predicts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Case {
+    /// 2D Taylor–Green vortex (`taylor_green_2d`): decay of the largest speed.
+    TaylorGreen,
+    /// 2D dam break (`dam_break_2d`): surge front against Martin & Moyce (1952).
+    DamBreak,
+    /// Start-up Poiseuille flow (`poiseuille_2d`): profiles against Morris et al. (1997).
+    Poiseuille,
+    /// Hydrostatic tank (`hydrostatic_2d`): bottom pressure and level (Adami et al. 2012).
+    Hydrostatic,
+    // Lid-driven cavity: slot for the scene once it exists (Ghia et al. 1982 profiles).
+}
+
+impl Case {
+    /// Every case, in report order.
+    pub const ALL: [Case; 4] = [
+        Case::TaylorGreen,
+        Case::DamBreak,
+        Case::Poiseuille,
+        Case::Hydrostatic,
+    ];
+
+    /// Short name (`taylor_green`, `dam_break`, `poiseuille`, `hydrostatic`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Case::TaylorGreen => "taylor_green",
+            Case::DamBreak => "dam_break",
+            Case::Poiseuille => "poiseuille",
+            Case::Hydrostatic => "hydrostatic",
+        }
+    }
+
+    /// Parse a short name; the error lists the valid ones (and says the cavity is not there yet).
+    pub fn parse(name: &str) -> Result<Case, String> {
+        Case::ALL
+            .into_iter()
+            .find(|c| c.name() == name.trim())
+            .ok_or_else(|| {
+                format!(
+                    "unknown case `{name}`; expected {} (the lid-driven cavity has no scene yet)",
+                    Case::ALL.map(Case::name).join(", ")
+                )
+            })
+    }
+
+    /// The built-in scene it runs.
+    pub fn scene(self) -> &'static str {
+        match self {
+            Case::TaylorGreen => "taylor_green_2d",
+            Case::DamBreak => "dam_break_2d",
+            Case::Poiseuille => "poiseuille_2d",
+            Case::Hydrostatic => "hydrostatic_2d",
+        }
+    }
+
+    /// What the `error` column holds.
+    pub fn error_name(self) -> &'static str {
+        match self {
+            Case::TaylorGreen => "max over t of |u_max − U e^{−8π²t/Re}| / (U e^{−8π²t/Re})",
+            Case::DamBreak => "mean |ΔZ| of the front vs Martin & Moyce at T − 0.175",
+            Case::Poiseuille => "max over the profile times of max |Δu| / u_max",
+            Case::Hydrostatic => "max over t ≥ 2 s of |p_bottom − ρ0 g H| / (ρ0 g H)",
+        }
+    }
+
+    /// What the `secondary` column holds.
+    pub fn secondary_name(self) -> &'static str {
+        match self {
+            Case::TaylorGreen => "relative u_max error at t_end",
+            Case::DamBreak => "max |ΔZ|",
+            Case::Poiseuille => "max |Δu| / u_max at t_end (steady state)",
+            Case::Hydrostatic => "max level drift |level − H| / dp for t ≥ 2 s",
+        }
+    }
+
+    /// The order in dp that theory predicts for the error, and why (see docs/accuracy.md).
+    pub fn expected_order(self) -> (f64, &'static str) {
+        match self {
+            Case::TaylorGreen => (
+                2.0,
+                "kernel smoothing error O(h²) with h ∝ dp; the discretisation error at fixed h/dx \
+                 (Quinlan et al. 2006) and the O(Ma²) compressibility error do not shrink with dp, \
+                 so the measured order falls below 2 once they dominate",
+            ),
+            Case::DamBreak => (
+                0.0,
+                "limited by the experiment: the front is resolved to O(dp) (first order) only until \
+                 |ΔZ| reaches the scatter of the data (0.065 in Z between digitisations) and the \
+                 gate-lift shift; beyond that no order is expected",
+            ),
+            Case::Poiseuille => (
+                1.0,
+                "DBC with the no-slip extrapolation places the no-slip plane within dp/4 of the \
+                 wall surface: an O(dp/L) error that dominates the O(h²) Morris Laplacian",
+            ),
+            Case::Hydrostatic => (
+                1.0,
+                "DBC places the effective wall within one smoothing length of the wall particles: \
+                 the bottom pressure is off by O(ρ0 g h), relative O(h/H) = O(dp)",
+            ),
+        }
+    }
+
+    /// Scene overrides every run of the case gets (no VTK frames; the dam break to 0.8 s as in
+    /// its validation test, which covers every experimental point).
+    pub fn base_overrides(self) -> Vec<String> {
+        let mut v = vec!["output.frame_interval=0".to_string()];
+        if self == Case::DamBreak {
+            v.push("t_end=0.8".into());
+        }
+        v
+    }
+}
+
+/// One run: a case at one point of the grid.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunSpec {
+    /// The case.
+    pub case: Case,
+    /// Scheme name (`wcsph`, `delta-sph`, `rsph`, `rale-sph`, …).
+    pub scheme: String,
+    /// Density diffusion (`none` except for `delta-sph`).
+    pub diffusion: String,
+    /// Kernel name.
+    pub kernel: String,
+    /// h / dp (`physics.h_over_dp`).
+    pub h_over_dp: f64,
+    /// Initial particle spacing (m).
+    pub dp: f64,
+    /// Boundary model.
+    pub boundary: String,
+    /// End time, if not the case's default.
+    pub t_end: Option<f64>,
+}
+
+impl RunSpec {
+    /// The `--set` overrides of this run on top of the case's scene (geometry that depends on
+    /// the support radius is adjusted afterwards by [`scene`](Self::scene)).
+    pub fn overrides(&self, base: &Scene) -> Vec<String> {
+        let mut v = self.case.base_overrides();
+        v.push(format!("dp={}", self.dp));
+        v.push(format!("kernel={}", self.kernel));
+        v.push(format!("physics.h_over_dp={}", self.h_over_dp));
+        v.push(format!("boundary={}", self.boundary));
+        if let Some(t) = self.t_end {
+            v.push(format!("t_end={t}"));
+        }
+        v.extend(scheme_overrides(&self.scheme, &self.diffusion, base));
+        v
+    }
+
+    /// The scene of this run: the case's scene with the overrides, wall layers covering the
+    /// kernel support (⌈κ h/dp⌉ layers, at least the scene's), validated. An unknown or
+    /// unavailable model (a scheme not in this build) is an error naming the key.
+    pub fn scene(&self) -> Result<Scene, String> {
+        let base = Scene::load(self.case.scene(), &self.case.base_overrides())
+            .map_err(|e| e.to_string())?;
+        let mut scene =
+            Scene::load(self.case.scene(), &self.overrides(&base)).map_err(|e| e.to_string())?;
+        let kappa = KernelName::parse(&self.kernel)
+            .map_err(|e| e.to_string())?
+            .support();
+        let layers = (kappa * self.h_over_dp - 1e-9).ceil().max(1.0) as usize;
+        if let Some(t) = scene.tank.as_mut() {
+            t.layers = t.layers.max(layers);
+        }
+        if self.case == Case::Poiseuille {
+            // plates of `layers` rows below y = 0 and above y = L, and the box around them
+            let (l, dp) = (1.0e-3, self.dp);
+            let thick = layers.max(3) as f64 * dp;
+            if scene.wall.len() == 2 {
+                scene.wall[0].min[1] = -thick;
+                scene.wall[1].max[1] = l + thick;
+            }
+            if let Some(d) = scene.domain.as_mut() {
+                d.min[1] = -thick;
+                d.max[1] = l + thick;
+            }
+        }
+        scene.validate().map_err(|e| e.to_string())?;
+        Ok(scene)
+    }
+
+    /// A short label of the model choice (everything but dp).
+    pub fn model_label(&self) -> String {
+        format!(
+            "{} {} h/dx={} {}",
+            scheme_label(&self.scheme, &self.diffusion),
+            self.kernel,
+            self.h_over_dp,
+            self.boundary
+        )
+    }
+
+    /// A file-system-safe identifier of the run.
+    pub fn id(&self) -> String {
+        format!(
+            "{}_{}_{}_{}_h{}_dp{:.3e}_{}",
+            self.case.name(),
+            self.scheme,
+            self.diffusion,
+            self.kernel,
+            self.h_over_dp,
+            self.dp,
+            self.boundary
+        )
+        .replace(['.', '+'], "p")
+    }
+}
+
+/// `wcsph`, `delta-sph/molteni`, …: the scheme with its diffusion where it has one.
+pub fn scheme_label(scheme: &str, diffusion: &str) -> String {
+    if diffusion == "none" {
+        scheme.to_string()
+    } else {
+        format!("{scheme}/{diffusion}")
+    }
+}
+
+/// Overrides that make `scheme` valid on a scene written for another one: WCSPH has no
+/// diffusion, δ-SPH takes `diffusion`, and the Riemann schemes (R-SPH, R-ALE-SPH) take their
+/// dissipation from the Riemann solver (artificial viscosity becomes none) and need a
+/// two-stage integrator (Verlet becomes symplectic).
+pub fn scheme_overrides(scheme: &str, diffusion: &str, base: &Scene) -> Vec<String> {
+    let mut v = vec![format!("scheme={scheme}")];
+    match scheme {
+        "delta-sph" => v.push(format!("physics.diffusion={diffusion}")),
+        "rsph" | "rale-sph" => {
+            v.push("physics.diffusion=none".into());
+            if base.physics.viscosity == "artificial" {
+                v.push("physics.viscosity=none".into());
+            }
+            if base.time.integrator == "verlet" {
+                v.push("time.integrator=symplectic".into());
+            }
+        }
+        _ => v.push("physics.diffusion=none".into()),
+    }
+    v
+}
+
+/// The error of a completed run against its reference: `(error, secondary)` as described by
+/// [`Case::error_name`] and [`Case::secondary_name`].
+pub fn measure(
+    case: Case,
+    scene: &Scene,
+    dir: &Path,
+    summary: &Summary,
+) -> Result<(f64, f64), String> {
+    let e = |e: sph_io::IoError| e.to_string();
+    let col = |t: &sph_io::Table, name: &str| {
+        t.column(name)
+            .ok_or_else(|| format!("output has no column `{name}`"))
+    };
+    match case {
+        Case::TaylorGreen => {
+            let t = read_csv(dir.join("decay.csv")).map_err(e)?;
+            let (time, vmax) = (col(&t, "t")?, col(&t, "max_speed")?);
+            let u0 = scene.initial.as_ref().map_or(1.0, |i| i.u0);
+            let (lo, hi) = scene.bounds().ok_or("no domain")?;
+            let l = hi[0] - lo[0];
+            let re = u0 * l / scene.physics.nu;
+            let rel: Vec<f64> = time
+                .iter()
+                .zip(&vmax)
+                .map(|(&t, &v)| {
+                    let exact = u0 * tgv_umax_ratio(t * u0 / l, re);
+                    (v - exact).abs() / exact
+                })
+                .collect();
+            Ok((max_finite(&rel)?, *rel.last().ok_or("empty decay.csv")?))
+        }
+        Case::DamBreak => {
+            let a = summary.extra_f64("column_width").ok_or("no column_width")?;
+            let g = summary.extra_f64("gravity").ok_or("no gravity")?;
+            let front = read_csv(dir.join("front.csv")).map_err(e)?;
+            let reference = read_csv_str(MARTIN_MOYCE).map_err(e)?;
+            let f = front_error(&front, &reference, a, g, MARTIN_MOYCE_SHIFT).map_err(e)?;
+            Ok((f.mean, f.max))
+        }
+        Case::Poiseuille => {
+            let prof = read_csv(dir.join("profile.csv")).map_err(e)?;
+            let (t, y, u) = (col(&prof, "t")?, col(&prof, "y")?, col(&prof, "u")?);
+            let u_max = POISEUILLE_F * POISEUILLE_L.powi(2) / (8.0 * POISEUILLE_NU);
+            let mut per_time = Vec::new();
+            for target in POISEUILLE_TIMES.iter().copied().chain([scene.t_end]) {
+                let t0 = t
+                    .iter()
+                    .copied()
+                    .find(|&x| x >= target - 1e-12)
+                    .ok_or_else(|| format!("no profile at t = {target}"))?;
+                let err = (0..t.len())
+                    .filter(|&k| t[k] == t0)
+                    .map(|k| (u[k] - poiseuille_series(y[k], t0)).abs() / u_max)
+                    .fold(0.0, f64::max);
+                per_time.push(err);
+            }
+            Ok((
+                max_finite(&per_time)?,
+                *per_time.last().ok_or("no profile")?,
+            ))
+        }
+        Case::Hydrostatic => {
+            let t = read_csv(dir.join("hydrostatic.csv")).map_err(e)?;
+            let (time, p, level) = (col(&t, "t")?, col(&t, "p_bottom")?, col(&t, "level")?);
+            let rho0 = summary.extra_f64("rho0").ok_or("no rho0")?;
+            let g = summary.extra_f64("gravity").ok_or("no gravity")?;
+            let depth = summary.extra_f64("water_depth").ok_or("no water_depth")?;
+            let p_ref = rho0 * g * depth;
+            // gravity ramps up over 1 s, then the column settles (as in tests/hydrostatic.rs)
+            let settled = 2.0_f64.min(2.0 / 3.0 * scene.t_end);
+            let keep: Vec<usize> = (0..time.len()).filter(|&k| time[k] >= settled).collect();
+            if keep.is_empty() {
+                return Err("no sample after settling".into());
+            }
+            let perr: Vec<f64> = keep.iter().map(|&k| (p[k] - p_ref).abs() / p_ref).collect();
+            let drift: Vec<f64> = keep
+                .iter()
+                .map(|&k| (level[k] - depth).abs() / scene.dp)
+                .collect();
+            Ok((max_finite(&perr)?, max_finite(&drift)?))
+        }
+    }
+}
+
+fn max_finite(v: &[f64]) -> Result<f64, String> {
+    if v.is_empty() {
+        return Err("no samples".into());
+    }
+    if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+        return Err(format!("non-finite error sample {x}"));
+    }
+    Ok(v.iter().cloned().fold(0.0, f64::max))
+}
+
+/// u_max(t)/U of the 2D Taylor–Green vortex at Reynolds number `re`, time in units of L/U:
+/// e^{bt}, b = −8π²/Re (Taylor & Green 1937; data/reference/tgv_2d_analytic_decay.csv).
+pub fn tgv_umax_ratio(t: f64, re: f64) -> f64 {
+    (-8.0 * PI * PI / re * t).exp()
+}
+
+/// Plate separation of the Poiseuille case (m).
+pub const POISEUILLE_L: f64 = 1e-3;
+/// Kinematic viscosity of the Poiseuille case (m²/s).
+pub const POISEUILLE_NU: f64 = 1e-6;
+/// Body force of the Poiseuille case (m/s²).
+pub const POISEUILLE_F: f64 = 1e-4;
+/// The profile times of the reference series (s).
+pub const POISEUILLE_TIMES: [f64; 5] = [0.0225, 0.045, 0.1125, 0.225, 0.45];
+
+/// u(y, t) of start-up Poiseuille flow (Morris et al. 1997, eq. 21, physical sign), 200 terms.
+pub fn poiseuille_series(y: f64, t: f64) -> f64 {
+    let (l, nu, f) = (POISEUILLE_L, POISEUILLE_NU, POISEUILLE_F);
+    let mut u = f / (2.0 * nu) * y * (l - y);
+    for n in 0..200 {
+        let k = (2 * n + 1) as f64;
+        u -= 4.0 * f * l * l / (nu * PI.powi(3) * k.powi(3))
+            * (k * PI * y / l).sin()
+            * (-k * k * PI * PI * nu * t / (l * l)).exp();
+    }
+    u
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_analytic_formulas_reproduce_the_reference_tables() {
+        let r = read_csv_str(TGV_DECAY).unwrap();
+        for re in [100.0, 1e3, 1e4, 1e5, 1e6] {
+            let col = r.column(&format!("umax_ratio_Re{re}")).unwrap();
+            for (t, ratio) in r.column("t").unwrap().iter().zip(col) {
+                // the table is printed to 9 decimals
+                assert!(
+                    (tgv_umax_ratio(*t, re) - ratio).abs() < 1e-8,
+                    "t = {t}, Re = {re}"
+                );
+            }
+        }
+        let r = read_csv_str(MORRIS_POISEUILLE).unwrap();
+        let u_max = POISEUILLE_F * POISEUILLE_L.powi(2) / (8.0 * POISEUILLE_NU);
+        let y = r.column("y_m").unwrap();
+        for t in POISEUILLE_TIMES {
+            let col = r.column(&format!("u_t{t}s")).unwrap();
+            for (y, u) in y.iter().zip(&col) {
+                assert!((poiseuille_series(*y, t) - u).abs() < 1e-4 * u_max);
+            }
+        }
+    }
+
+    #[test]
+    fn cases_parse_and_unknown_models_are_errors_not_panics() {
+        assert_eq!(Case::parse("dam_break"), Ok(Case::DamBreak));
+        assert!(Case::parse("cavity").unwrap_err().contains("cavity"));
+        let spec = RunSpec {
+            case: Case::TaylorGreen,
+            scheme: "no-such-scheme".into(),
+            diffusion: "none".into(),
+            kernel: "wendland-c2".into(),
+            h_over_dp: 1.3,
+            dp: 0.05,
+            boundary: "dbc".into(),
+            t_end: None,
+        };
+        assert!(spec.scene().unwrap_err().contains("scheme"));
+        let spec = RunSpec {
+            scheme: "rsph".into(),
+            case: Case::DamBreak,
+            ..spec
+        };
+        // R-SPH on the dam break: artificial viscosity and Verlet are replaced
+        let s = spec.scene().unwrap();
+        assert_eq!(s.physics.viscosity, "none");
+        assert_eq!(s.time.integrator, "symplectic");
+        // wall layers cover the Wendland support 2h = 2.6 dp
+        assert_eq!(s.tank.unwrap().layers, 3);
+    }
+}

@@ -1,0 +1,36 @@
+//! Accuracy against cost for the SPH solver: the validation scenes (Taylor–Green, dam break,
+//! Poiseuille, hydrostatic tank; the lid-driven cavity once it has a scene) run over a grid of
+//! kernel × h/dx × resolution × scheme × diffusion × boundary model.
+//!
+//! Each run goes through a child process of the `sph-bench` executable (`run-one`), which
+//! measures its own peak memory; the sweep records the error against the reference, wall time,
+//! particle-steps per second and peak memory ([`sweep::Record`]), and writes `accuracy.csv`,
+//! markdown tables and PNG plots of error against wall time with the Pareto front
+//! ([`report`]). Runs that diverge, or use a scheme this build lacks, are rows with status
+//! `failed` or `skipped`, never an abort.
+//!
+//! ```
+//! use sph_bench::cases::{Case, RunSpec};
+//! use sph_bench::sweep::{run_one, Status};
+//!
+//! let spec = RunSpec {
+//!     case: Case::TaylorGreen,
+//!     scheme: "wcsph".into(),
+//!     diffusion: "none".into(),
+//!     kernel: "wendland-c2".into(),
+//!     h_over_dp: 1.3,
+//!     dp: 0.1,
+//!     boundary: "dbc".into(),
+//!     t_end: Some(0.05),
+//! };
+//! let dir = std::env::temp_dir().join(format!("sph-bench-doc-{}", std::process::id()));
+//! let r = run_one(&spec, &dir);
+//! assert_eq!(r.status, Status::Completed);
+//! assert!(r.error.is_finite() && r.steps > 0);
+//! # std::fs::remove_dir_all(&dir).ok();
+//! ```
+
+pub mod cases;
+pub mod memory;
+pub mod report;
+pub mod sweep;

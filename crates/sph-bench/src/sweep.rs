@@ -1,0 +1,475 @@
+//! The grid of runs, one run in this process ([`run_one`]) and one run in a child process
+//! ([`run_child`]), which is how the sweep measures each run's peak memory on its own.
+
+use crate::cases::{measure, scheme_label, Case, RunSpec, BOUNDARIES, SCHEMES};
+use crate::memory::peak_rss_bytes;
+use serde::{Deserialize, Serialize};
+use sph_io::RunStatus;
+use sph_solver::{run_scene, RunOptions};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// How a run of the sweep ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Ran to the end and was compared with the reference.
+    Completed,
+    /// Started but diverged (or its output could not be compared, or the child crashed).
+    Failed,
+    /// Stopped by the sweep's time limit.
+    Timeout,
+    /// Rejected before it started: a model this build does not have (e.g. a scheme still being
+    /// added) or an invalid combination.
+    Skipped,
+}
+
+impl Status {
+    /// The word written to the CSV.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Completed => "completed",
+            Status::Failed => "failed",
+            Status::Timeout => "timeout",
+            Status::Skipped => "skipped",
+        }
+    }
+}
+
+/// NaN ⇄ JSON `null` (JSON has no NaN), so a record without measurements reads back.
+mod nullable_f64 {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if x.is_finite() {
+            s.serialize_f64(*x)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+}
+
+/// The result of one run: one row of `accuracy.csv`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    /// What was run.
+    pub spec: RunSpec,
+    /// How it ended.
+    pub status: Status,
+    /// The case's error ([`Case::error_name`]); NaN unless completed.
+    #[serde(with = "nullable_f64")]
+    pub error: f64,
+    /// The case's second measure ([`Case::secondary_name`]); NaN unless completed.
+    #[serde(with = "nullable_f64")]
+    pub secondary: f64,
+    /// Wall time of the time loop (s, from summary.json), NaN if it never started.
+    #[serde(with = "nullable_f64")]
+    pub wall_seconds: f64,
+    /// Wall time of the whole child process (s): set-up, run and comparison.
+    #[serde(with = "nullable_f64")]
+    pub process_seconds: f64,
+    /// Fluid + wall particles.
+    pub particles: usize,
+    /// Time steps taken.
+    pub steps: u64,
+    /// Particle-steps per second of wall time (summary.json).
+    #[serde(with = "nullable_f64")]
+    pub particle_steps_per_second: f64,
+    /// Peak resident memory of the run's process (MiB), NaN where unknown.
+    #[serde(with = "nullable_f64")]
+    pub peak_rss_mib: f64,
+    /// Why it failed or was skipped (empty otherwise).
+    pub message: String,
+}
+
+impl Record {
+    /// A record without measurements.
+    pub fn empty(spec: RunSpec, status: Status, message: impl Into<String>) -> Self {
+        Self {
+            spec,
+            status,
+            error: f64::NAN,
+            secondary: f64::NAN,
+            wall_seconds: f64::NAN,
+            process_seconds: f64::NAN,
+            particles: 0,
+            steps: 0,
+            particle_steps_per_second: f64::NAN,
+            peak_rss_mib: f64::NAN,
+            message: message.into(),
+        }
+    }
+}
+
+/// Run `spec` in this process with output into `dir`, compare with the reference and record
+/// the peak memory of this process. Never panics on a bad spec: a rejected scene is `skipped`,
+/// a diverged run `failed`.
+pub fn run_one(spec: &RunSpec, dir: &Path) -> Record {
+    let start = Instant::now();
+    let mut rec = match spec.scene() {
+        Err(e) => Record::empty(spec.clone(), Status::Skipped, e),
+        Ok(scene) => {
+            let opts = RunOptions {
+                out_dir: dir.to_path_buf(),
+                progress: None,
+                write_frames: false,
+            };
+            match run_scene(&scene, opts) {
+                Err(e) => Record::empty(spec.clone(), Status::Failed, e.to_string()),
+                Ok(summary) => {
+                    let mut r = Record::empty(spec.clone(), Status::Failed, "");
+                    r.wall_seconds = summary.wall_seconds;
+                    r.particles = summary.fluid_particles + summary.boundary_particles;
+                    r.steps = summary.steps;
+                    r.particle_steps_per_second = summary.particle_steps_per_second;
+                    if summary.status == RunStatus::Completed {
+                        match measure(spec.case, &scene, dir, &summary) {
+                            Ok((e, s)) => {
+                                r.status = Status::Completed;
+                                r.error = e;
+                                r.secondary = s;
+                            }
+                            Err(e) => r.message = format!("comparison: {e}"),
+                        }
+                    } else {
+                        r.message = summary.error.clone().unwrap_or_default();
+                    }
+                    r
+                }
+            }
+        }
+    };
+    rec.process_seconds = start.elapsed().as_secs_f64();
+    rec.peak_rss_mib = peak_rss_bytes().map_or(f64::NAN, |b| b as f64 / (1024.0 * 1024.0));
+    rec
+}
+
+/// The file a child writes its [`Record`] into.
+pub const RESULT_NAME: &str = "result.json";
+
+/// Run `spec` in a child process (`exe run-one --spec JSON --out DIR`, `exe` normally this
+/// executable), killed after `timeout`. The child measures its own peak memory; a child that
+/// crashes or writes no result gives a `failed` record with the end of its stderr.
+pub fn run_child(exe: &Path, spec: &RunSpec, dir: &Path, timeout: Duration) -> Record {
+    let _ = std::fs::remove_dir_all(dir);
+    let json = match serde_json::to_string(spec) {
+        Ok(j) => j,
+        Err(e) => return Record::empty(spec.clone(), Status::Failed, e.to_string()),
+    };
+    if let Err(e) = std::fs::create_dir_all(dir) {
+        return Record::empty(
+            spec.clone(),
+            Status::Failed,
+            format!("{}: {e}", dir.display()),
+        );
+    }
+    let stderr_path = dir.join("stderr.txt");
+    let stderr = match std::fs::File::create(&stderr_path) {
+        Ok(f) => f,
+        Err(e) => return Record::empty(spec.clone(), Status::Failed, e.to_string()),
+    };
+    let start = Instant::now();
+    let child = Command::new(exe)
+        .arg("run-one")
+        .arg("--spec")
+        .arg(&json)
+        .arg("--out")
+        .arg(dir)
+        .stdout(Stdio::null())
+        .stderr(stderr)
+        .spawn();
+    let mut child = match child {
+        Ok(c) => c,
+        Err(e) => {
+            return Record::empty(
+                spec.clone(),
+                Status::Failed,
+                format!("cannot start {}: {e}", exe.display()),
+            )
+        }
+    };
+    let exit = loop {
+        match child.try_wait() {
+            Ok(Some(status)) => break Ok(status),
+            Ok(None) if start.elapsed() > timeout => {
+                let _ = child.kill();
+                let _ = child.wait();
+                break Err(());
+            }
+            Ok(None) => std::thread::sleep(Duration::from_millis(20)),
+            Err(e) => {
+                return Record::empty(spec.clone(), Status::Failed, format!("wait: {e}"));
+            }
+        }
+    };
+    let elapsed = start.elapsed().as_secs_f64();
+    if exit.is_err() {
+        let mut r = Record::empty(
+            spec.clone(),
+            Status::Timeout,
+            format!("killed after {:.0} s", timeout.as_secs_f64()),
+        );
+        r.process_seconds = elapsed;
+        return r;
+    }
+    let result = std::fs::read_to_string(dir.join(RESULT_NAME))
+        .map_err(|e| e.to_string())
+        .and_then(|t| serde_json::from_str::<Record>(&t).map_err(|e| e.to_string()));
+    match result {
+        Ok(mut r) => {
+            r.process_seconds = elapsed;
+            r
+        }
+        Err(e) => {
+            let tail: String = std::fs::read_to_string(&stderr_path)
+                .unwrap_or_default()
+                .lines()
+                .rev()
+                .take(3)
+                .collect::<Vec<_>>()
+                .join(" | ");
+            let mut r = Record::empty(
+                spec.clone(),
+                Status::Failed,
+                format!("child wrote no result ({e}; exit {:?}): {tail}", exit.ok()),
+            );
+            r.process_seconds = elapsed;
+            r
+        }
+    }
+}
+
+/// The axes of a sweep; [`Grid::specs`] is their Cartesian product (per case, with the case's
+/// resolutions).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grid {
+    /// Cases.
+    pub cases: Vec<Case>,
+    /// (scheme, diffusion) pairs.
+    pub schemes: Vec<(String, String)>,
+    /// Kernels.
+    pub kernels: Vec<String>,
+    /// h/dx values; empty means each case's scene value.
+    pub h_over_dp: Vec<f64>,
+    /// Boundary models.
+    pub boundaries: Vec<String>,
+    /// Resolutions per case (dp in m).
+    pub dp: Vec<(Case, Vec<f64>)>,
+    /// End time per case, where not the scene's.
+    pub t_end: Vec<(Case, f64)>,
+}
+
+/// The scene's h/dx of a case.
+fn scene_h_over_dp(case: Case) -> f64 {
+    sph_solver::Scene::load(case.scene(), &[]).map_or(1.3, |s| s.physics.h_over_dp)
+}
+
+fn owned(v: &[(&str, &str)]) -> Vec<(String, String)> {
+    v.iter()
+        .map(|(a, b)| (a.to_string(), b.to_string()))
+        .collect()
+}
+
+impl Grid {
+    /// A few runs (each well under 10 s on 2 cores), for CI: the scene models at coarse
+    /// resolutions, WCSPH and δ-SPH, plus `rale-sph` to exercise the skipped path, and three
+    /// Taylor–Green resolutions for a convergence fit.
+    pub fn quick() -> Self {
+        Self {
+            cases: Case::ALL.to_vec(),
+            schemes: owned(&[
+                ("wcsph", "none"),
+                ("delta-sph", "fourtakas"),
+                ("rale-sph", "none"),
+            ]),
+            kernels: vec!["wendland-c2".into()],
+            h_over_dp: vec![],
+            boundaries: vec!["dbc".into()],
+            dp: vec![
+                (Case::TaylorGreen, vec![0.1, 0.0625, 0.05]),
+                (Case::DamBreak, vec![0.1]),
+                (Case::Poiseuille, vec![1e-4]),
+                (Case::Hydrostatic, vec![0.1]),
+            ],
+            t_end: vec![(Case::TaylorGreen, 0.2), (Case::Hydrostatic, 2.5)],
+        }
+    }
+
+    /// The documented sweep of docs/accuracy.md (about 25 minutes on 2 cores): every scheme and
+    /// diffusion at three resolutions with the scene's kernel and h/dx, plus every kernel at
+    /// two h/dx with WCSPH-family defaults (see [`Grid::standard_specs`]).
+    pub fn standard() -> Self {
+        Self {
+            cases: Case::ALL.to_vec(),
+            schemes: owned(SCHEMES),
+            kernels: sph_kernels::KernelName::ALL
+                .iter()
+                .map(|k| k.as_str().to_string())
+                .collect(),
+            h_over_dp: vec![1.3, 2.0],
+            boundaries: BOUNDARIES.iter().map(|b| b.to_string()).collect(),
+            dp: vec![
+                (Case::TaylorGreen, vec![0.04, 0.02, 0.01]),
+                (Case::DamBreak, vec![0.1, 0.05, 0.025]),
+                (Case::Poiseuille, vec![1e-4, 5e-5, 2.5e-5]),
+                (Case::Hydrostatic, vec![0.1, 0.05, 0.025]),
+            ],
+            t_end: vec![],
+        }
+    }
+
+    /// The full grid: every scheme × kernel × h/dx ∈ {1.0, 1.3, 1.6, 2.0, 2.5} × four
+    /// resolutions per case × boundary model. Hours on 2 cores.
+    pub fn full() -> Self {
+        Self {
+            h_over_dp: vec![1.0, 1.3, 1.6, 2.0, 2.5],
+            dp: vec![
+                (Case::TaylorGreen, vec![0.04, 0.02, 0.01, 0.005]),
+                (Case::DamBreak, vec![0.1, 0.05, 0.025, 0.0125]),
+                (Case::Poiseuille, vec![1e-4, 5e-5, 2.5e-5, 1.25e-5]),
+                (Case::Hydrostatic, vec![0.1, 0.05, 0.025, 0.0125]),
+            ],
+            ..Self::standard()
+        }
+    }
+
+    fn dps(&self, case: Case) -> Vec<f64> {
+        self.dp
+            .iter()
+            .find(|(c, _)| *c == case)
+            .map(|(_, v)| v.clone())
+            .unwrap_or_default()
+    }
+
+    fn t_end_of(&self, case: Case) -> Option<f64> {
+        self.t_end.iter().find(|(c, _)| *c == case).map(|(_, t)| *t)
+    }
+
+    fn spec(&self, case: Case, s: &(String, String), k: &str, h: f64, dp: f64, b: &str) -> RunSpec {
+        RunSpec {
+            case,
+            scheme: s.0.clone(),
+            diffusion: s.1.clone(),
+            kernel: k.to_string(),
+            h_over_dp: h,
+            dp,
+            boundary: b.to_string(),
+            t_end: self.t_end_of(case),
+        }
+    }
+
+    /// The Cartesian product of every axis.
+    pub fn specs(&self) -> Vec<RunSpec> {
+        let mut out = Vec::new();
+        for &case in &self.cases {
+            let hs = if self.h_over_dp.is_empty() {
+                vec![scene_h_over_dp(case)]
+            } else {
+                self.h_over_dp.clone()
+            };
+            for b in &self.boundaries {
+                for s in &self.schemes {
+                    for k in &self.kernels {
+                        for &h in &hs {
+                            for dp in self.dps(case) {
+                                out.push(self.spec(case, s, k, h, dp, b));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The documented sweep, cheaper than the product: (a) every scheme × resolution with the
+    /// scene's kernel and h/dx, and (b) every kernel × h/dx × resolution with the case's scene
+    /// scheme. Convergence orders come from the groups of (a) and (b) with three resolutions.
+    pub fn standard_specs(&self) -> Vec<RunSpec> {
+        let mut out: Vec<RunSpec> = Vec::new();
+        for &case in &self.cases {
+            let scene = sph_solver::Scene::load(case.scene(), &[]).ok();
+            let (k0, h0) = scene
+                .as_ref()
+                .map_or(("wendland-c2".to_string(), 1.3), |s| {
+                    (s.kernel.clone(), s.physics.h_over_dp)
+                });
+            let s0 = scene
+                .as_ref()
+                .map_or(("wcsph".to_string(), "none".to_string()), |s| {
+                    (s.scheme.clone(), s.physics.diffusion.clone())
+                });
+            for b in &self.boundaries {
+                for s in &self.schemes {
+                    for dp in self.dps(case) {
+                        out.push(self.spec(case, s, &k0, h0, dp, b));
+                    }
+                }
+                for k in &self.kernels {
+                    for &h in &self.h_over_dp {
+                        for dp in self.dps(case) {
+                            let spec = self.spec(case, &s0, k, h, dp, b);
+                            if !out.contains(&spec) {
+                                out.push(spec);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Run every spec in a child process, one after the other (each run uses every core), with
+/// output under `out/runs/<id>`; `progress` is called after each run.
+pub fn run_all(
+    exe: &Path,
+    specs: &[RunSpec],
+    out: &Path,
+    timeout: Duration,
+    mut progress: impl FnMut(usize, &Record),
+) -> Vec<Record> {
+    let mut records = Vec::with_capacity(specs.len());
+    for (k, spec) in specs.iter().enumerate() {
+        let dir: PathBuf = out.join("runs").join(spec.id());
+        let r = run_child(exe, spec, &dir, timeout);
+        progress(k, &r);
+        records.push(r);
+    }
+    records
+}
+
+/// `wcsph`, `delta-sph/fourtakas`, … of a record.
+pub fn record_scheme(r: &Record) -> String {
+    scheme_label(&r.spec.scheme, &r.spec.diffusion)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_record_without_measurements_round_trips_through_json() {
+        let spec = RunSpec {
+            case: Case::Hydrostatic,
+            scheme: "rale-sph".into(),
+            diffusion: "none".into(),
+            kernel: "wendland-c2".into(),
+            h_over_dp: 1.3,
+            dp: 0.1,
+            boundary: "dbc".into(),
+            t_end: None,
+        };
+        let r = Record::empty(spec.clone(), Status::Skipped, "not available");
+        let back: Record = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
+        assert_eq!(back.spec, spec);
+        assert_eq!(back.status, Status::Skipped);
+        assert!(back.error.is_nan() && back.wall_seconds.is_nan());
+    }
+}
