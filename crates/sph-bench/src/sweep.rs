@@ -315,8 +315,8 @@ impl Grid {
             boundaries: BOUNDARIES.iter().map(|b| b.to_string()).collect(),
             dp: vec![
                 (Case::TaylorGreen, vec![0.04, 0.02, 0.01]),
-                (Case::DamBreak, vec![0.1, 0.05, 0.025]),
-                (Case::Poiseuille, vec![1e-4, 5e-5, 2.5e-5]),
+                (Case::DamBreak, vec![0.1, 1.0 / 15.0, 0.05]),
+                (Case::Poiseuille, vec![1e-4, 1e-3 / 15.0, 5e-5]),
                 (Case::Hydrostatic, vec![0.1, 0.05, 0.025]),
             ],
             t_end: vec![],

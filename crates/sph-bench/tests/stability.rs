@@ -86,48 +86,88 @@ fn assert_reported(test: &str, dir: &std::path::Path, s: &Summary) {
 
 #[test]
 fn density_variation_scales_as_mach_squared() {
-    // Taylor–Green vortex, U = 1, c0 = 5, 10, 20, 40 U (Ma = 0.2 … 0.025).
+    // (a) Hydrostatic tank, c0 = 5, 10, 20, 40 × sqrt(gH) (the speed scale of the free-fall
+    // flows it stands for): the settled column's density variation is the hydrostatic
+    // ρ0 g H/(ρ0 c0²) = (sqrt(gH)/c0)² = Ma², so halving Ma divides it by 4. The linear EOS makes
+    // this exact up to the transient left by the gravity ramp, which also scales as Ma²
+    // (its pressure is hydrostatic-like, O(ρ0 g H)); we allow ±25 % around 4 for the DBC wall
+    // layer and the ramp transient.
+    // (b) Taylor–Green vortex, c0 = 5 … 40 U: δρ = δp/c0² with δp the incompressible O(ρ0U²)
+    // pressure is Ma², but the acoustic noise that the discrete start-up emits has
+    // δρ/ρ0 = δu/c0 ∝ Ma (a velocity error δu radiates δp = ρ0 c0 δu), so only a monotone decrease
+    // is asserted; the measured ratios are in docs/stability.md.
     for &scheme in SCHEMES {
         let mut dev = Vec::new();
-        for c0 in [5.0, 10.0, 20.0, 40.0] {
+        let mut tgv = Vec::new();
+        for k in [5.0, 10.0, 20.0, 40.0] {
+            let s = sets(&[
+                "dp=0.1",
+                "t_end=3.0",
+                &format!("physics.c0_coefficient={k}"),
+                "output.frame_interval=3.0",
+            ]);
+            let Some(scene) = scene_for("mach", "hydrostatic_2d", scheme, &s) else {
+                break;
+            };
+            let dir = out_dir(&format!("mach_{}_{k}", scheme.0));
+            let sum = run_scene(&scene, RunOptions::new(&dir)).unwrap();
+            assert_eq!(sum.status, RunStatus::Completed, "{:?}", sum.error);
+            dev.push((k, max_density_deviation(&dir, 1000.0)));
             let s = sets(&[
                 "dp=0.04",
                 "t_end=0.2",
-                &format!("physics.c0={c0}"),
+                &format!("physics.c0={k}"),
                 "output.frame_interval=0.2",
             ]);
-            let Some(scene) = scene_for("mach", "taylor_green_2d", scheme, &s) else {
-                break;
-            };
-            let dir = out_dir(&format!("mach_{}_{c0}", scheme.0));
+            let scene = scene_for("mach", "taylor_green_2d", scheme, &s).unwrap();
+            let dir = out_dir(&format!("mach_tgv_{}_{k}", scheme.0));
             let sum = run_scene(&scene, RunOptions::new(&dir)).unwrap();
             assert_eq!(sum.status, RunStatus::Completed, "{:?}", sum.error);
-            let pvd = read_pvd(dir.join("frames.pvd")).unwrap();
-            let f = read_frame(dir.join(&pvd.last().unwrap().file)).unwrap();
-            let rho = f.scalar("density").unwrap();
-            let d = rho.iter().map(|r| (r - 1.0).abs()).fold(0.0, f64::max);
-            dev.push((c0, d));
+            tgv.push((k, max_density_deviation(&dir, 1.0)));
         }
         if dev.is_empty() {
             continue;
         }
-        for w in dev.windows(2) {
-            let ratio = w[0].1 / w[1].1;
-            // In the low-Mach limit the pressure field is the incompressible one, O(ρ0 U²) and
-            // independent of c0, so δρ/ρ0 = δp/(ρ0 c0²) ∝ Ma²: halving Ma divides it by 4. The
-            // next terms of the low-Mach expansion are relative O(Ma²) (≤ 4 % at Ma = 0.2), and
-            // the acoustic noise the discrete start-up emits also scales as Ma²; we allow ±25 %
-            // around 4 for the particle-level scatter of the maximum.
+        let ratios: Vec<f64> = dev.windows(2).map(|w| w[0].1 / w[1].1).collect();
+        let tgv_ratios: Vec<f64> = tgv.windows(2).map(|w| w[0].1 / w[1].1).collect();
+        for (w, r) in dev.windows(2).zip(&ratios) {
             assert!(
-                (3.0..=5.0).contains(&ratio),
-                "mach {}: δρ ratio c0 = {} → {} is {ratio} (Ma² predicts 4); {dev:?}",
+                (3.0..=5.0).contains(r),
+                "mach {}: hydrostatic δρ ratio c0 = {} → {} is {r} (Ma² predicts 4); {dev:?}",
                 scheme.0,
                 w[0].0,
                 w[1].0
             );
         }
-        println!("STABILITY mach {}: PASS max|δρ|/ρ0 by c0 {dev:?}", scheme.0);
+        for r in &tgv_ratios {
+            assert!(
+                *r > 1.0,
+                "mach {}: TGV δρ does not fall with Ma: {tgv:?}",
+                scheme.0
+            );
+        }
+        println!(
+            "STABILITY mach {}: PASS hydrostatic max|δρ|/ρ0 {:?} ratios {:?}; TGV max|δρ|/ρ0 {:?} ratios {:?}",
+            scheme.0,
+            dev.iter().map(|d| format!("{:.2e}", d.1)).collect::<Vec<_>>(),
+            ratios.iter().map(|r| format!("{r:.2}")).collect::<Vec<_>>(),
+            tgv.iter().map(|d| format!("{:.2e}", d.1)).collect::<Vec<_>>(),
+            tgv_ratios.iter().map(|r| format!("{r:.2}")).collect::<Vec<_>>(),
+        );
     }
+}
+
+/// max |ρ − ρ0|/ρ0 over the fluid particles of the last frame in `dir`.
+fn max_density_deviation(dir: &std::path::Path, rho0: f64) -> f64 {
+    let pvd = read_pvd(dir.join("frames.pvd")).unwrap();
+    let f = read_frame(dir.join(&pvd.last().unwrap().file)).unwrap();
+    let rho = f.scalar("density").unwrap();
+    let kind = f.scalar("kind").unwrap();
+    rho.iter()
+        .zip(kind)
+        .filter(|(_, k)| **k == 0.0)
+        .map(|(r, _)| (r - rho0).abs() / rho0)
+        .fold(0.0, f64::max)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -136,7 +176,7 @@ fn density_variation_scales_as_mach_squared() {
 #[test]
 fn low_viscosity_taylor_green_is_bounded_or_reported() {
     for &scheme in SCHEMES {
-        for re in [1e4, 1e5, 1e6] {
+        'res: for re in [1e4, 1e5, 1e6] {
             for visc in ["laminar", "artificial"] {
                 if visc == "artificial" && scheme.0.starts_with('r') {
                     // the Riemann schemes take no artificial viscosity (their dissipation is
@@ -154,7 +194,7 @@ fn low_viscosity_taylor_green_is_bounded_or_reported() {
                     s.push("physics.alpha=0.05".into());
                 }
                 let Some(scene) = scene_for("low_viscosity", "taylor_green_2d", scheme, &s) else {
-                    break;
+                    break 'res;
                 };
                 let dir = out_dir(&format!("lowvisc_{}_{re}_{visc}", scheme.0));
                 let sum = run_scene(&scene, RunOptions::new(&dir)).unwrap();
@@ -342,12 +382,22 @@ fn min_pair_distance(x: &[[f64; 2]]) -> f64 {
     best.sqrt()
 }
 
+/// Shifting coefficient of the tensile test: A = 2, the usual value (SolverParams::shifting).
+const SHIFTING: f64 = 2.0;
+
+/// Clumping threshold (in dp) of the smallest pair distance. Tensile clumping collapses pairs
+/// (Swegle et al. 1995: the pairing mode grows until particles nearly coincide; measured here
+/// 0.03–0.07 dp). A distribution kept regular by Fickian shifting is not a lattice but
+/// blue-noise-like, with nearest-neighbour distances of order dp/2 (measured 0.39–0.59 dp: a
+/// first bound of dp/2 was the wrong criterion for such a distribution, not for clumping).
+/// dp/4 lies a factor ≥ 1.5 from both.
+const CLUMPED: f64 = 0.25;
+
 #[test]
 fn tensile_instability_clumps_without_remedy_and_shifting_prevents_it() {
     // Uniform tension p = −0.1 ρ0 c0² on a lattice perturbed by 1 % of dp. Swegle et al.
     // (1995): the SPH momentum equation under tension amplifies particle-scale perturbations,
-    // particles pair up. A stable lattice keeps every pair near dp (the perturbation is 1 %);
-    // a clumped one has pairs closer than half a spacing.
+    // particles pair up; clumped = a pair closer than CLUMPED · dp.
     let (n, rho0, c0) = (25, 1.0, 10.0);
     let dp = 1.0 / n as f64;
     let h = 1.3 * dp;
@@ -355,7 +405,7 @@ fn tensile_instability_clumps_without_remedy_and_shifting_prevents_it() {
     for &(name, _) in SCHEMES {
         let eos = Tait::new(rho0, c0, 1, -0.1 * rho0 * c0 * c0);
         let mut results = Vec::new();
-        for shifting in [0.0, 2.0] {
+        for shifting in [0.0, SHIFTING] {
             let r = with_scheme!(name, f64, eos, h, 1e-3, |s| run_lib(
                 lattice(n, 0.01, rho0),
                 params::<f64>(Some((0.0, 1.0)), shifting, None, 0.0),
@@ -374,20 +424,20 @@ fn tensile_instability_clumps_without_remedy_and_shifting_prevents_it() {
             continue;
         }
         let (without, with) = (&results[0], &results[1]);
-        // without remedy the instability is detected: a pair closer than dp/2 or a reported
+        // without remedy the instability is detected: a pair closer than CLUMPED · dp or a reported
         // divergence
         assert!(
-            without.1 < 0.5,
+            without.1 < CLUMPED,
             "tensile {name}: no clumping detected without shifting (min distance {} dp)",
             without.1
         );
-        // with shifting the lattice stays regular: every pair farther than dp/2, no error
+        // with shifting the distribution stays regular: no pair closer than CLUMPED · dp, no error
         assert!(
-            with.2.is_none() && with.1 >= 0.5,
+            with.2.is_none() && with.1 >= CLUMPED,
             "tensile {name}: shifting did not prevent clumping: {with:?}"
         );
         println!(
-            "STABILITY tensile {name}: PASS min pair distance {:.3} dp without shifting{}, {:.3} dp with A = 2",
+            "STABILITY tensile {name}: PASS min pair distance {:.3} dp without shifting{}, {:.3} dp with A = {SHIFTING}",
             without.1,
             without.2.as_ref().map_or(String::new(), |e| format!(" (diverged: {e})")),
             with.1
@@ -702,13 +752,16 @@ fn every_kernel_from_h_over_dx_1_to_3_runs_or_reports() {
 fn time_steps_above_the_cfl_limit_are_reported_never_nan() {
     for &scheme in SCHEMES {
         let mut line = Vec::new();
-        for cfl in [0.2, 1.0, 5.0] {
-            let s = sets(&[
-                "dp=0.1",
-                "t_end=0.3",
-                &format!("time.cfl={cfl}"),
-                "output.frame_interval=0.05",
-            ]);
+        // CFL numbers 0.2 (the scene's), 1 and 2 (the largest a scene accepts), then a fixed step
+        // of 5 h/c0 (marked as CFL 5)
+        for cfl in [0.2, 1.0, 2.0, 5.0] {
+            let mut s = sets(&["dp=0.1", "t_end=0.3", "output.frame_interval=0.05"]);
+            if cfl <= 2.0 {
+                s.push(format!("time.cfl={cfl}"));
+            } else {
+                let sc = Scene::load("dam_break_2d", &s).unwrap();
+                s.push(format!("time.dt_fixed={}", cfl * sc.h() / sc.c0()));
+            }
             let Some(scene) = scene_for("cfl", "dam_break_2d", scheme, &s) else {
                 break;
             };
@@ -721,7 +774,7 @@ fn time_steps_above_the_cfl_limit_are_reported_never_nan() {
                 assert!(
                     f.points.iter().flatten().all(|x| x.is_finite()),
                     "NaN in {}",
-                    e.file
+                    e.file.display()
                 );
                 assert!(f.scalar("density").unwrap().iter().all(|x| x.is_finite()));
             }
