@@ -20,6 +20,12 @@ enum Cmd {
     /// Run the validation scenes over a grid of models and resolutions; write accuracy.csv,
     /// accuracy.md and plots into --out.
     Accuracy(AccuracyArgs),
+    /// Rewrite accuracy.csv, accuracy.md and the plots from the runs/*/result.json of a sweep.
+    Report {
+        /// The sweep's output directory.
+        #[arg(long, default_value = "out/accuracy")]
+        out: PathBuf,
+    },
     /// Run one spec (JSON) and write result.json into --out (used by `accuracy`).
     #[command(hide = true)]
     RunOne {
@@ -64,6 +70,13 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Cmd::RunOne { spec, out } => run_one_cmd(&spec, out),
+        Cmd::Report { out } => match report_cmd(&out) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        },
         Cmd::Accuracy(a) => match accuracy(a) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
@@ -160,10 +173,67 @@ fn accuracy(a: AccuracyArgs) -> Result<(), String> {
         },
     );
     let total = start.elapsed().as_secs_f64();
+    write_reports(&records, &grid.cases, &a.out, total)?;
+    eprintln!(
+        "wrote {}/accuracy.csv, accuracy.md and plots in {total:.0} s",
+        a.out.display()
+    );
+    Ok(())
+}
+
+fn report_cmd(out: &std::path::Path) -> Result<(), String> {
+    let runs = out.join("runs");
+    let mut records: Vec<Record> = Vec::new();
+    let entries = std::fs::read_dir(&runs).map_err(|e| format!("{}: {e}", runs.display()))?;
+    for e in entries.flatten() {
+        let path = e.path().join(RESULT_NAME);
+        if let Ok(text) = std::fs::read_to_string(&path) {
+            let r: Record =
+                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+            records.push(r);
+        }
+    }
+    records.sort_by(|a, b| {
+        let key = |r: &Record| {
+            (
+                r.spec.case,
+                scheme_label(&r.spec.scheme, &r.spec.diffusion),
+                r.spec.kernel.clone(),
+            )
+        };
+        key(a)
+            .cmp(&key(b))
+            .then(a.spec.h_over_dp.total_cmp(&b.spec.h_over_dp))
+            .then(b.spec.dp.total_cmp(&a.spec.dp))
+    });
+    let mut cases: Vec<Case> = records.iter().map(|r| r.spec.case).collect();
+    cases.sort();
+    cases.dedup();
+    let total: f64 = records
+        .iter()
+        .map(|r| r.process_seconds)
+        .filter(|x| x.is_finite())
+        .sum();
+    write_reports(&records, &cases, out, total)?;
+    eprintln!(
+        "wrote {}/accuracy.csv, accuracy.md and plots from {} runs",
+        out.display(),
+        records.len()
+    );
+    Ok(())
+}
+
+/// accuracy.csv, accuracy.md and one plot per case into `out`.
+fn write_reports(
+    records: &[Record],
+    cases: &[Case],
+    out: &std::path::Path,
+    total: f64,
+) -> Result<(), String> {
     let write = |name: &str, text: &str| {
-        std::fs::write(a.out.join(name), text).map_err(|e| format!("{name}: {e}"))
+        std::fs::write(out.join(name), text).map_err(|e| format!("{name}: {e}"))
     };
-    write("accuracy.csv", &to_csv(&records))?;
+    write("accuracy.csv", &to_csv(records))?;
     let mut md =
         format!(
         "# Accuracy sweep\n\n{} runs ({} completed, {} failed, {} timed out, {} skipped), {:.0} s \
@@ -175,15 +245,15 @@ fn accuracy(a: AccuracyArgs) -> Result<(), String> {
         records.iter().filter(|r| r.status == Status::Skipped).count(),
         total
     );
-    for &case in &grid.cases {
-        md.push_str(&markdown(&records, case));
+    for &case in cases {
+        md.push_str(&markdown(records, case));
         md.push('\n');
-        let png = a.out.join(format!("accuracy_{}.png", case.name()));
+        let png = out.join(format!("accuracy_{}.png", case.name()));
         if records
             .iter()
             .any(|r| r.spec.case == case && r.status == Status::Completed)
         {
-            plot_case(&records, case, &png).map_err(|e| e.to_string())?;
+            plot_case(records, case, &png).map_err(|e| e.to_string())?;
             md.push_str(&format!(
                 "![{}]({})\n\n",
                 case.name(),
@@ -191,14 +261,10 @@ fn accuracy(a: AccuracyArgs) -> Result<(), String> {
                     .map_or(String::new(), |f| f.to_string_lossy().into_owned())
             ));
         }
-        for o in orders(&records, case) {
+        for o in orders(records, case) {
             eprintln!("order {}: {} → {:.2}", case.name(), o.model, o.order);
         }
     }
     write("accuracy.md", &md)?;
-    eprintln!(
-        "wrote {}/accuracy.csv, accuracy.md and plots in {total:.0} s",
-        a.out.display()
-    );
     Ok(())
 }

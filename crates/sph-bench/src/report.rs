@@ -224,8 +224,20 @@ pub fn markdown(records: &[Record], case: Case) -> String {
             _ => record_scheme(&rs[a]).cmp(&record_scheme(&rs[b])),
         }
     });
+    let mut skipped: Vec<(String, String, usize)> = Vec::new();
     for k in order {
         let r = &rs[k];
+        if r.status == Status::Skipped {
+            let key = (record_scheme(r), r.message.clone());
+            match skipped
+                .iter_mut()
+                .find(|(a, b, _)| *a == key.0 && *b == key.1)
+            {
+                Some(e) => e.2 += 1,
+                None => skipped.push((key.0, key.1, 1)),
+            }
+            continue;
+        }
         let status = match r.status {
             Status::Completed => "ok".to_string(),
             st => {
@@ -235,7 +247,7 @@ pub fn markdown(records: &[Record], case: Case) -> String {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {:e} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {:.3e} | {} | {} | {} | {} | {} | {} | {} | {} |",
             if front.contains(&k) { "★" } else { "" },
             record_scheme(r),
             r.spec.kernel,
@@ -251,6 +263,9 @@ pub fn markdown(records: &[Record], case: Case) -> String {
             cell(r.peak_rss_mib, 0),
         );
     }
+    for (scheme, msg, n) in &skipped {
+        let _ = writeln!(s, "\nSkipped: {scheme} ({n} runs): {msg}");
+    }
     let best = rs
         .iter()
         .filter(|r| r.status == Status::Completed)
@@ -265,7 +280,7 @@ pub fn markdown(records: &[Record], case: Case) -> String {
             if let Some(r) = cheapest_for(&rs, t) {
                 let _ = writeln!(
                     s,
-                    "| {} | {} dp={:e} | {} | {} |",
+                    "| {} | {} dp={:.3e} | {} | {} |",
                     sig(t),
                     r.spec.model_label(),
                     r.spec.dp,
@@ -290,7 +305,7 @@ pub fn markdown(records: &[Record], case: Case) -> String {
                 "| {} | {} | {} | {:.2} |",
                 o.model,
                 o.dp.iter()
-                    .map(|d| format!("{d:e}"))
+                    .map(|d| format!("{d:.3e}"))
                     .collect::<Vec<_>>()
                     .join(", "),
                 o.errors

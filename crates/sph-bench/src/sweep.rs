@@ -300,9 +300,9 @@ impl Grid {
         }
     }
 
-    /// The documented sweep of docs/accuracy.md (about 25 minutes on 2 cores): every scheme and
+    /// The documented sweep of docs/accuracy.md (about 15 minutes on 2 cores): every scheme and
     /// diffusion at three resolutions with the scene's kernel and h/dx, plus every kernel at
-    /// two h/dx with WCSPH-family defaults (see [`Grid::standard_specs`]).
+    /// two h/dx with the scene's scheme (see [`Grid::standard_specs`]); Taylor–Green to t = 0.5.
     pub fn standard() -> Self {
         Self {
             cases: Case::ALL.to_vec(),
@@ -314,12 +314,12 @@ impl Grid {
             h_over_dp: vec![1.3, 2.0],
             boundaries: BOUNDARIES.iter().map(|b| b.to_string()).collect(),
             dp: vec![
-                (Case::TaylorGreen, vec![0.04, 0.02, 0.01]),
+                (Case::TaylorGreen, vec![0.04, 1.0 / 35.0, 0.02]),
                 (Case::DamBreak, vec![0.1, 1.0 / 15.0, 0.05]),
                 (Case::Poiseuille, vec![1e-4, 1e-3 / 15.0, 5e-5]),
                 (Case::Hydrostatic, vec![0.1, 0.05, 0.025]),
             ],
-            t_end: vec![],
+            t_end: vec![(Case::TaylorGreen, 0.5)],
         }
     }
 
@@ -334,6 +334,7 @@ impl Grid {
                 (Case::Poiseuille, vec![1e-4, 5e-5, 2.5e-5, 1.25e-5]),
                 (Case::Hydrostatic, vec![0.1, 0.05, 0.025, 0.0125]),
             ],
+            t_end: vec![],
             ..Self::standard()
         }
     }

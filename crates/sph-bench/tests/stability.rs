@@ -333,7 +333,7 @@ macro_rules! with_scheme {
 /// Deterministic pseudo-random numbers in [−1, 1] (a 64-bit LCG), for lattice perturbations.
 struct Lcg(u64);
 impl Lcg {
-    fn next(&mut self) -> f64 {
+    fn uniform(&mut self) -> f64 {
         self.0 = self
             .0
             .wrapping_mul(6364136223846793005)
@@ -350,8 +350,8 @@ fn lattice(n: usize, amp: f64, rho0: f64) -> Particles<f64, 2> {
     for j in 0..n {
         for i in 0..n {
             let x = Vector::<f64, 2>::new(
-                (i as f64 + 0.5 + amp * rng.next()) * dp,
-                (j as f64 + 0.5 + amp * rng.next()) * dp,
+                (i as f64 + 0.5 + amp * rng.uniform()) * dp,
+                (j as f64 + 0.5 + amp * rng.uniform()) * dp,
             );
             p.push(
                 x,
@@ -655,7 +655,11 @@ fn long_time_hydrostatic_has_no_drift_or_energy_growth() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(1e4);
-    for &scheme in SCHEMES {
+    // every scheme, and δ-SPH also with the scene's Fourtakas diffusion (the hydrostatic
+    // correction of Molteni's term); failures are collected so that every scheme reports
+    let mut failures = Vec::new();
+    let schemes = SCHEMES.iter().copied().chain([("delta-sph", "fourtakas")]);
+    for scheme in schemes {
         // Δt ≈ 0.2 h / c0 = 0.2 · 0.065 / 9.5 = 1.37e-3 s at dp = 0.05: t_end for the steps
         let t_end = (target_steps * 1.37e-3).max(3.0);
         let s = sets(&[
@@ -667,15 +671,19 @@ fn long_time_hydrostatic_has_no_drift_or_energy_growth() {
         let Some(scene) = scene_for("hydrostatic", "hydrostatic_2d", scheme, &s) else {
             continue;
         };
-        let dir = out_dir(&format!("hydro_{}", scheme.0));
+        let label = format!("{}/{}", scheme.0, scheme.1);
+        let dir = out_dir(&format!("hydro_{}_{}", scheme.0, scheme.1));
         let sum = run_scene(&scene, RunOptions::new(&dir)).unwrap();
-        assert_eq!(
-            sum.status,
-            RunStatus::Completed,
-            "{}: {:?}",
-            scheme.0,
-            sum.error
-        );
+        if sum.status != RunStatus::Completed {
+            // a divergence must be reported cleanly, and it fails the test
+            assert_reported("hydrostatic", &dir, &sum);
+            println!(
+                "STABILITY hydrostatic {label}: FAIL diverged: {}",
+                sum.error.clone().unwrap_or_default()
+            );
+            failures.push(format!("{label}: {:?}", sum.error));
+            continue;
+        }
         let c = finite_columns(&dir, "hydrostatic.csv", &["t", "level", "kinetic_energy"]);
         let (rho0, g, depth) = (1000.0, 1.0, 0.9);
         let mass = rho0 * 2.0 * depth;
@@ -690,20 +698,20 @@ fn long_time_hydrostatic_has_no_drift_or_energy_growth() {
         // as tests/hydrostatic.rs in sph-solver: the free surface moves by less than one
         // particle spacing, and spurious currents stay below 0.1 % of ½ M g H — at every
         // sample of the long run, so neither drift nor energy growth accumulates
-        assert!(drift <= scene.dp, "{}: level drift {drift} m", scheme.0);
-        assert!(
-            ke_max <= 1e-3 * 0.5 * mass * g * depth,
-            "{}: E_kin {ke_max}",
-            scheme.0
-        );
+        let ok = drift <= scene.dp && ke_max <= 1e-3 * 0.5 * mass * g * depth;
+        if !ok {
+            failures.push(format!("{label}: level drift {drift} m, E_kin {ke_max} J"));
+        }
         println!(
-            "STABILITY hydrostatic {}: PASS {} steps (t = {t_end:.1} s): max level drift {:.3} dp, max E_kin / (½MgH) = {:.2e}",
-            scheme.0,
+            "STABILITY hydrostatic {label}: {} {} steps (t = {t_end:.1} s, wall {:.1} s): max level drift {:.3} dp, max E_kin / (½MgH) = {:.2e}",
+            if ok { "PASS" } else { "FAIL" },
             sum.steps,
+            sum.wall_seconds,
             drift / scene.dp,
             ke_max / (0.5 * mass * g * depth)
         );
     }
+    assert!(failures.is_empty(), "{failures:#?}");
 }
 
 #[test]
