@@ -1,0 +1,270 @@
+//! `sph-bench`: the accuracy-against-cost sweep (`sph-bench accuracy`).
+
+use clap::{Args, Parser, Subcommand};
+use sph_bench::cases::{scheme_label, Case, RunSpec};
+use sph_bench::report::{markdown, orders, plot_case, to_csv};
+use sph_bench::sweep::{run_all, run_one, Grid, Record, Status, RESULT_NAME};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+#[derive(Parser)]
+#[command(name = "sph-bench", about = "Accuracy against cost of the SPH solver")]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run the validation scenes over a grid of models and resolutions; write accuracy.csv,
+    /// accuracy.md and plots into --out.
+    Accuracy(AccuracyArgs),
+    /// Rewrite accuracy.csv, accuracy.md and the plots from the runs/*/result.json of a sweep.
+    Report {
+        /// The sweep's output directory.
+        #[arg(long, default_value = "out/accuracy")]
+        out: PathBuf,
+    },
+    /// Run one spec (JSON) and write result.json into --out (used by `accuracy`).
+    #[command(hide = true)]
+    RunOne {
+        /// The run, as JSON (sph_bench::cases::RunSpec).
+        #[arg(long)]
+        spec: String,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Args)]
+struct AccuracyArgs {
+    /// A few runs of a few seconds each (what CI runs).
+    #[arg(long, conflicts_with = "full")]
+    quick: bool,
+    /// The full Cartesian grid (hours on 2 cores).
+    #[arg(long)]
+    full: bool,
+    /// Output directory.
+    #[arg(long, default_value = "out/accuracy")]
+    out: PathBuf,
+    /// Cases, comma-separated: taylor_green, dam_break, poiseuille, hydrostatic.
+    #[arg(long, value_delimiter = ',')]
+    cases: Option<Vec<String>>,
+    /// Schemes as scheme or scheme/diffusion, comma-separated (e.g. wcsph,delta-sph/antuono).
+    #[arg(long, value_delimiter = ',')]
+    schemes: Option<Vec<String>>,
+    /// Kernels, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    kernels: Option<Vec<String>>,
+    /// h/dx values, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    h_over_dp: Option<Vec<f64>>,
+    /// Time limit of one run (s); a run past it is recorded as `timeout`.
+    #[arg(long, default_value_t = 600)]
+    timeout: u64,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Cmd::RunOne { spec, out } => run_one_cmd(&spec, out),
+        Cmd::Report { out } => match report_cmd(&out) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        },
+        Cmd::Accuracy(a) => match accuracy(a) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        },
+    }
+}
+
+fn run_one_cmd(spec: &str, out: PathBuf) -> ExitCode {
+    let spec: RunSpec = match serde_json::from_str(spec) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: --spec: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let r = run_one(&spec, &out);
+    let text = match serde_json::to_string_pretty(&r) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match sph_io::write_atomic(out.join(RESULT_NAME), text.as_bytes()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn accuracy(a: AccuracyArgs) -> Result<(), String> {
+    let mut grid = if a.quick {
+        Grid::quick()
+    } else if a.full {
+        Grid::full()
+    } else {
+        Grid::standard()
+    };
+    if let Some(c) = &a.cases {
+        grid.cases = c.iter().map(|s| Case::parse(s)).collect::<Result<_, _>>()?;
+    }
+    let custom_schemes = a.schemes.is_some();
+    if let Some(s) = &a.schemes {
+        grid.schemes = s
+            .iter()
+            .map(|s| match s.split_once('/') {
+                Some((a, b)) => (a.to_string(), b.to_string()),
+                None if s == "delta-sph" => (s.clone(), "fourtakas".into()),
+                None => (s.clone(), "none".into()),
+            })
+            .collect();
+    }
+    if let Some(k) = &a.kernels {
+        grid.kernels = k.clone();
+    }
+    if let Some(h) = &a.h_over_dp {
+        grid.h_over_dp = h.clone();
+    }
+    let specs = if a.quick || a.full || custom_schemes || a.kernels.is_some() {
+        grid.specs()
+    } else {
+        grid.standard_specs()
+    };
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
+    std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
+    eprintln!("{} runs into {}", specs.len(), a.out.display());
+    let start = Instant::now();
+    let n = specs.len();
+    let records = run_all(
+        &exe,
+        &specs,
+        &a.out,
+        Duration::from_secs(a.timeout),
+        |k, r: &Record| {
+            eprintln!(
+                "[{:>4}/{n}] {:>6.1} s  {:<12} {:<20} {:<15} h/dx={:<4} dp={:<9.3e} {:<9} error={:.4}  wall={:.2} s {}",
+                k + 1,
+                start.elapsed().as_secs_f64(),
+                r.spec.case.name(),
+                scheme_label(&r.spec.scheme, &r.spec.diffusion),
+                r.spec.kernel,
+                r.spec.h_over_dp,
+                r.spec.dp,
+                r.status.as_str(),
+                r.error,
+                r.wall_seconds,
+                if r.status == Status::Completed { String::new() } else { r.message.chars().take(80).collect() },
+            );
+        },
+    );
+    let total = start.elapsed().as_secs_f64();
+    write_reports(&records, &grid.cases, &a.out, total)?;
+    eprintln!(
+        "wrote {}/accuracy.csv, accuracy.md and plots in {total:.0} s",
+        a.out.display()
+    );
+    Ok(())
+}
+
+fn report_cmd(out: &std::path::Path) -> Result<(), String> {
+    let runs = out.join("runs");
+    let mut records: Vec<Record> = Vec::new();
+    let entries = std::fs::read_dir(&runs).map_err(|e| format!("{}: {e}", runs.display()))?;
+    for e in entries.flatten() {
+        let path = e.path().join(RESULT_NAME);
+        if let Ok(text) = std::fs::read_to_string(&path) {
+            let r: Record =
+                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+            records.push(r);
+        }
+    }
+    records.sort_by(|a, b| {
+        let key = |r: &Record| {
+            (
+                r.spec.case,
+                scheme_label(&r.spec.scheme, &r.spec.diffusion),
+                r.spec.kernel.clone(),
+            )
+        };
+        key(a)
+            .cmp(&key(b))
+            .then(a.spec.h_over_dp.total_cmp(&b.spec.h_over_dp))
+            .then(b.spec.dp.total_cmp(&a.spec.dp))
+    });
+    let mut cases: Vec<Case> = records.iter().map(|r| r.spec.case).collect();
+    cases.sort();
+    cases.dedup();
+    let total: f64 = records
+        .iter()
+        .map(|r| r.process_seconds)
+        .filter(|x| x.is_finite())
+        .sum();
+    write_reports(&records, &cases, out, total)?;
+    eprintln!(
+        "wrote {}/accuracy.csv, accuracy.md and plots from {} runs",
+        out.display(),
+        records.len()
+    );
+    Ok(())
+}
+
+/// accuracy.csv, accuracy.md and one plot per case into `out`.
+fn write_reports(
+    records: &[Record],
+    cases: &[Case],
+    out: &std::path::Path,
+    total: f64,
+) -> Result<(), String> {
+    let write = |name: &str, text: &str| {
+        std::fs::write(out.join(name), text).map_err(|e| format!("{name}: {e}"))
+    };
+    write("accuracy.csv", &to_csv(records))?;
+    let mut md =
+        format!(
+        "# Accuracy sweep\n\n{} runs ({} completed, {} failed, {} timed out, {} skipped), {:.0} s \
+         of wall time.\n\n",
+        records.len(),
+        records.iter().filter(|r| r.status == Status::Completed).count(),
+        records.iter().filter(|r| r.status == Status::Failed).count(),
+        records.iter().filter(|r| r.status == Status::Timeout).count(),
+        records.iter().filter(|r| r.status == Status::Skipped).count(),
+        total
+    );
+    for &case in cases {
+        md.push_str(&markdown(records, case));
+        md.push('\n');
+        let png = out.join(format!("accuracy_{}.png", case.name()));
+        if records
+            .iter()
+            .any(|r| r.spec.case == case && r.status == Status::Completed)
+        {
+            plot_case(records, case, &png).map_err(|e| e.to_string())?;
+            md.push_str(&format!(
+                "![{}]({})\n\n",
+                case.name(),
+                png.file_name()
+                    .map_or(String::new(), |f| f.to_string_lossy().into_owned())
+            ));
+        }
+        for o in orders(records, case) {
+            eprintln!("order {}: {} → {:.2}", case.name(), o.model, o.order);
+        }
+    }
+    write("accuracy.md", &md)?;
+    Ok(())
+}
