@@ -16,7 +16,7 @@ use sph_kernels::{Kernel, KernelName, KernelVisitor, ScaledKernel, WendlandC2};
 use sph_neighbors::Periodicity;
 use sph_schemes::{
     ArtificialViscosity, FluidScheme, LaminarViscosity, LowDissipationRiemann, Molteni,
-    NoDiffusion, RiemannSph, Tait, Wcsph, Q2,
+    NoDiffusion, RaleSph, RiemannSph, Tait, Transport, Wcsph, Q2,
 };
 use sph_solver::{build_particles, run_scene, Integrator, RunOptions, Scene, Solver, SolverParams};
 use std::path::PathBuf;
@@ -297,6 +297,9 @@ fn run_lib<T: Real, S: FluidScheme<T, 2>>(
 /// `$s`; `None` for a scheme without a constructor here (add R-ALE-SPH as one arm).
 macro_rules! with_scheme {
     ($name:expr, $T:ty, $eos:expr, $h:expr, $nu:expr, |$s:ident| $body:expr) => {
+        with_scheme!($name, $T, $eos, $h, $nu, Transport::Lagrangian, |$s| $body)
+    };
+    ($name:expr, $T:ty, $eos:expr, $h:expr, $nu:expr, $transport:expr, |$s:ident| $body:expr) => {
         match $name {
             "wcsph" => {
                 let $s = Wcsph::<$T, 2, _, Q2, _, _>::new(
@@ -322,6 +325,16 @@ macro_rules! with_scheme {
                     LowDissipationRiemann::default(),
                     LaminarViscosity::new(<$T>::lit($nu), <$T>::lit(0.01)),
                     $h,
+                );
+                Some($body)
+            }
+            "rale-sph" => {
+                let $s = RaleSph::<$T, 2, _, _, _>::new(
+                    $eos,
+                    LowDissipationRiemann::default(),
+                    LaminarViscosity::new(<$T>::lit($nu), <$T>::lit(0.01)),
+                    $h,
+                    $transport,
                 );
                 Some($body)
             }
@@ -406,7 +419,13 @@ fn tensile_instability_clumps_without_remedy_and_shifting_prevents_it() {
         let eos = Tait::new(rho0, c0, 1, -0.1 * rho0 * c0 * c0);
         let mut results = Vec::new();
         for shifting in [0.0, SHIFTING] {
-            let r = with_scheme!(name, f64, eos, h, 1e-3, |s| run_lib(
+            // R-ALE-SPH shifts through its transport velocity v0 = v + δv
+            let transport = if shifting > 0.0 {
+                Transport::Shifted
+            } else {
+                Transport::Lagrangian
+            };
+            let r = with_scheme!(name, f64, eos, h, 1e-3, transport, |s| run_lib(
                 lattice(n, 0.01, rho0),
                 params::<f64>(Some((0.0, 1.0)), shifting, None, 0.0),
                 s,
