@@ -284,6 +284,9 @@ pub struct InitialSpec {
     /// Velocity scale U (m/s).
     #[serde(default = "unit")]
     pub u0: f64,
+    /// Reynolds number Re = U L / ν: when given, it sets `physics.nu` (laminar viscosity).
+    #[serde(default)]
+    pub reynolds: Option<f64>,
 }
 
 fn unit() -> f64 {
@@ -319,7 +322,7 @@ impl Scene {
         for o in overrides {
             apply_override(&mut value, o)?;
         }
-        let scene: Scene = serde_path_to_error::deserialize(value).map_err(|e| {
+        let mut scene: Scene = serde_path_to_error::deserialize(value).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
             if path.is_empty() || path == "." {
@@ -328,6 +331,28 @@ impl Scene {
                 SphError::invalid(path, inner.message().to_string())
             }
         })?;
+        if let Some(re) = scene.initial.as_ref().and_then(|i| i.reynolds) {
+            if !(re > 0.0 && re.is_finite()) {
+                return Err(bad(
+                    "initial.reynolds",
+                    format!("must be positive, got {re}"),
+                ));
+            }
+            if scene.physics.viscosity != "laminar" {
+                return Err(bad(
+                    "initial.reynolds",
+                    "sets the laminar viscosity ν = U L / Re: needs physics.viscosity = \"laminar\"",
+                ));
+            }
+            let Some((lo, hi)) = scene.bounds() else {
+                return Err(bad(
+                    "initial.reynolds",
+                    "needs a [domain] for the length scale L",
+                ));
+            };
+            let u0 = scene.initial.as_ref().map_or(1.0, |i| i.u0);
+            scene.physics.nu = u0 * (hi[0] - lo[0]) / re;
+        }
         scene.validate()?;
         Ok(scene)
     }

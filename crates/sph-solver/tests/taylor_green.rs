@@ -190,3 +190,24 @@ fn every_scheme_keeps_the_vortex_with_shifting_and_loses_it_without() {
         broken.err_vs_lattice
     );
 }
+
+/// `initial.reynolds` sets ν = U L / Re; it needs the laminar viscosity.
+#[test]
+fn reynolds_number_sets_the_viscosity() {
+    let s = Scene::load("taylor_green_2d", &["initial.reynolds=400".into()]).unwrap();
+    assert!((s.physics.nu - 1.0 / 400.0).abs() < 1e-15);
+    let s = Scene::load("taylor_green_2d", &[]).unwrap();
+    assert!((s.physics.nu - 1.0 / RE).abs() < 1e-15);
+    for bad in [
+        vec!["initial.reynolds=0".to_string()],
+        vec![
+            "initial.reynolds=100".into(),
+            "physics.viscosity=none".into(),
+        ],
+    ] {
+        let err = Scene::load("taylor_green_2d", &bad)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("initial.reynolds"), "{err}");
+    }
+}
