@@ -37,23 +37,6 @@ impl Status {
     }
 }
 
-/// NaN ⇄ JSON `null` (JSON has no NaN), so a record without measurements reads back.
-mod nullable_f64 {
-    use serde::{Deserialize, Deserializer, Serializer};
-
-    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
-        if x.is_finite() {
-            s.serialize_f64(*x)
-        } else {
-            s.serialize_none()
-        }
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
-    }
-}
-
 /// The result of one run: one row of `accuracy.csv`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Record {
@@ -62,26 +45,26 @@ pub struct Record {
     /// How it ended.
     pub status: Status,
     /// The case's error ([`Case::error_name`]); NaN unless completed.
-    #[serde(with = "nullable_f64")]
+    #[serde(with = "sph_io::nullable_f64")]
     pub error: f64,
     /// The case's second measure ([`Case::secondary_name`]); NaN unless completed.
-    #[serde(with = "nullable_f64")]
+    #[serde(with = "sph_io::nullable_f64")]
     pub secondary: f64,
     /// Wall time of the time loop (s, from summary.json), NaN if it never started.
-    #[serde(with = "nullable_f64")]
+    #[serde(with = "sph_io::nullable_f64")]
     pub wall_seconds: f64,
     /// Wall time of the whole child process (s): set-up, run and comparison.
-    #[serde(with = "nullable_f64")]
+    #[serde(with = "sph_io::nullable_f64")]
     pub process_seconds: f64,
     /// Fluid + wall particles.
     pub particles: usize,
     /// Time steps taken.
     pub steps: u64,
     /// Particle-steps per second of wall time (summary.json).
-    #[serde(with = "nullable_f64")]
+    #[serde(with = "sph_io::nullable_f64")]
     pub particle_steps_per_second: f64,
     /// Peak resident memory of the run's process (MiB), NaN where unknown.
-    #[serde(with = "nullable_f64")]
+    #[serde(with = "sph_io::nullable_f64")]
     pub peak_rss_mib: f64,
     /// Why it failed or was skipped (empty otherwise).
     pub message: String,

@@ -72,7 +72,7 @@ mod xml;
 pub use crate::csv::{read_csv, read_csv_str, CsvWriter, Table};
 pub use error::{IoError, IoResult};
 pub use fsutil::write_atomic;
-pub use summary::{RunStatus, Summary, SUMMARY_NAME};
+pub use summary::{nullable_f64, RunStatus, Summary, SUMMARY_NAME};
 pub use vtk::{
     fields, format_f64, kind_code, read_frame, read_pvd, Encoding, Frame, FrameWriter, PvdEntry,
     PVD_NAME,

@@ -20,10 +20,12 @@ pub enum RunStatus {
     Failed,
 }
 
-/// Serialize non-finite floats as `null` (JSON has no NaN) and read `null` back as NaN.
-mod nullable_f64 {
+/// Serialize non-finite floats as `null` (JSON has no NaN) and read `null` back as NaN; for
+/// `#[serde(with = "sph_io::nullable_f64")]` on any record with measurements that may be missing.
+pub mod nullable_f64 {
     use serde::{Deserialize, Deserializer, Serializer};
 
+    /// A finite value as a number, anything else as `null`.
     pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
         if x.is_finite() {
             s.serialize_f64(*x)
@@ -32,6 +34,7 @@ mod nullable_f64 {
         }
     }
 
+    /// A number, or NaN for `null`.
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
         Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
     }
