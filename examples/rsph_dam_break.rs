@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release --example rsph_dam_break`
 
-use sph::boundary::{lattice_box, tank_walls, Dbc};
+use sph::boundary::{lattice_box, tank_wall_normal, tank_walls, Dbc};
 use sph::core::{ParticleKind, Particles, Vector};
 use sph::kernels::WendlandC2;
 use sph::neighbors::Periodicity;
@@ -27,13 +27,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let rho = eos.density(rho0 * g * (height - x.y));
         p.push(x, Vector::zeros(), rho, mass, ParticleKind::Fluid);
     }
-    for x in tank_walls(
-        Vector::<f64, 2>::zeros(),
-        Vector::<f64, 2>::new(5.0, 3.0),
-        dp,
-        1,
-    ) {
-        p.push(x, Vector::zeros(), rho0, mass, ParticleKind::Boundary);
+    // Three layers fill the kernel support 2h = 2.83 dp: the Riemann walls are mirrored ghost
+    // states on the wall particles, and a thinner wall lets the fluid leak through. Each wall
+    // particle carries its geometric normal, at which the fluid state is mirrored.
+    let (lo, hi) = (Vector::<f64, 2>::zeros(), Vector::<f64, 2>::new(5.0, 3.0));
+    for x in tank_walls(lo, hi, dp, 3) {
+        let n = tank_wall_normal(&x, &lo, &hi);
+        p.push_wall(x, Vector::zeros(), rho0, mass, n);
     }
     let h = 1.414 * dp;
     let scheme =

@@ -183,6 +183,11 @@ impl RunSpec {
             v.push(format!("t_end={t}"));
         }
         v.extend(scheme_overrides(&self.scheme, &self.diffusion, base));
+        if let (Some(t), Ok(k)) = (&base.tank, KernelName::parse(&self.kernel)) {
+            // walls across this run's kernel support, for every scheme alike
+            let need = support_layers(k.support(), self.h_over_dp);
+            v.push(format!("tank.layers={}", t.layers.max(need)));
+        }
         v
     }
 
@@ -197,10 +202,7 @@ impl RunSpec {
         let kappa = KernelName::parse(&self.kernel)
             .map_err(|e| e.to_string())?
             .support();
-        let layers = (kappa * self.h_over_dp - 1e-9).ceil().max(1.0) as usize;
-        if let Some(t) = scene.tank.as_mut() {
-            t.layers = t.layers.max(layers);
-        }
+        let layers = support_layers(kappa, self.h_over_dp);
         if self.case == Case::Poiseuille {
             // plates of `layers` rows below y = 0 and above y = L, and the box around them
             let (l, dp) = (1.0e-3, self.dp);
@@ -245,6 +247,11 @@ impl RunSpec {
     }
 }
 
+/// Wall layers of spacing dp that cover the kernel support κ h: ⌈κ h/dp⌉, at least one.
+pub fn support_layers(kappa: f64, h_over_dp: f64) -> usize {
+    (kappa * h_over_dp - 1e-9).ceil().max(1.0) as usize
+}
+
 /// `wcsph`, `delta-sph/molteni`, …: the scheme with its diffusion where it has one.
 pub fn scheme_label(scheme: &str, diffusion: &str) -> String {
     if diffusion == "none" {
@@ -256,8 +263,9 @@ pub fn scheme_label(scheme: &str, diffusion: &str) -> String {
 
 /// Overrides that make `scheme` valid on a scene written for another one: WCSPH has no
 /// diffusion, δ-SPH takes `diffusion`, and the Riemann schemes (R-SPH, R-ALE-SPH) take their
-/// dissipation from the Riemann solver (artificial viscosity becomes none) and need a
-/// two-stage integrator (Verlet becomes symplectic).
+/// dissipation from the Riemann solver (artificial viscosity becomes none), need a
+/// two-stage integrator (Verlet becomes symplectic) and tank walls across the kernel support of
+/// `base`'s kernel and h/dp ([`support_layers`]).
 pub fn scheme_overrides(scheme: &str, diffusion: &str, base: &Scene) -> Vec<String> {
     let mut v = vec![format!("scheme={scheme}")];
     match scheme {
@@ -269,6 +277,12 @@ pub fn scheme_overrides(scheme: &str, diffusion: &str, base: &Scene) -> Vec<Stri
             }
             if base.time.integrator == "verlet" {
                 v.push("time.integrator=symplectic".into());
+            }
+            if let (Some(t), Ok(k)) = (&base.tank, KernelName::parse(&base.kernel)) {
+                let need = support_layers(k.support(), base.physics.h_over_dp);
+                if t.layers < need {
+                    v.push(format!("tank.layers={need}"));
+                }
             }
         }
         _ => v.push("physics.diffusion=none".into()),

@@ -489,6 +489,7 @@ fn f32_far_from_the_origin_loses_precision_within_its_rounding_bound() {
                 p.mass[i] as f32,
                 p.kind[i],
             );
+            q.normal[i] = Vector::<f32, 2>::new(p.normal[i][0] as f32, p.normal[i][1] as f32);
         }
         q
     };

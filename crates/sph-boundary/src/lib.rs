@@ -98,6 +98,39 @@ pub fn tank_walls<T: Real, const D: usize>(
         .collect()
 }
 
+/// Geometric wall normal of a particle at `x` outside the fluid region [min, max]: the vector
+/// from `x` to the nearest point of that region (see [`Particles::normal`](sph_core::Particles)),
+/// i.e. the box clamp of `x` minus `x`. Below a flat face it is the face normal scaled by the
+/// distance to the face; beyond an edge or corner it points to the edge, the direction of the
+/// bisector for a particle on the diagonal. `open_top` leaves the last axis unbounded above
+/// (an open tank). Zero for a point inside the region.
+pub fn box_wall_normal<T: Real, const D: usize>(
+    x: &Vector<T, D>,
+    min: &Vector<T, D>,
+    max: &Vector<T, D>,
+    open_top: bool,
+) -> Vector<T, D> {
+    let mut n = Vector::<T, D>::zeros();
+    for k in 0..D {
+        let hi = if open_top && k + 1 == D {
+            x[k].max(max[k])
+        } else {
+            max[k]
+        };
+        n[k] = x[k].max(min[k]).min(hi) - x[k];
+    }
+    n
+}
+
+/// The normals of [`tank_walls`] particles: [`box_wall_normal`] to the open-topped inner box.
+pub fn tank_wall_normal<T: Real, const D: usize>(
+    x: &Vector<T, D>,
+    min: &Vector<T, D>,
+    max: &Vector<T, D>,
+) -> Vector<T, D> {
+    box_wall_normal(x, min, max, true)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -126,5 +159,35 @@ mod tests {
             0.1
         )
         .is_empty());
+    }
+
+    #[test]
+    fn tank_normals_point_to_the_inner_faces() {
+        type V2 = Vector<f64, 2>;
+        let (lo, hi) = (V2::zeros(), V2::new(1.0, 1.0));
+        let w = tank_walls(lo, hi, 0.1, 3);
+        for x in &w {
+            let n = tank_wall_normal(x, &lo, &hi);
+            // the nearest inner-face point lies on the face, and the particle at most 3 layers
+            // (plus the corner diagonal) away
+            let foot = x + n;
+            assert!(
+                n.norm() > 0.0 && n.norm() <= 0.25 * 2f64.sqrt() + 1e-12,
+                "{x:?}"
+            );
+            assert!(foot.x >= 0.0 && foot.x <= 1.0 && foot.y >= 0.0, "{x:?}");
+        }
+        // the floor layers point straight up, by their depth below y = 0
+        let n = tank_wall_normal(&V2::new(0.45, -0.15), &lo, &hi);
+        assert!((n - V2::new(0.0, 0.15)).norm() < 1e-12);
+        // a side wall above the rim of the open top points sideways only
+        let n = tank_wall_normal(&V2::new(1.05, 2.0), &lo, &hi);
+        assert!((n - V2::new(-0.05, 0.0)).norm() < 1e-12);
+        // a corner particle on the diagonal points along the bisector
+        let n = tank_wall_normal(&V2::new(-0.05, -0.05), &lo, &hi);
+        assert!((n - V2::new(0.05, 0.05)).norm() < 1e-12);
+        // a closed box clamps the top too
+        let n = box_wall_normal(&V2::new(0.5, 1.25), &lo, &hi, false);
+        assert!((n - V2::new(0.0, -0.25)).norm() < 1e-12);
     }
 }

@@ -37,6 +37,12 @@ pub struct Particles<T: Real, const D: usize> {
     pub pressure: Vec<T>,
     /// Roles.
     pub kind: Vec<ParticleKind>,
+    /// Wall geometry of boundary particles: the vector from the particle to the nearest point
+    /// of the wall surface (the fluid-side interface), so its direction is the wall normal
+    /// pointing into the fluid and its length the distance to the surface; the mirror point
+    /// (mDBC ghost node, English et al. 2021) is x_i + 2 n_i. Zero for fluid particles and for
+    /// walls whose geometry is unknown.
+    pub normal: Vec<Vector<T, D>>,
 }
 
 /// Read-only view of particle fields.
@@ -54,6 +60,8 @@ pub struct ParticlesRef<'a, T: Real, const D: usize> {
     pub pressure: &'a [T],
     /// Roles.
     pub kind: &'a [ParticleKind],
+    /// Wall normals (see [`Particles::normal`]).
+    pub normal: &'a [Vector<T, D>],
 }
 
 /// Mutable view of particle fields.
@@ -71,6 +79,8 @@ pub struct ParticlesMut<'a, T: Real, const D: usize> {
     pub pressure: &'a mut [T],
     /// Roles.
     pub kind: &'a mut [ParticleKind],
+    /// Wall normals (see [`Particles::normal`]).
+    pub normal: &'a mut [Vector<T, D>],
 }
 
 impl<T: Real, const D: usize> Particles<T, D> {
@@ -83,6 +93,7 @@ impl<T: Real, const D: usize> Particles<T, D> {
             mass: Vec::new(),
             pressure: Vec::new(),
             kind: Vec::new(),
+            normal: Vec::new(),
         }
     }
 
@@ -95,6 +106,7 @@ impl<T: Real, const D: usize> Particles<T, D> {
             mass: Vec::with_capacity(n),
             pressure: Vec::with_capacity(n),
             kind: Vec::with_capacity(n),
+            normal: Vec::with_capacity(n),
         }
     }
 
@@ -113,7 +125,7 @@ impl<T: Real, const D: usize> Particles<T, D> {
         self.kind.iter().filter(|k| **k == kind).count()
     }
 
-    /// Append one particle (pressure starts at zero).
+    /// Append one particle (pressure starts at zero, no wall normal).
     pub fn push(&mut self, x: Vector<T, D>, v: Vector<T, D>, rho: T, mass: T, kind: ParticleKind) {
         self.pos.push(x);
         self.vel.push(v);
@@ -121,6 +133,21 @@ impl<T: Real, const D: usize> Particles<T, D> {
         self.mass.push(mass);
         self.pressure.push(T::zero());
         self.kind.push(kind);
+        self.normal.push(Vector::zeros());
+    }
+
+    /// Append one wall particle ([`ParticleKind::Boundary`]) with its geometric wall normal
+    /// `normal` (see [`Particles::normal`]).
+    pub fn push_wall(
+        &mut self,
+        x: Vector<T, D>,
+        v: Vector<T, D>,
+        rho: T,
+        mass: T,
+        normal: Vector<T, D>,
+    ) {
+        self.push(x, v, rho, mass, ParticleKind::Boundary);
+        *self.normal.last_mut().expect("just pushed") = normal;
     }
 
     /// Remove particle `i` by moving the last particle into its slot (O(1); order changes).
@@ -131,6 +158,7 @@ impl<T: Real, const D: usize> Particles<T, D> {
         self.mass.swap_remove(i);
         self.pressure.swap_remove(i);
         self.kind.swap_remove(i);
+        self.normal.swap_remove(i);
     }
 
     /// Keep only the particles for which `keep(i)` is true, preserving order.
@@ -150,6 +178,7 @@ impl<T: Real, const D: usize> Particles<T, D> {
         apply(&mut self.mass, &flags);
         apply(&mut self.pressure, &flags);
         apply(&mut self.kind, &flags);
+        apply(&mut self.normal, &flags);
     }
 
     /// Reorder every field so that new particle `k` is old particle `order[k]`.
@@ -176,6 +205,7 @@ impl<T: Real, const D: usize> Particles<T, D> {
         gather(&mut self.mass, order, &mut scratch.scalar);
         gather(&mut self.pressure, order, &mut scratch.scalar);
         gather(&mut self.kind, order, &mut scratch.kind);
+        gather(&mut self.normal, order, &mut scratch.vec);
         Ok(())
     }
 
@@ -197,7 +227,8 @@ impl<T: Real, const D: usize> Particles<T, D> {
         check("rho", self.rho.len())?;
         check("mass", self.mass.len())?;
         check("pressure", self.pressure.len())?;
-        check("kind", self.kind.len())
+        check("kind", self.kind.len())?;
+        check("normal", self.normal.len())
     }
 
     /// Check that positions, velocities and densities are finite; the error names the particle.
@@ -235,6 +266,7 @@ impl<T: Real, const D: usize> Particles<T, D> {
             mass: &self.mass,
             pressure: &self.pressure,
             kind: &self.kind,
+            normal: &self.normal,
         }
     }
 
@@ -247,6 +279,7 @@ impl<T: Real, const D: usize> Particles<T, D> {
             mass: &mut self.mass,
             pressure: &mut self.pressure,
             kind: &mut self.kind,
+            normal: &mut self.normal,
         }
     }
 
@@ -313,8 +346,11 @@ mod tests {
     fn permute_moves_every_field_together() {
         let mut p = sample();
         let mut s = PermuteScratch::default();
+        p.normal[4] = Vector::<f64, 2>::new(0.0, 0.5);
         p.permute(&[4, 3, 2, 1, 0], &mut s).unwrap();
         assert_eq!(p.pos[0], Vector::<f64, 2>::new(4.0, -4.0));
+        assert_eq!(p.normal[0], Vector::<f64, 2>::new(0.0, 0.5));
+        assert_eq!(p.normal[4], Vector::<f64, 2>::zeros());
         assert_eq!(p.rho[0], 1004.0);
         assert_eq!(p.kind[1], ParticleKind::Boundary);
         assert!(p.permute(&[0, 1], &mut s).is_err());

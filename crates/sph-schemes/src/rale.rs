@@ -64,9 +64,10 @@ impl Transport {
 ///
 /// Walls (dynamic boundary particles) are impermeable faces: no mass crosses them, and they
 /// contribute the star pressure of the mirrored Riemann problem of R-SPH
-/// ([`RiemannSph`](crate::RiemannSph)'s `wall_pair`: normal velocity mirrored on the pair axis,
-/// hydrostatic wall pressure) as −2 ω_iω_j p* ∇_iW; the wall volume enters ω̇_i with the wall
-/// velocity.
+/// ([`RiemannSph`](crate::RiemannSph)'s `wall_pair`: fluid velocity mirrored at the geometric
+/// wall normal, see [`mirrored_normal_velocity`](crate::mirrored_normal_velocity), hydrostatic
+/// wall pressure) as −2 ω_iω_j p* ∇_iW; the wall volume enters ω̇_i with the wall velocity. The
+/// wall particles must fill the kernel support (the scene driver checks the tank's layers).
 ///
 /// States are first order by default; [`with_reconstruction`](Self::with_reconstruction)
 /// selects MUSCL reconstruction of ρ and the normal velocity with the solver's renormalised

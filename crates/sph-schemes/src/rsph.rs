@@ -36,19 +36,33 @@ pub fn first_order_states<T: Real, const D: usize>(
     (side(i), side(j))
 }
 
-/// The normal velocity of the mirrored wall state on the pair axis `n` (from fluid particle i
-/// to wall particle j): u_R = 2 v_j·n − v_i·n, so that the interface moves with the wall.
-/// DBC particles carry no normal, so the reflection is along the pair axis; for fluid sliding
-/// along a wall this brakes the tangential motion a little (oblique pairs see a jump). A
-/// reflection at a geometric wall normal (mDBC) would remove that; estimating normals from the
-/// particles made the dam-break front slower, so it is not done.
+/// The normal velocity u_R of the mirrored wall state on the pair axis `n` (from fluid particle
+/// i to wall particle j), so that the interface moves with the wall.
+///
+/// With a geometric wall normal n_w (the wall particle's [`ParticleData::normal`]) the fluid
+/// velocity is reflected at the wall plane moving with the wall's own velocity v_w (its `v0`):
+/// v_R = v_i − 2 ((v_i − v_w)·n_w) n_w and u_R = v_R·n, the ghost state of Zhang, Hu & Adams
+/// (2017, sec. 3.3). Only the normal approach then makes a jump u_L − u_R; fluid sliding along
+/// the wall sees none, so the wall exerts no Riemann drag on it (friction, where wanted, comes
+/// from the viscous term).
+///
+/// A wall without geometry (zero normal) is reflected along the pair axis:
+/// u_R = 2 v_j·n − v_i·n. For fluid sliding along such a wall the oblique pairs see a jump of
+/// 2 (v_i·n) and so an acoustic drag of order ρ c |v|, which slows a dam-break front.
 #[inline(always)]
 pub fn mirrored_normal_velocity<T: Real, const D: usize>(
     i: &ParticleData<T, D>,
     j: &ParticleData<T, D>,
     n: &Vector<T, D>,
 ) -> T {
-    T::lit(2.0) * j.vel.dot(n) - i.vel.dot(n)
+    let l2 = j.normal.norm_squared();
+    if l2 > T::zero() {
+        let n_w = j.normal * (T::one() / l2.sqrt());
+        let v_r = i.vel - n_w * (T::lit(2.0) * (i.vel - j.v0).dot(&n_w));
+        v_r.dot(n)
+    } else {
+        T::lit(2.0) * j.vel.dot(n) - i.vel.dot(n)
+    }
 }
 
 /// The interface velocity v* = u* n + (v̄ − (v̄·n) n): the Riemann normal component along the
@@ -307,10 +321,12 @@ where
 
     /// Fluid i against wall particle j: the wall's right state mirrors the fluid (Zhang, Hu &
     /// Adams 2017, sec. 3.3): ρ_R = ρ_i, c_R = c_i, p_R = p_i + ρ0 g z_ij (hydrostatic, see
-    /// [`with_hydrostatic`](Self::with_hydrostatic)) and u_R = 2 v_w·n − u_L
-    /// ([`mirrored_normal_velocity`]), so that u* is the wall's normal velocity and p* rises
-    /// above the mean only when the fluid approaches the wall. A DBC wall's own (clamped)
-    /// pressure would instead pull the fluid into the wall.
+    /// [`with_hydrostatic`](Self::with_hydrostatic)) and u_R the fluid velocity mirrored at the
+    /// wall ([`mirrored_normal_velocity`]), so that u* is the wall's normal velocity and p*
+    /// rises above the mean only when the fluid approaches the wall. A DBC wall's own (clamped)
+    /// pressure would instead pull the fluid into the wall. The mirrored states act as ghost
+    /// particles, so the wall particles must fill the kernel support (three layers for
+    /// h = 1.4 dp with a Wendland kernel).
     #[inline(always)]
     fn wall_pair(
         &self,

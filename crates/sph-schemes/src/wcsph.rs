@@ -25,6 +25,10 @@ pub struct ParticleData<T: Real, const D: usize> {
     /// Transport velocity v0 (the particle's own velocity for Lagrangian schemes, see
     /// [`FluidScheme::transport`]; a wall particle's prescribed velocity).
     pub v0: Vector<T, D>,
+    /// Geometric wall normal of a wall particle: the vector to the nearest point of the wall
+    /// surface, pointing into the fluid ([`sph_core::Particles::normal`]); zero for fluid
+    /// particles and for walls without geometry.
+    pub normal: Vector<T, D>,
 }
 
 impl<T: Real, const D: usize> ParticleData<T, D> {
@@ -39,6 +43,7 @@ impl<T: Real, const D: usize> ParticleData<T, D> {
             grad_rho: Vector::zeros(),
             grad_vel: Matrix::zeros(),
             v0: vel,
+            normal: Vector::zeros(),
         }
     }
 }

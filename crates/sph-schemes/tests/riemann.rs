@@ -380,3 +380,36 @@ fn rsph_signs() {
     // wall i = b at rest, fluid j = a: −m_j F v_ij·x_ij = −0.1 · 1e5 · (1 · 0.01) = −100
     assert!((s.wall_density_rate(&b, &a, &pair) + 100.0).abs() < 1e-9);
 }
+
+proptest! {
+    /// A wall with a geometric normal n_w: fluid sliding along it (v_i ⊥ n_w, wall at rest)
+    /// sees the mirrored state of its own velocity on every pair axis, so p* = p_i exactly,
+    /// whatever the pair's obliqueness: no acoustic drag. Moving into the wall raises p* above
+    /// p_i (the linearised jump ρc(u_L − u_R)/2 > 0), moving away lowers it.
+    #[test]
+    fn geometric_wall_mirror_exerts_no_drag_on_sliding_fluid(
+        a in particle(), x in offset(), f in 1e3..1e6f64, angle in 0.0..std::f64::consts::TAU,
+        speed in 0.1..5.0f64, depth in 0.001..0.05f64,
+    ) {
+        let eos = LinearEos::new(1000.0, 30.0, 0.0);
+        let s = RiemannSph::<f64, 2, _, _, _>::new(eos, LinearisedRiemann, NoViscosity, 0.02);
+        let n_w = V2::new(angle.cos(), angle.sin());
+        let tangent = V2::new(-n_w.y, n_w.x);
+        let mut wall = ParticleData::new(V2::zeros(), 1000.0, 0.0, a.mass, 30.0);
+        wall.normal = n_w * depth;
+        let (pij, _) = pairs(x, f);
+        let sliding = ParticleData { vel: tangent * speed, v0: tangent * speed, ..a };
+        let w = s.wall_pair(&sliding, &wall, &pij);
+        let expect = pij.grad_w() * (-2.0 * a.p * wall.mass / (a.rho * a.rho));
+        let scale = expect.norm() + 2.0 * a.rho * 30.0 * speed * pij.grad_w().norm() * wall.mass / (a.rho * a.rho);
+        prop_assert!((w.acc - expect).norm() <= 64.0 * EPS * scale, "{:?} vs {expect:?}", w.acc);
+        // approaching along −n_w, for a pair that points into the wall (n·n_w < 0): the
+        // pressure term −2 p* V_j ∇W/ρ_i measures p*, which must grow with the approach
+        let n = pair_axis(&pij);
+        prop_assume!(n.dot(&n_w) < -0.1);
+        let into = ParticleData { vel: n_w * (-speed), v0: n_w * (-speed), ..a };
+        let away = ParticleData { vel: n_w * speed, v0: n_w * speed, ..a };
+        let p_star = |q: &ParticleData<f64, 2>| -s.wall_pair(q, &wall, &pij).acc.dot(&pij.grad_w());
+        prop_assert!(p_star(&into) > p_star(&sliding) && p_star(&sliding) > p_star(&away));
+    }
+}

@@ -2,7 +2,9 @@
 
 use crate::scene::Scene;
 use crate::solver::{DensityMode, Integrator, Solver, SolverParams, WallVelocity};
-use sph_boundary::{lattice_box, tank_walls, BoundaryModel, Dbc};
+use sph_boundary::{
+    box_wall_normal, lattice_box, tank_wall_normal, tank_walls, BoundaryModel, Dbc,
+};
 use sph_core::{ParticleKind, Particles, SphError, SphResult, Vector};
 use sph_io::{CsvWriter, Frame, FrameWriter, RunStatus, Summary};
 use sph_kernels::{Kernel, KernelName, KernelVisitor, ScaledKernel, WendlandC2};
@@ -178,8 +180,10 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
         }
     }
     if let Some(t) = &scene.tank {
-        for x in tank_walls(vec_of::<D>(&t.min), vec_of::<D>(&t.max), dp, t.layers) {
-            p.push(x, Vector::zeros(), rho0, mass, ParticleKind::Boundary);
+        let (lo, hi) = (vec_of::<D>(&t.min), vec_of::<D>(&t.max));
+        for x in tank_walls(lo, hi, dp, t.layers) {
+            let n = tank_wall_normal(&x, &lo, &hi);
+            p.push_wall(x, Vector::zeros(), rho0, mass, n);
         }
     }
     for b in &scene.wall {
@@ -191,7 +195,14 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
             .map(|v| vec_of::<D>(v))
             .unwrap_or_else(Vector::zeros);
         for x in lattice_box(vec_of::<D>(&b.min), vec_of::<D>(&b.max), dp) {
-            p.push(x, v, rho0, mass, ParticleKind::Boundary);
+            // the wall surface is the nearest face of the fluid the scene starts with
+            let n = scene
+                .fluid
+                .iter()
+                .map(|f| box_wall_normal(&x, &vec_of::<D>(&f.min), &vec_of::<D>(&f.max), false))
+                .min_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared()))
+                .unwrap_or_else(Vector::zeros);
+            p.push_wall(x, v, rho0, mass, n);
         }
     }
     let per = periodicity_of::<D>(scene)?;

@@ -250,7 +250,10 @@ pub struct TankSpec {
     pub min: Vec<f64>,
     /// Inner upper corner (the top face along the last axis is open).
     pub max: Vec<f64>,
-    /// Number of wall layers.
+    /// Number of wall layers (default 1: enough for DBC, whose wall particles repel by their
+    /// own density). `rsph` and `rale-sph` mirror the fluid into the wall particles and need
+    /// ⌈κ h/dp⌉ layers across the kernel support (3 for Wendland at h = 1.414 dp); fewer is
+    /// an error.
     #[serde(default = "one")]
     pub layers: usize,
 }
@@ -699,6 +702,27 @@ impl Scene {
             if tank.layers == 0 {
                 return Err(bad("tank.layers", "at least one wall layer"));
             }
+            // The Riemann schemes' walls are mirrored ghost states carried by the wall
+            // particles (Zhang, Hu & Adams 2017): with fewer layers than the kernel support the
+            // truncated wall sum cannot balance the fluid's pressure force and fluid leaks
+            // through (measured: a third of the 2D dam break below a one-layer floor by
+            // t = 0.8 s with rale-sph). DBC walls repel by their own density and work with one.
+            if matches!(self.scheme.as_str(), "rsph" | "rale-sph") {
+                let kappa = KernelName::parse(&self.kernel)?.support();
+                let need = (kappa * self.physics.h_over_dp - 1e-9).ceil().max(1.0) as usize;
+                if tank.layers < need {
+                    return Err(bad(
+                        "tank.layers",
+                        format!(
+                            "{} needs wall layers across the whole kernel support ({kappa} h = \
+                             {:.2} dp): at least {need}, got {}",
+                            self.scheme,
+                            kappa * self.physics.h_over_dp,
+                            tank.layers
+                        ),
+                    ));
+                }
+            }
         }
         if let Some(dom) = &self.domain {
             if dom.min.len() != d || dom.max.len() != d {
@@ -887,15 +911,24 @@ mod tests {
         assert!(
             err(DAM, &["scheme=rsph", "time.integrator=symplectic"]).contains("physics.viscosity")
         );
-        assert!(Scene::parse(
-            DAM,
-            &[
-                rsph[0].into(),
-                rsph[1].into(),
-                "time.integrator=symplectic".into()
-            ]
-        )
-        .is_ok());
+        let ok = [rsph[0], rsph[1], "time.integrator=symplectic"];
+        // the one-layer DBC floor cannot hold the Riemann schemes' mirrored wall states
+        let thin = err(DAM, &ok);
+        assert!(
+            thin.contains("tank.layers") && thin.contains("at least 3"),
+            "{thin}"
+        );
+        let three = [ok[0], ok[1], ok[2], "tank.layers=3"];
+        assert!(Scene::parse(DAM, &three.map(String::from)).is_ok());
+        // a wider support needs more: Wendland at h = 2 dp reaches 4 dp
+        let wide = [
+            ok[0],
+            ok[1],
+            ok[2],
+            "tank.layers=3",
+            "physics.h_over_dp=2.0",
+        ];
+        assert!(err(DAM, &wide).contains("at least 4"));
         let missing = DAM.replace("t_end", "# t_end");
         assert!(
             err(&missing, &[]).contains("t_end"),

@@ -148,6 +148,7 @@ impl<T: Real, const D: usize> DataView<'_, T, D> {
             grad_rho,
             grad_vel,
             v0,
+            normal: p.normal[i],
         }
     }
 }

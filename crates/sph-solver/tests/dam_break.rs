@@ -43,8 +43,20 @@ fn dam_break(name: &str, extra: &[&str]) -> (f64, f64, Summary) {
     assert_eq!(summary.status, RunStatus::Completed, "{:?}", summary.error);
     assert_eq!(summary.fluid_particles, 800);
     assert_eq!(summary.extra_f64("column_height"), Some(2.0));
-    // particle masses never change in WCSPH: the fluid mass is conserved exactly
-    assert_eq!(summary.mass_error, 0.0);
+    // particle masses never change in WCSPH, δ-SPH and R-SPH: the fluid mass is conserved
+    // exactly. R-ALE-SPH particles exchange mass pairwise (antisymmetric fluxes, impermeable
+    // walls): Σ m changes only by the round-off of those exchanges, a few ulp per step relative
+    // to the total (f64 ε = 2.2e-16, ~1e4 steps).
+    let bound = if summary.scheme == "rale-sph" {
+        1e-11
+    } else {
+        0.0
+    };
+    assert!(
+        summary.mass_error.abs() <= bound,
+        "{name}: mass error {}",
+        summary.mass_error
+    );
     let (mean, max) = front_error(&dir, &summary);
     (mean, max, summary)
 }
@@ -120,6 +132,36 @@ fn front_matches_with_delta_sph_and_other_kernels() {
             } else {
                 "wendland-c2"
             }
+        );
+    }
+}
+
+/// R-SPH and R-ALE-SPH against the same experiment and tolerances as WCSPH. Both run inviscid
+/// (the Riemann solver's dissipation is the only one) with the kick–drift–kick integrator and
+/// first-order states, the scene's defaults for them; the walls mirror the fluid state at the
+/// geometric wall normal, so the floor exerts no acoustic drag on the surge. Their walls are
+/// mirrored ghost states and must fill the kernel support: three layers (2h = 2.83 dp) where
+/// the scene's DBC floor has one (the scene driver rejects fewer).
+#[test]
+fn riemann_schemes_match_martin_moyce_like_wcsph() {
+    for scheme in ["rsph", "rale-sph"] {
+        let (mean, max, s) = dam_break(
+            scheme,
+            &[
+                &format!("scheme={scheme}"),
+                "physics.viscosity=none",
+                "time.integrator=symplectic",
+                "tank.layers=3",
+            ],
+        );
+        eprintln!(
+            "{scheme}: mean |ΔZ| = {mean:.4}, max {max:.4}, {} steps",
+            s.steps
+        );
+        assert_eq!(s.scheme, scheme);
+        assert!(
+            mean < MEAN_TOL && max < MAX_TOL,
+            "{scheme}: mean {mean}, max {max}"
         );
     }
 }
