@@ -20,16 +20,26 @@
 //! assert_eq!(Dbc.correct_wall_density(990.0, 1000.0), 1000.0);
 //! ```
 
-use sph_core::{Real, Vector};
+use sph_core::{Matrix, Real, Vector};
 
 /// What the solver does with wall particles.
 pub trait BoundaryModel: Copy + Send + Sync + std::fmt::Debug {
-    /// Scene-file name (`dbc`, …).
+    /// Scene-file name of the type (`dbc`, `mdbc`; `any` for the run-time choice).
     const NAME: &'static str;
-    /// Whether wall particles evolve their density by continuity (DBC, mDBC).
+    /// Scene-file name of this model.
+    fn name(&self) -> &'static str {
+        Self::NAME
+    }
+    /// Whether wall particles evolve their density by continuity (DBC).
     fn evolves_wall_density(&self) -> bool;
     /// Correction applied to a wall density after each update.
     fn correct_wall_density<T: Real>(&self, rho: T, rho0: T) -> T;
+    /// For models that take the wall state from the fluid at ghost nodes (mDBC): the
+    /// determinant threshold of the first-order extrapolation ([`GhostMoments::extrapolate`]).
+    /// `None` (the default): no ghost nodes.
+    fn ghost_nodes(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// Dynamic boundary conditions: fixed wall particles, density by continuity, clamped at ρ0
@@ -46,6 +56,216 @@ impl BoundaryModel for Dbc {
     fn correct_wall_density<T: Real>(&self, rho: T, rho0: T) -> T {
         rho.max(rho0)
     }
+}
+
+/// Modified dynamic boundary conditions (English, Domínguez, Vacondio, Crespo, Stansby, Lind,
+/// Chiapponi & Gómez-Gesteira 2021, Comp. Part. Mech. 9:1; lecture, "mDBC"). Each wall particle
+/// w has a ghost node x_g = x_w + 2 n_w, its mirror image across the wall surface
+/// ([`Particles::normal`](sph_core::Particles) n_w is the vector from x_w to the surface). Before
+/// every force evaluation the fluid around x_g gives ρ_g and ∇ρ_g by a first-order
+/// kernel-corrected (MLS) fit, and the wall takes ρ_w = ρ_g + (x_w − x_g)·∇ρ_g
+/// ([`GhostMoments`]); where the fit's matrix is near-singular (a ghost node near the free
+/// surface or a corner) the zeroth-order Shepard value ρ_g = Σ m_j W / Σ V_j W is used, and
+/// with no fluid around the ghost the wall rests at ρ0. Wall densities are clamped at ρ0 from
+/// below, as for [`Dbc`], so that walls never pull the fluid. Velocities at the ghost node give
+/// the free- or no-slip wall velocity (the solver's wall-velocity option).
+///
+/// Compared with DBC the wall surface is where the geometry puts it (half a spacing outside the
+/// last fluid row) rather than somewhere within a smoothing length of the wall particles, and
+/// the wall pressure is the fluid's, extrapolated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mdbc {
+    /// Below this |det| of the first-order system the extrapolation falls back to Shepard
+    /// (DualSPHysics uses 10⁻³; the matrix is dimensionless, ≈ 1 in a full support).
+    pub threshold: f64,
+}
+
+impl Default for Mdbc {
+    fn default() -> Self {
+        Self { threshold: 1e-3 }
+    }
+}
+
+impl BoundaryModel for Mdbc {
+    const NAME: &'static str = "mdbc";
+    fn evolves_wall_density(&self) -> bool {
+        false
+    }
+    #[inline(always)]
+    fn correct_wall_density<T: Real>(&self, rho: T, rho0: T) -> T {
+        rho.max(rho0)
+    }
+    fn ghost_nodes(&self) -> Option<f64> {
+        Some(self.threshold)
+    }
+}
+
+/// A boundary model chosen at run time (scene key `boundary`). The solver asks the model only
+/// once per pass, never per pair, so one solver type serves both without a cost.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AnyBoundary {
+    /// [`Dbc`].
+    Dbc(Dbc),
+    /// [`Mdbc`].
+    Mdbc(Mdbc),
+}
+
+impl AnyBoundary {
+    /// Parse a scene name: `dbc`, `mdbc`.
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "dbc" => Some(Self::Dbc(Dbc)),
+            "mdbc" => Some(Self::Mdbc(Mdbc::default())),
+            _ => None,
+        }
+    }
+}
+
+impl BoundaryModel for AnyBoundary {
+    const NAME: &'static str = "any";
+    fn name(&self) -> &'static str {
+        match self {
+            Self::Dbc(b) => b.name(),
+            Self::Mdbc(b) => b.name(),
+        }
+    }
+    fn evolves_wall_density(&self) -> bool {
+        match self {
+            Self::Dbc(b) => b.evolves_wall_density(),
+            Self::Mdbc(b) => b.evolves_wall_density(),
+        }
+    }
+    #[inline(always)]
+    fn correct_wall_density<T: Real>(&self, rho: T, rho0: T) -> T {
+        match self {
+            Self::Dbc(b) => b.correct_wall_density(rho, rho0),
+            Self::Mdbc(b) => b.correct_wall_density(rho, rho0),
+        }
+    }
+    fn ghost_nodes(&self) -> Option<f64> {
+        match self {
+            Self::Dbc(b) => b.ghost_nodes(),
+            Self::Mdbc(b) => b.ghost_nodes(),
+        }
+    }
+}
+
+/// The sums over fluid particles j around a ghost node x_g of the first-order
+/// kernel-corrected fit of mDBC (English et al. 2021, eq. 12; Liu & Liu 2006): for a field f,
+///
+/// ```text
+/// [ Σ V_j W_gj          Σ V_j (x_j − x_g)ᵀ W_gj      ] [ f_g  ]   [ Σ V_j f_j W_gj  ]
+/// [ Σ V_j ∇_gW_gj       Σ V_j ∇_gW_gj ⊗ (x_j − x_g)  ] [ ∇f_g ] = [ Σ V_j f_j ∇_gW_gj ]
+/// ```
+///
+/// with V_j f_j = m_j for the density. The (D+1)² system is solved by its Schur complement on
+/// the D×D block, so nothing is allocated.
+#[derive(Clone, Copy, Debug)]
+pub struct GhostMoments<T: Real, const D: usize> {
+    a: T,
+    b: Vector<T, D>,
+    c: Vector<T, D>,
+    m: Matrix<T, D>,
+    rho_w: T,
+    rho_g: Vector<T, D>,
+    vel_w: Vector<T, D>,
+    vel_g: Matrix<T, D>,
+}
+
+impl<T: Real, const D: usize> Default for GhostMoments<T, D> {
+    fn default() -> Self {
+        Self {
+            a: T::zero(),
+            b: Vector::zeros(),
+            c: Vector::zeros(),
+            m: Matrix::zeros(),
+            rho_w: T::zero(),
+            rho_g: Vector::zeros(),
+            vel_w: Vector::zeros(),
+            vel_g: Matrix::zeros(),
+        }
+    }
+}
+
+impl<T: Real, const D: usize> GhostMoments<T, D> {
+    /// Add fluid particle j: volume `vol` = m_j/ρ_j, mass, velocity, W_gj, ∇_gW_gj and
+    /// x_j − x_g.
+    #[inline(always)]
+    pub fn add(
+        &mut self,
+        vol: T,
+        mass: T,
+        vel: &Vector<T, D>,
+        w: T,
+        grad_w: &Vector<T, D>,
+        x_jg: &Vector<T, D>,
+    ) {
+        self.a += vol * w;
+        self.b += x_jg * (vol * w);
+        self.c += grad_w * vol;
+        self.m += grad_w * x_jg.transpose() * vol;
+        self.rho_w += mass * w;
+        self.rho_g += grad_w * mass;
+        self.vel_w += vel * (vol * w);
+        self.vel_g += grad_w * vel.transpose() * vol;
+    }
+
+    /// Density and velocity extrapolated to the point x_g + `x_wg` (the wall particle, x_wg =
+    /// x_w − x_g): first order where |det| of the system is at least `threshold`, else the
+    /// Shepard values at the ghost node; `None` with no fluid around it.
+    pub fn extrapolate(&self, x_wg: &Vector<T, D>, threshold: T) -> Option<(T, Vector<T, D>)> {
+        if !(self.a > T::zero()) {
+            return None;
+        }
+        if let Some(m_inv) = self.m.try_inverse() {
+            // Schur complement: (a − bᵀM⁻¹c) f_g = s − bᵀM⁻¹g, ∇f_g = M⁻¹(g − c f_g)
+            let bm = m_inv.transpose() * self.b;
+            let schur = self.a - bm.dot(&self.c);
+            let det = determinant(&self.m) * schur;
+            if det.abs() >= threshold && schur != T::zero() {
+                let rho = (self.rho_w - bm.dot(&self.rho_g)) / schur;
+                let grad_rho = m_inv * (self.rho_g - self.c * rho);
+                let vel = (self.vel_w - self.vel_g.transpose() * bm) / schur;
+                // column a of the velocity gradient system: M ∇v_a = g_a − c v_a
+                let grad_vel = m_inv * (self.vel_g - self.c * vel.transpose());
+                return Some((rho + grad_rho.dot(x_wg), vel + grad_vel.transpose() * x_wg));
+            }
+        }
+        Some((self.rho_w / self.a, self.vel_w / self.a))
+    }
+}
+
+/// det M by Gaussian elimination with partial pivoting (nalgebra's `determinant` needs
+/// dimension bounds a const-generic D does not carry).
+fn determinant<T: Real, const D: usize>(m: &Matrix<T, D>) -> T {
+    let mut a = *m;
+    let mut det = T::one();
+    for k in 0..D {
+        let p = (k..D)
+            .max_by(|&x, &y| {
+                a[(x, k)]
+                    .abs()
+                    .partial_cmp(&a[(y, k)].abs())
+                    .unwrap_or(std::cmp::Ordering::Equal)
+            })
+            .unwrap_or(k);
+        if a[(p, k)] == T::zero() {
+            return T::zero();
+        }
+        if p != k {
+            a.swap_rows(p, k);
+            det = -det;
+        }
+        det *= a[(k, k)];
+        for r in k + 1..D {
+            let f = a[(r, k)] / a[(k, k)];
+            for c in k..D {
+                let v = a[(k, c)];
+                a[(r, c)] -= f * v;
+            }
+        }
+    }
+    det
 }
 
 /// Points of a lattice of spacing `dp` filling the box [min, max]: cell centres
@@ -189,5 +409,70 @@ mod tests {
         // a closed box clamps the top too
         let n = box_wall_normal(&V2::new(0.5, 1.25), &lo, &hi, false);
         assert!((n - V2::new(0.0, -0.25)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn ghost_fit_reproduces_linear_fields_and_falls_back_to_shepard() {
+        type V2 = Vector<f64, 2>;
+        // Wendland C2 in 2D at h = 0.13, fluid on a lattice above y = 0 (spacing 0.1, unit
+        // "volume" 0.01), ghost node at y = 0.05 above the wall particle at y = −0.05
+        let h = 0.13;
+        let alpha = 7.0 / (4.0 * std::f64::consts::PI * h * h);
+        let w = |r: f64| {
+            let q = r / h;
+            if q < 2.0 {
+                alpha * (1.0 - q / 2.0).powi(4) * (2.0 * q + 1.0)
+            } else {
+                0.0
+            }
+        };
+        // (dW/dr)/r = −5 α (1 − q/2)³ / h²
+        let f = |r: f64| {
+            let q = r / h;
+            if q < 2.0 {
+                -5.0 * alpha * (1.0 - q / 2.0).powi(3) / (h * h)
+            } else {
+                0.0
+            }
+        };
+        let rho = |x: &V2| 1000.0 + 3.0 * x.x - 7.0 * x.y;
+        let vel = |x: &V2| V2::new(1.0 + 2.0 * x.y, -x.x);
+        let fluid = lattice_box(V2::new(0.0, 0.0), V2::new(1.0, 0.6), 0.1);
+        let x_w = V2::new(0.45, -0.05);
+        let x_g = V2::new(0.45, 0.05);
+        let mut g = GhostMoments::<f64, 2>::default();
+        for x in &fluid {
+            let d = x_g - x;
+            let r = d.norm();
+            let vol = 0.01;
+            g.add(vol, vol * rho(x), &vel(x), w(r), &(d * f(r)), &(x - x_g));
+        }
+        // the truncated support (no fluid below y = 0) does not matter to a first-order fit
+        let (r_w, v_w) = g.extrapolate(&(x_w - x_g), 1e-3).unwrap();
+        assert!((r_w - rho(&x_w)).abs() < 1e-9, "{r_w} vs {}", rho(&x_w));
+        assert!((v_w - vel(&x_w)).norm() < 1e-12, "{v_w:?}");
+        // one fluid particle only: the system is singular, Shepard gives its own values
+        let mut one = GhostMoments::<f64, 2>::default();
+        let x = V2::new(0.5, 0.1);
+        let d = x_g - x;
+        one.add(
+            0.01,
+            0.01 * rho(&x),
+            &vel(&x),
+            w(d.norm()),
+            &(d * f(d.norm())),
+            &(x - x_g),
+        );
+        let (r1, v1) = one.extrapolate(&(x_w - x_g), 1e-3).unwrap();
+        assert!((r1 - rho(&x)).abs() < 1e-9 && (v1 - vel(&x)).norm() < 1e-12);
+        // nothing around the ghost node
+        assert!(GhostMoments::<f64, 2>::default()
+            .extrapolate(&(x_w - x_g), 1e-3)
+            .is_none());
+        assert_eq!(AnyBoundary::parse("mdbc").unwrap().name(), "mdbc");
+        let m = Matrix::<f64, 3>::new(2.0, 1.0, 0.0, 0.5, -1.0, 3.0, 4.0, 0.0, 1.0);
+        assert!((determinant(&m) - m.determinant()).abs() < 1e-12);
+        assert!(!Mdbc::default().evolves_wall_density());
+        assert_eq!(AnyBoundary::parse("dbc").unwrap().ghost_nodes(), None);
     }
 }

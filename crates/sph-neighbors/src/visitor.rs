@@ -33,6 +33,9 @@ pub trait NeighborVisitor<T: Real, const D: usize>: Send + Sync {
         i: usize,
         f: F,
     );
+    /// Call `f(j, x − x_j, r²)` for every particle j of the last rebuild within the search
+    /// radius of an arbitrary point `x` (a probe such as an mDBC ghost node).
+    fn for_each_near_point<F: FnMut(usize, Vector<T, D>, T)>(&self, x: &Vector<T, D>, f: F);
 }
 
 impl<T: Real, const D: usize> NeighborVisitor<T, D> for CellLinkedList<T, D> {
@@ -65,6 +68,10 @@ impl<T: Real, const D: usize> NeighborVisitor<T, D> for CellLinkedList<T, D> {
         f: F,
     ) {
         CellLinkedList::for_each_neighbor_after(self, x, i, f)
+    }
+    #[inline(always)]
+    fn for_each_near_point<F: FnMut(usize, Vector<T, D>, T)>(&self, x: &Vector<T, D>, f: F) {
+        CellLinkedList::for_each_neighbor(self, x, usize::MAX, f)
     }
 }
 
@@ -136,6 +143,17 @@ impl<T: Real, const D: usize, S: NeighborSearch<T, D>> NeighborVisitor<T, D>
         for &j in &n[start..] {
             let d = self.periodicity.displacement(x, &self.pos[j as usize]);
             f(j as usize, d, d.norm_squared());
+        }
+    }
+    /// A list holds pairs of particles only, so a probe point is tested against every particle
+    /// (O(N) per query): the cell list is the search to pair with many probes (mDBC).
+    fn for_each_near_point<F: FnMut(usize, Vector<T, D>, T)>(&self, x: &Vector<T, D>, mut f: F) {
+        let r = self.search.radius();
+        let r2 = r * r;
+        for (j, xj) in self.pos.iter().enumerate() {
+            if let Some((d, rr)) = self.periodicity.within(x, xj, r2) {
+                f(j, d, rr);
+            }
         }
     }
 }

@@ -6,7 +6,8 @@ use proptest::prelude::*;
 use rand::{rngs::StdRng, Rng, SeedableRng};
 use sph_core::{Real, SphError, Vector};
 use sph_neighbors::{
-    BruteForce, CellLinkedList, NeighborList, NeighborSearch, Octree, Periodicity,
+    BruteForce, CellLinkedList, ListVisitor, NeighborList, NeighborSearch, NeighborVisitor, Octree,
+    Periodicity,
 };
 
 type V2 = Vector<f64, 2>;
@@ -278,6 +279,16 @@ fn probe_queries_match_reference() {
             .filter(|&j| p.within(&probe, &pos[j], 0.01).is_some())
             .collect();
         assert_eq!(got, expect);
+        // the visitor seam's point query (mDBC ghost nodes), for the cell list and a list
+        let mut via = Vec::new();
+        NeighborVisitor::for_each_near_point(&cll, &probe, |j, _, _| via.push(j));
+        via.sort_unstable();
+        assert_eq!(via, expect);
+        let mut lv = ListVisitor::new(Octree::new(0.1, Periodicity::none()));
+        lv.rebuild(&pos).unwrap();
+        let mut via = Vec::new();
+        lv.for_each_near_point(&probe, |j, _, _| via.push(j));
+        assert_eq!(via, expect);
     }
 }
 

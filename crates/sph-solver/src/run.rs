@@ -3,7 +3,7 @@
 use crate::scene::Scene;
 use crate::solver::{DensityMode, Integrator, Solver, SolverParams, WallVelocity};
 use sph_boundary::{
-    box_wall_normal, lattice_box, tank_wall_normal, tank_walls, BoundaryModel, Dbc,
+    box_wall_normal, lattice_box, tank_wall_normal, tank_walls, AnyBoundary, BoundaryModel,
 };
 use sph_core::{ParticleKind, Particles, SphError, SphResult, Vector};
 use sph_io::{CsvWriter, Frame, FrameWriter, RunStatus, Summary};
@@ -362,14 +362,16 @@ where
         periodicity: periodicity_of::<D>(scene)?,
         resort_interval: scene.time.resort_interval,
         surface_shepard: scene.physics.surface_shepard,
-        wall_velocity: if scene.physics.wall_velocity == "no-slip" {
-            WallVelocity::NoSlip
-        } else {
-            WallVelocity::Prescribed
+        wall_velocity: match scene.physics.wall_velocity.as_str() {
+            "no-slip" => WallVelocity::NoSlip,
+            "free-slip" => WallVelocity::FreeSlip,
+            _ => WallVelocity::Prescribed,
         },
         shifting: scene.physics.shifting,
     };
-    let mut solver = Solver::<f64, D, K, S, Dbc>::new(particles, params, scheme, Dbc)?;
+    let boundary = AnyBoundary::parse(&scene.boundary)
+        .ok_or_else(|| SphError::invalid("boundary", format!("unknown `{}`", scene.boundary)))?;
+    let mut solver = Solver::<f64, D, K, S, AnyBoundary>::new(particles, params, scheme, boundary)?;
     run_simulation(scene, opts, &mut solver)
 }
 
@@ -418,7 +420,7 @@ where
         K::NAME
     }
     fn boundary_name(&self) -> &'static str {
-        B::NAME
+        self.boundary().name()
     }
     fn time(&self) -> f64 {
         Solver::time(self)

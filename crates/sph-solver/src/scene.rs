@@ -49,11 +49,12 @@ pub struct Scene {
     pub dp: f64,
     /// Simulated end time (s).
     pub t_end: f64,
-    /// `wcsph` | `delta-sph` | `rsph` (`rale-sph` is recognised but not available yet).
+    /// `wcsph` | `delta-sph` | `rsph` | `rale-sph`.
     pub scheme: String,
     /// Kernel name, e.g. `wendland-c2`.
     pub kernel: String,
-    /// `dbc` (`mdbc` is recognised but not available yet).
+    /// `dbc` (dynamic boundary conditions) or `mdbc` (modified DBC: wall density and velocity
+    /// from the fluid at ghost nodes mirrored across the wall surface, English et al. 2021).
     pub boundary: String,
     /// `cpu` (default) or `gpu`.
     #[serde(default = "default_device")]
@@ -141,8 +142,9 @@ pub struct Physics {
     /// Summation density: Shepard-sum threshold below which a particle counts as free-surface
     /// and takes max(ρ, ρ0) (0 for flows without a free surface).
     pub surface_shepard: f64,
-    /// Velocity of wall particles in the pair terms: `wall` (their own, the DBC default) or
-    /// `no-slip` (Adami et al. 2012 extrapolation, for viscous channel flows).
+    /// Velocity of wall particles in the pair terms: `wall` (their own, the default), `no-slip`
+    /// (Adami et al. 2012 extrapolation, for viscous channel flows; with mDBC from the ghost
+    /// node) or `free-slip` (the fluid's velocity with its normal part mirrored at the wall).
     pub wall_velocity: String,
     /// Particle shifting coefficient A (0 = off; 2 is usual): δx = −A h |v| Δt ∇C.
     pub shifting: f64,
@@ -532,17 +534,11 @@ impl Scene {
             }
         }
         match self.boundary.as_str() {
-            "dbc" => {}
-            "mdbc" => {
-                return Err(bad(
-                    "boundary",
-                    "`mdbc` is not available yet in this build (dbc is)",
-                ))
-            }
+            "dbc" | "mdbc" => {}
             b => {
                 return Err(bad(
                     "boundary",
-                    format!("unknown boundary model `{b}`; expected dbc"),
+                    format!("unknown boundary model `{b}`; expected dbc or mdbc"),
                 ))
             }
         }
@@ -646,10 +642,13 @@ impl Scene {
                 format!("must be ≥ 0, got {}", p.shifting),
             ));
         }
-        if p.wall_velocity != "wall" && p.wall_velocity != "no-slip" {
+        if !matches!(p.wall_velocity.as_str(), "wall" | "no-slip" | "free-slip") {
             return Err(bad(
                 "physics.wall_velocity",
-                format!("unknown `{}`; expected wall or no-slip", p.wall_velocity),
+                format!(
+                    "unknown `{}`; expected wall, no-slip or free-slip",
+                    p.wall_velocity
+                ),
             ));
         }
         if p.density != "continuity" && p.density != "summation" {
@@ -707,7 +706,9 @@ impl Scene {
             // truncated wall sum cannot balance the fluid's pressure force and fluid leaks
             // through (measured: a third of the 2D dam break below a one-layer floor by
             // t = 0.8 s with rale-sph). DBC walls repel by their own density and work with one.
-            if matches!(self.scheme.as_str(), "rsph" | "rale-sph") {
+            // mDBC likewise: its wall particles carry the fluid's extrapolated state, and with one
+            // layer the dam-break front error doubles (max |ΔZ| 0.23 against 0.11 with three).
+            if matches!(self.scheme.as_str(), "rsph" | "rale-sph") || self.boundary == "mdbc" {
                 let kappa = KernelName::parse(&self.kernel)?.support();
                 let need = (kappa * self.physics.h_over_dp - 1e-9).ceil().max(1.0) as usize;
                 if tank.layers < need {
@@ -716,7 +717,11 @@ impl Scene {
                         format!(
                             "{} needs wall layers across the whole kernel support ({kappa} h = \
                              {:.2} dp): at least {need}, got {}",
-                            self.scheme,
+                            if self.boundary == "mdbc" {
+                                "mdbc"
+                            } else {
+                                self.scheme.as_str()
+                            },
                             kappa * self.physics.h_over_dp,
                             tank.layers
                         ),
@@ -929,6 +934,15 @@ mod tests {
             "physics.h_over_dp=2.0",
         ];
         assert!(err(DAM, &wide).contains("at least 4"));
+        // mDBC's walls carry the fluid's state too
+        let mdbc = err(DAM, &["boundary=mdbc"]);
+        assert!(
+            mdbc.contains("tank.layers") && mdbc.contains("mdbc"),
+            "{mdbc}"
+        );
+        assert!(Scene::parse(DAM, &["boundary=mdbc".into(), "tank.layers=3".into()]).is_ok());
+        assert!(err(DAM, &["boundary=ghost"]).contains("boundary"));
+        assert!(err(DAM, &["physics.wall_velocity=slip"]).contains("physics.wall_velocity"));
         let missing = DAM.replace("t_end", "# t_end");
         assert!(
             err(&missing, &[]).contains("t_end"),

@@ -1,7 +1,7 @@
 //! The generic solver: neighbour search, pair loop, integrator, time-step control.
 
 use rayon::prelude::*;
-use sph_boundary::BoundaryModel;
+use sph_boundary::{BoundaryModel, GhostMoments};
 use sph_core::{
     Matrix, ParticleKind, Particles, PermuteScratch, Real, SphError, SphResult, Vector,
 };
@@ -58,7 +58,15 @@ pub enum WallVelocity {
     /// W_wf over fluid neighbours f, so that the velocity interpolated at the wall surface is
     /// v_w. It enters every wall pair term (Adami et al. use it in the viscous term only; for
     /// flow parallel to a wall the continuity contributions of the extrapolated part cancel).
+    /// With mDBC the fluid velocity at the ghost node, extrapolated to the wall particle, takes
+    /// the place of the Shepard average.
     NoSlip,
+    /// Free slip: the fluid velocity seen from the wall (the Shepard average, or mDBC's ghost
+    /// value) with its normal component relative to the wall reflected at the geometric wall
+    /// normal n̂ ([`Particles::normal`]): ṽ_w = ṽ − 2((ṽ − v_w)·n̂) n̂. The tangential velocity
+    /// is the fluid's, so the viscous terms exert no wall friction, and the normal one is
+    /// mirrored, so the wall stays impermeable. Walls without a normal keep their own velocity.
+    FreeSlip,
 }
 
 /// Solver parameters (plain data, documented defaults in the scene module).
@@ -176,6 +184,30 @@ impl<'a, T: Real, const D: usize> Drift<'a, T, D> {
             Transport::Eulerian => None,
             Transport::Shifted => {
                 Some(v + self.shift_dv.get(i).copied().unwrap_or_else(Vector::zeros))
+            }
+        }
+    }
+}
+
+/// The velocity a wall particle with own velocity `v_w` and geometric normal `normal` carries
+/// in the pair terms, given the fluid velocity `v_f` seen at the wall ([`WallVelocity`]).
+#[inline(always)]
+fn seen_wall_velocity<T: Real, const D: usize>(
+    mode: WallVelocity,
+    v_w: &Vector<T, D>,
+    v_f: &Vector<T, D>,
+    normal: &Vector<T, D>,
+) -> Vector<T, D> {
+    match mode {
+        WallVelocity::Prescribed => *v_w,
+        WallVelocity::NoSlip => v_w * T::lit(2.0) - v_f,
+        WallVelocity::FreeSlip => {
+            let l2 = normal.norm_squared();
+            if l2 > T::zero() {
+                let n = normal * (T::one() / l2.sqrt());
+                v_f - n * (T::lit(2.0) * (v_f - v_w).dot(&n))
+            } else {
+                *v_w
             }
         }
     }
@@ -415,6 +447,10 @@ where
     pub fn scheme(&self) -> &S {
         &self.scheme
     }
+    /// The boundary model.
+    pub fn boundary(&self) -> &B {
+        &self.boundary
+    }
     /// The smoothing kernel at h.
     pub fn kernel(&self) -> &ScaledKernel<K, T, D> {
         &self.kernel
@@ -572,11 +608,16 @@ where
         rho0 / (m * sum)
     }
 
-    /// No-slip wall velocities ([`WallVelocity::NoSlip`]).
+    /// No-slip or free-slip wall velocities of DBC walls ([`WallVelocity`]); mDBC sets them in
+    /// [`ghost_node_pass`](Self::ghost_node_pass).
     fn wall_velocity_pass(&mut self) {
-        if self.params.wall_velocity != WallVelocity::NoSlip {
+        if self.params.wall_velocity == WallVelocity::Prescribed
+            || self.boundary.ghost_nodes().is_some()
+        {
             return;
         }
+        let mode = self.params.wall_velocity;
+        let normal = &self.particles.normal;
         let k = self.kernel;
         let cll = &self.cll;
         let p = &self.particles;
@@ -599,11 +640,79 @@ where
                     }
                 });
                 *out = if sw > T::zero() {
-                    vel[i] * T::lit(2.0) - sv / sw
+                    seen_wall_velocity(mode, &vel[i], &(sv / sw), &normal[i])
                 } else {
                     vel[i]
                 };
             });
+    }
+
+    /// mDBC ([`BoundaryModel::ghost_nodes`]): each wall particle takes the density (and, for
+    /// no- or free-slip, the velocity) of the fluid at its ghost node x_g = x_w + 2 n_w,
+    /// extrapolated to x_w by the first-order fit of [`GhostMoments`] (English et al. 2021),
+    /// then clamped by the model. A wall without a normal (geometry unknown) or without fluid
+    /// around its ghost rests at ρ0 with its own velocity. One point query per wall particle.
+    fn ghost_node_pass(&mut self) {
+        let Some(threshold) = self.boundary.ghost_nodes() else {
+            return;
+        };
+        let threshold = T::lit(threshold);
+        let rho0 = self.scheme.eos().rho0();
+        let mode = self.params.wall_velocity;
+        let k = self.kernel;
+        let cll = &self.cll;
+        let boundary = self.boundary;
+        let p = &mut self.particles;
+        let (pos, vel, mass, kind, normal) = (&p.pos, &p.vel, &p.mass, &p.kind, &p.normal);
+        let rho_now: &[T] = &p.rho;
+        self.tmp_scalar.clear();
+        self.tmp_scalar.resize(pos.len(), T::zero());
+        self.wall_vel.resize(pos.len(), Vector::zeros());
+        self.tmp_scalar
+            .par_iter_mut()
+            .zip(self.wall_vel.par_iter_mut())
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(i, (rho_out, vel_out))| {
+                *rho_out = rho_now[i];
+                *vel_out = vel[i];
+                if kind[i] == ParticleKind::Fluid {
+                    return;
+                }
+                *rho_out = rho0;
+                if normal[i].norm_squared() == T::zero() {
+                    return;
+                }
+                let x_g = pos[i] + normal[i] * T::lit(2.0);
+                let mut g = GhostMoments::<T, D>::default();
+                cll.for_each_near_point(&x_g, |j, d, r2| {
+                    if kind[j] != ParticleKind::Fluid {
+                        return;
+                    }
+                    let r = r2.sqrt();
+                    // d = x_g − x_j, ∇_gW_gj = −d f(r) in the kernel's sign convention
+                    g.add(
+                        mass[j] / rho_now[j],
+                        mass[j],
+                        &vel[j],
+                        k.w(r),
+                        &(d * (-k.f(r))),
+                        &(-d),
+                    );
+                });
+                if let Some((rho_w, v_w)) = g.extrapolate(&(pos[i] - x_g), threshold) {
+                    *rho_out = boundary.correct_wall_density(rho_w, rho0);
+                    *vel_out = seen_wall_velocity(mode, &vel[i], &v_w, &normal[i]);
+                }
+            });
+        for (i, r) in self.tmp_scalar.iter().enumerate() {
+            if kind[i] != ParticleKind::Fluid {
+                p.rho[i] = *r;
+            }
+        }
+        if mode == WallVelocity::Prescribed {
+            self.wall_vel.clear();
+        }
     }
 
     /// Renormalised gradients of the fluid particles, those the scheme asks for
@@ -781,6 +890,7 @@ where
         if self.params.density == DensityMode::Summation {
             self.summation_density();
         }
+        self.ghost_node_pass();
         self.update_pressure();
         self.gradient_pass();
         self.transport_pass();
@@ -842,10 +952,9 @@ where
                 scratch.overflow.clear();
                 scratch.mu = T::zero();
                 for i in start..end {
+                    // a wall particle i still owns its pairs with fluid j > i (they give j
+                    // its wall term) even when wall densities do not evolve (mDBC)
                     let fluid_i = kind[i] == ParticleKind::Fluid;
-                    if !fluid_i && !walls_evolve {
-                        continue;
-                    }
                     let pi = data(i);
                     let (mut a_i, mut d_i, mut m_i, mut mu) =
                         (zero, T::zero(), T::zero(), scratch.mu);
@@ -885,7 +994,11 @@ where
                             }
                             _ => {
                                 let rj = scheme.wall_pair(&pj, &pi, &back());
-                                let di = scheme.wall_density_rate(&pi, &pj, &pair);
+                                let di = if walls_evolve {
+                                    scheme.wall_density_rate(&pi, &pj, &pair)
+                                } else {
+                                    T::zero()
+                                };
                                 (
                                     PairRates {
                                         drho: di,
