@@ -456,6 +456,9 @@ struct Observer<const D: usize> {
     /// Probe kernel (Wendland C2 at the scene's h, whatever kernel the run uses, so that probes
     /// of different set-ups average over the same neighbourhood).
     probe: ScaledKernel<WendlandC2, f64, D>,
+    /// Centre-line profiles at t_end (`observables.centerline`): the bounding box of the fluid
+    /// blocks, whose middle lines are sampled.
+    centerline: Option<(Vector<f64, D>, Vector<f64, D>)>,
 }
 
 fn kinetic_energy<const D: usize>(p: &Particles<f64, D>) -> f64 {
@@ -468,7 +471,63 @@ fn kinetic_energy<const D: usize>(p: &Particles<f64, D>) -> f64 {
         .sum()
 }
 
+/// One centre-line sample: the kernel-weighted centroid of the fluid particles around `probe`
+/// and their Shepard-normalised velocity Σ_j V_j W_j v_j / Σ_j V_j W_j; `None` where no fluid
+/// particle is within the support.
+fn shepard_sample<const D: usize>(
+    kernel: &ScaledKernel<WendlandC2, f64, D>,
+    p: &Particles<f64, D>,
+    probe: &Vector<f64, D>,
+) -> Option<(Vector<f64, D>, Vector<f64, D>)> {
+    let r2max = kernel.radius() * kernel.radius();
+    let (mut sw, mut sx, mut sv) = (0.0, Vector::<f64, D>::zeros(), Vector::<f64, D>::zeros());
+    for j in 0..p.len() {
+        let r2 = (p.pos[j] - probe).norm_squared();
+        if p.kind[j] == ParticleKind::Fluid && r2 <= r2max {
+            let w = kernel.w(r2.sqrt()) * p.mass[j] / p.rho[j];
+            sw += w;
+            sx += p.pos[j] * w;
+            sv += p.vel[j] * w;
+        }
+    }
+    (sw > 0.0).then(|| (sx / sw, sv / sw))
+}
+
 impl<const D: usize> Observer<D> {
+    /// Write `centerline_u.csv` (`y,u` on the vertical middle line of the fluid box) and
+    /// `centerline_v.csv` (`x,v` on the horizontal one), probes dp/2 apart; each row gives the
+    /// centroid coordinate of the particles averaged (see `Observables::centerline`), sorted.
+    fn write_centerlines(&self, p: &Particles<f64, D>, dp: f64, out: &Path) -> SphResult<()> {
+        let Some((lo, hi)) = &self.centerline else {
+            return Ok(());
+        };
+        let io = |e: sph_io::IoError| SphError::Other(e.to_string());
+        // line k: along axis `along`, through the middle of the other axis; velocity component
+        // `along ^ 1` (u on the vertical line, v on the horizontal one)
+        for (along, name, header) in [
+            (1, "centerline_u.csv", ["y", "u"]),
+            (0, "centerline_v.csv", ["x", "v"]),
+        ] {
+            let across = 1 - along;
+            let len = hi[along] - lo[along];
+            let n = (2.0 * len / dp).ceil().max(1.0) as usize;
+            let mut rows: Vec<[f64; 2]> = (0..n)
+                .filter_map(|k| {
+                    let mut probe = Vector::<f64, D>::zeros();
+                    probe[across] = 0.5 * (lo[across] + hi[across]);
+                    probe[along] = lo[along] + (k as f64 + 0.5) * len / n as f64;
+                    shepard_sample(&self.probe, p, &probe).map(|(x, v)| [x[along], v[across]])
+                })
+                .collect();
+            rows.sort_by(|a, b| a[0].total_cmp(&b[0]));
+            let mut w = CsvWriter::create(out.join(name), &header).map_err(io)?;
+            for r in rows {
+                w.write_row(&r).map_err(io)?;
+            }
+        }
+        Ok(())
+    }
+
     /// Whether a profile is due at `t` (so that devices copy particles back only then).
     fn profile_wanted(&self, t: f64, last: bool) -> bool {
         self.profile.is_some()
@@ -611,7 +670,19 @@ pub fn run_simulation<const D: usize, Sim: Simulation<D>>(
         centre: 0.5 * (lo[0] + hi[0]),
         y_floor: lo[D - 1],
         probe: ScaledKernel::new(scene.h()),
+        centerline: None,
     };
+    if scene.observables.centerline {
+        let (mut blo, mut bhi) = (
+            Vector::<f64, D>::repeat(f64::INFINITY),
+            Vector::<f64, D>::repeat(f64::NEG_INFINITY),
+        );
+        for b in &scene.fluid {
+            blo = blo.inf(&vec_of::<D>(&b.min));
+            bhi = bhi.sup(&vec_of::<D>(&b.max));
+        }
+        observer.centerline = Some((blo, bhi));
+    }
     if scene.observables.decay {
         observer.decay = Some(
             CsvWriter::create(out.join("decay.csv"), &["t", "kinetic_energy", "max_speed"])
@@ -722,6 +793,10 @@ pub fn run_simulation<const D: usize, Sim: Simulation<D>>(
                 }
             }
             if done {
+                if observer.centerline.is_some() {
+                    let host = sim.host()?;
+                    observer.write_centerlines(host.particles, scene.dp, &out)?;
+                }
                 break;
             }
             sim.step()?;

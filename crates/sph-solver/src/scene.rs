@@ -35,6 +35,10 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
         "couette_2d",
         include_str!("../../../scenes/couette_2d.toml"),
     ),
+    (
+        "lid_driven_cavity_2d",
+        include_str!("../../../scenes/lid_driven_cavity_2d.toml"),
+    ),
 ];
 
 /// A whole scene.
@@ -311,6 +315,15 @@ pub struct Observables {
     pub profile: bool,
     /// Times of the profiles (s).
     pub profile_times: Vec<f64>,
+    /// Centre-line velocities of a 2D box (lid-driven cavity) at `t_end` →
+    /// `centerline_u.csv` (`y,u`: u on the vertical line through the middle of the fluid
+    /// blocks' bounding box) and `centerline_v.csv` (`x,v`: v on the horizontal one). Each row
+    /// is a Shepard-normalised Wendland C2 interpolation of the fluid particles,
+    /// Σ_j V_j W_ij v_j / Σ_j V_j W_ij, at probes dp/2 apart; the coordinate written is the
+    /// kernel-weighted centroid of the particles averaged (the probe itself in the interior,
+    /// pulled inwards within 2h of a wall, where the support is one-sided), at which the
+    /// average is a second-order estimate.
+    pub centerline: bool,
 }
 
 fn bad(name: &str, reason: impl Into<String>) -> SphError {
@@ -796,6 +809,12 @@ impl Scene {
                 "front and hydrostatic observe a tank: the scene has no [tank]",
             ));
         }
+        if o.centerline && d != 2 {
+            return Err(bad(
+                "observables.centerline",
+                "centre-line profiles are 2D (u on x = mid, v on y = mid)",
+            ));
+        }
         if let Some(t) = o.profile_times.iter().find(|t| !(**t >= 0.0)) {
             return Err(bad(
                 "observables.profile_times",
@@ -901,6 +920,9 @@ mod tests {
         assert!(err(DAM, &["scheme=sph"]).contains("scheme"));
         assert!(err(DAM, &["physics.alpah=0.1"]).contains("alpah"));
         assert!(err(DAM, &["nonsense=1"]).contains("nonsense"));
+        assert!(err(DAM, &["observables.centreline=true"]).contains("centreline"));
+        let d3 = include_str!("../../../scenes/dam_break_3d.toml");
+        assert!(err(d3, &["observables.centerline=true"]).contains("observables.centerline"));
         assert!(err(DAM, &["=1"]).contains("--set"));
         assert!(err(DAM, &["physics.viscosity=magic"]).contains("physics.viscosity"));
         assert!(err(DAM, &["physics.diffusion=molteni"]).contains("delta-sph"));

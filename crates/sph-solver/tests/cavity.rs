@@ -1,0 +1,129 @@
+//! The lid-driven cavity at Re = 100 against Ghia, Ghia & Shin (1982): u on the vertical centre
+//! line and v on the horizontal one (data/reference/ghia_1982_re100_{u,v}.csv), compared by
+//! `sph_io::compare::ghia_error`, the comparison the accuracy benchmark uses too.
+
+use sph_io::compare::{ghia_error, CavityError};
+use sph_io::{read_csv, read_csv_str, RunStatus, Summary};
+use sph_solver::scene::BoxSpec;
+use sph_solver::{run_scene, RunOptions, Scene};
+
+const GHIA_U: &str = include_str!("../../../data/reference/ghia_1982_re100_u.csv");
+const GHIA_V: &str = include_str!("../../../data/reference/ghia_1982_re100_v.csv");
+
+/// The scene's walls at spacing `dp`: `layers` layers all round, the lid (speed `lid`) over
+/// layers·dp ≤ x ≤ 1 − layers·dp, the strips above the corners at rest (see the scene file).
+fn cavity_walls(dp: f64, layers: usize, lid: f64) -> Vec<BoxSpec> {
+    let t = layers as f64 * dp;
+    let b = |min: [f64; 2], max: [f64; 2], v: Option<[f64; 2]>| BoxSpec {
+        min: min.to_vec(),
+        max: max.to_vec(),
+        velocity: v.map(|v| v.to_vec()),
+    };
+    vec![
+        b([-t, -t], [1.0 + t, 0.0], None),
+        b([-t, 0.0], [0.0, 1.0], None),
+        b([1.0, 0.0], [1.0 + t, 1.0], None),
+        b([-t, 1.0], [t, 1.0 + t], None),
+        b([1.0 - t, 1.0], [1.0 + t, 1.0 + t], None),
+        b([t, 1.0], [1.0 - t, 1.0 + t], Some([lid, 0.0])),
+    ]
+}
+
+/// Run the cavity at `n` particles across, to `t_end`, with the lid at speed `lid`; the errors
+/// against Ghia in units of U = 1 (the Ghia profiles scaled by the scene's lid speed 1).
+/// Also returns the relative change of the kinetic energy over the last time unit L/U.
+fn cavity(name: &str, n: u32, t_end: f64, lid: f64) -> (CavityError, f64, Summary) {
+    let dp = 1.0 / n as f64;
+    let mut scene = Scene::load(
+        "lid_driven_cavity_2d",
+        &[
+            format!("dp={dp}"),
+            format!("t_end={t_end}"),
+            "output.frame_interval=0".into(),
+        ],
+    )
+    .unwrap();
+    scene.wall = cavity_walls(dp, 3, lid);
+    let d = scene.domain.as_mut().unwrap();
+    d.min = vec![-3.0 * dp; 2];
+    d.max = vec![1.0 + 3.0 * dp; 2];
+    scene.validate().unwrap();
+    let dir = std::env::temp_dir().join(format!("sph_cavity_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let s = run_scene(&scene, RunOptions::new(&dir)).unwrap();
+    assert_eq!(s.status, RunStatus::Completed, "{name}: {:?}", s.error);
+    assert_eq!(s.fluid_particles, (n * n) as usize);
+    let e = ghia_error(
+        &read_csv(dir.join("centerline_u.csv")).unwrap(),
+        &read_csv(dir.join("centerline_v.csv")).unwrap(),
+        &read_csv_str(GHIA_U).unwrap(),
+        &read_csv_str(GHIA_V).unwrap(),
+        1.0,
+    )
+    .unwrap();
+    // every interior Ghia point is compared (the two on the walls of each line are imposed)
+    assert_eq!((e.u.points, e.v.points), (15, 15), "{name}");
+    let decay = read_csv(dir.join("decay.csv")).unwrap();
+    let (t, ke) = (
+        decay.column("t").unwrap(),
+        decay.column("kinetic_energy").unwrap(),
+    );
+    let last = *ke.last().unwrap();
+    let k1 = t.iter().position(|&t| t >= t_end - 1.0 - 1e-9).unwrap();
+    let change = if last > 0.0 {
+        (last - ke[k1]).abs() / last
+    } else {
+        0.0
+    };
+    eprintln!(
+        "{name}: n = {n}, t = {t_end}: u max {:.4} rms {:.4}, v max {:.4} rms {:.4}; \
+         E_kin(t_end) = {last:.5} (change over the last L/U {change:.4}); {} steps, {:.1} s, \
+         {:.3e} particle-steps/s",
+        e.u.max, e.u.rms, e.v.max, e.v.rms, s.steps, s.wall_seconds, s.particle_steps_per_second
+    );
+    (e, change, s)
+}
+
+// Tolerances, in units of the lid speed U. Measured errors (u, v RMS; u, v max) at t = 5:
+// L/25: 0.054, 0.054; 0.080, 0.097. L/35: 0.052, 0.040; 0.096, 0.062. L/50: 0.055, 0.044; 0.127,
+// 0.084 (docs/accuracy.md, "Lid-driven cavity"). They do not fall with dp: the error is not the
+// O(h²) of the operators nor the O(dp) of the shortened lid but that of the DBC walls, whose
+// densities creep up where the averaged near-wall flow points into a wall (largest below the
+// stagnation corner), a resolution-independent wall-model error. At L/25 the errors of
+// successive snapshots (t = 2, 3, 4, 5) spread by ±0.01 in RMS and ±0.03 in max (particle
+// noise: 25 particles across). The tolerances are the largest values measured over those
+// snapshots and resolutions (RMS 0.074, max 0.127) rounded up by that spread. Fluid at rest is
+// off by the reference itself (u RMS 0.39, v RMS 0.14, max 0.79 and 0.25), far outside them.
+const RMS_TOL: f64 = 0.08;
+const MAX_TOL: f64 = 0.15;
+// Steady state: over the last L/U the kinetic energy changes by 1.0 % at L/25 (0.7 % at L/50;
+// 2.4 % over 3 ≤ t ≤ 4, 5.6 % over 2 ≤ t ≤ 3 while the vortex still spins up). 5 % admits the
+// steady state's noise and rejects a run stopped during the spin-up.
+const STEADY_TOL: f64 = 0.05;
+
+#[test]
+fn centre_lines_match_ghia_and_a_lid_at_rest_does_not() {
+    let (e, change, _) = cavity("lid", 25, 5.0, 1.0);
+    assert!(change < STEADY_TOL, "not steady: E_kin changes by {change}");
+    assert!(
+        e.u.rms < RMS_TOL && e.v.rms < RMS_TOL,
+        "RMS errors u {} v {}",
+        e.u.rms,
+        e.v.rms
+    );
+    assert!(
+        e.u.max < MAX_TOL && e.v.max < MAX_TOL,
+        "max errors u {} v {}",
+        e.u.max,
+        e.v.max
+    );
+    // The same comparison fails for fluid at rest (a lid at rest leaves the fluid still), on
+    // each line on its own.
+    let (rest, _, _) = cavity("rest", 25, 0.5, 0.0);
+    for (line, p) in [("u", &rest.u), ("v", &rest.v)] {
+        assert!(
+            p.rms > RMS_TOL && p.max > MAX_TOL,
+            "{line}: a cavity at rest must not match Ghia: {p:?}"
+        );
+    }
+}
