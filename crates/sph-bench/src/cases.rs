@@ -1,9 +1,10 @@
 //! The validation cases, one run of a case ([`RunSpec`]) and its error against the reference.
 
 use serde::{Deserialize, Serialize};
-use sph_io::compare::{front_error, MARTIN_MOYCE_SHIFT};
+use sph_io::compare::{front_error, ghia_error, MARTIN_MOYCE_SHIFT};
 use sph_io::{read_csv, read_csv_str, Summary};
 use sph_kernels::KernelName;
+use sph_solver::scene::BoxSpec;
 use sph_solver::Scene;
 use std::f64::consts::PI;
 use std::path::Path;
@@ -17,6 +18,10 @@ pub const MORRIS_POISEUILLE: &str =
 /// The analytic decay of the 2D Taylor–Green vortex (`t`, `umax_ratio_Re<Re>`, `ke_ratio_Re<Re>`
 /// for Re = 100 … 1e6).
 pub const TGV_DECAY: &str = include_str!("../../../data/reference/tgv_2d_analytic_decay.csv");
+/// Ghia, Ghia & Shin (1982) Table I: `y,u` on the vertical centre line of the cavity, Re = 100.
+pub const GHIA_U: &str = include_str!("../../../data/reference/ghia_1982_re100_u.csv");
+/// Ghia, Ghia & Shin (1982) Table II: `x,v` on the horizontal centre line, Re = 100.
+pub const GHIA_V: &str = include_str!("../../../data/reference/ghia_1982_re100_v.csv");
 
 /// Every scheme the sweep and the stability tests try, with its density diffusion. A scheme a
 /// build does not have (the scene is rejected before the run) is recorded as `skipped`, so
@@ -45,36 +50,40 @@ pub enum Case {
     Poiseuille,
     /// Hydrostatic tank (`hydrostatic_2d`): bottom pressure and level (Adami et al. 2012).
     Hydrostatic,
-    // Lid-driven cavity: slot for the scene once it exists (Ghia et al. 1982 profiles).
+    /// Lid-driven cavity at Re = 100 (`lid_driven_cavity_2d`): centre-line profiles against
+    /// Ghia, Ghia & Shin (1982).
+    Cavity,
 }
 
 impl Case {
     /// Every case, in report order.
-    pub const ALL: [Case; 4] = [
+    pub const ALL: [Case; 5] = [
         Case::TaylorGreen,
         Case::DamBreak,
         Case::Poiseuille,
         Case::Hydrostatic,
+        Case::Cavity,
     ];
 
-    /// Short name (`taylor_green`, `dam_break`, `poiseuille`, `hydrostatic`).
+    /// Short name (`taylor_green`, `dam_break`, `poiseuille`, `hydrostatic`, `cavity`).
     pub fn name(self) -> &'static str {
         match self {
             Case::TaylorGreen => "taylor_green",
             Case::DamBreak => "dam_break",
             Case::Poiseuille => "poiseuille",
             Case::Hydrostatic => "hydrostatic",
+            Case::Cavity => "cavity",
         }
     }
 
-    /// Parse a short name; the error lists the valid ones (and says the cavity is not there yet).
+    /// Parse a short name; the error lists the valid ones.
     pub fn parse(name: &str) -> Result<Case, String> {
         Case::ALL
             .into_iter()
             .find(|c| c.name() == name.trim())
             .ok_or_else(|| {
                 format!(
-                    "unknown case `{name}`; expected {} (the lid-driven cavity has no scene yet)",
+                    "unknown case `{name}`; expected {}",
                     Case::ALL.map(Case::name).join(", ")
                 )
             })
@@ -87,6 +96,7 @@ impl Case {
             Case::DamBreak => "dam_break_2d",
             Case::Poiseuille => "poiseuille_2d",
             Case::Hydrostatic => "hydrostatic_2d",
+            Case::Cavity => "lid_driven_cavity_2d",
         }
     }
 
@@ -97,6 +107,7 @@ impl Case {
             Case::DamBreak => "mean |ΔZ| of the front vs Martin & Moyce at T − 0.175",
             Case::Poiseuille => "max over the profile times of max |Δu| / u_max",
             Case::Hydrostatic => "max over t ≥ 2 s of |p_bottom − ρ0 g H| / (ρ0 g H)",
+            Case::Cavity => "max of the u and v RMS errors / U vs Ghia et al. (1982) at t_end",
         }
     }
 
@@ -107,6 +118,7 @@ impl Case {
             Case::DamBreak => "max |ΔZ|",
             Case::Poiseuille => "max |Δu| / u_max at t_end (steady state)",
             Case::Hydrostatic => "max level drift |level − H| / dp for t ≥ 2 s",
+            Case::Cavity => "max |Δu|, |Δv| / U over Ghia's points",
         }
     }
 
@@ -134,6 +146,13 @@ impl Case {
                 1.0,
                 "DBC places the effective wall within one smoothing length of the wall particles: \
                  the bottom pressure is off by O(ρ0 g h), relative O(h/H) = O(dp)",
+            ),
+            Case::Cavity => (
+                1.0,
+                "the lid is shortened by 2 × (wall thickness) = O(dp) and DBC puts the no-slip \
+                 plane within dp/4 of the wall surface: O(dp/L); the DBC wall densities drift \
+                 where the near-wall flow points into a wall, which does not shrink with dp and \
+                 caps the measured order (docs/accuracy.md)",
             ),
         }
     }
@@ -216,6 +235,22 @@ impl RunSpec {
                 d.max[1] = l + thick;
             }
         }
+        if self.case == Case::Cavity {
+            // walls of `layers` rows all round, the lid a support radius clear of the side
+            // walls (see the scene file), and the box around them
+            let layers = layers.max(3);
+            let lid = scene
+                .wall
+                .iter()
+                .find_map(|w| w.velocity.as_ref().map(|v| v[0]))
+                .unwrap_or(1.0);
+            scene.wall = cavity_walls(self.dp, layers, lid);
+            let t = layers as f64 * self.dp;
+            if let Some(d) = scene.domain.as_mut() {
+                d.min = vec![-t, -t];
+                d.max = vec![1.0 + t, 1.0 + t];
+            }
+        }
         scene.validate().map_err(|e| e.to_string())?;
         Ok(scene)
     }
@@ -250,6 +285,27 @@ impl RunSpec {
 /// Wall layers of spacing dp that cover the kernel support κ h: ⌈κ h/dp⌉, at least one.
 pub fn support_layers(kappa: f64, h_over_dp: f64) -> usize {
     (kappa * h_over_dp - 1e-9).ceil().max(1.0) as usize
+}
+
+/// The walls of the unit lid-driven cavity (`lid_driven_cavity_2d`) at spacing `dp`: `layers`
+/// rows of wall particles all round; the lid, at speed `lid` along x, over
+/// layers·dp ≤ x ≤ 1 − layers·dp, and the strips of the top wall above the corners at rest, so
+/// that no moving wall particle has a side wall in its support (the scene file says why).
+pub fn cavity_walls(dp: f64, layers: usize, lid: f64) -> Vec<BoxSpec> {
+    let t = layers as f64 * dp;
+    let b = |min: [f64; 2], max: [f64; 2], v: Option<[f64; 2]>| BoxSpec {
+        min: min.to_vec(),
+        max: max.to_vec(),
+        velocity: v.map(|v| v.to_vec()),
+    };
+    vec![
+        b([-t, -t], [1.0 + t, 0.0], None),
+        b([-t, 0.0], [0.0, 1.0], None),
+        b([1.0, 0.0], [1.0 + t, 1.0], None),
+        b([-t, 1.0], [t, 1.0 + t], None),
+        b([1.0 - t, 1.0], [1.0 + t, 1.0 + t], None),
+        b([t, 1.0], [1.0 - t, 1.0 + t], Some([lid, 0.0])),
+    ]
 }
 
 /// `wcsph`, `delta-sph/molteni`, …: the scheme with its diffusion where it has one.
@@ -371,6 +427,22 @@ pub fn measure(
                 .collect();
             Ok((max_finite(&perr)?, max_finite(&drift)?))
         }
+        Case::Cavity => {
+            let lid = scene
+                .wall
+                .iter()
+                .find_map(|w| w.velocity.as_ref().map(|v| v[0]))
+                .ok_or("the cavity has no moving lid")?;
+            let c = ghia_error(
+                &read_csv(dir.join("centerline_u.csv")).map_err(e)?,
+                &read_csv(dir.join("centerline_v.csv")).map_err(e)?,
+                &read_csv_str(GHIA_U).map_err(e)?,
+                &read_csv_str(GHIA_V).map_err(e)?,
+                lid,
+            )
+            .map_err(e)?;
+            Ok((c.rms(), c.max()))
+        }
     }
 }
 
@@ -443,7 +515,8 @@ mod tests {
     #[test]
     fn cases_parse_and_unknown_models_are_errors_not_panics() {
         assert_eq!(Case::parse("dam_break"), Ok(Case::DamBreak));
-        assert!(Case::parse("cavity").unwrap_err().contains("cavity"));
+        assert_eq!(Case::parse("cavity"), Ok(Case::Cavity));
+        assert!(Case::parse("cavty").unwrap_err().contains("cavity"));
         let spec = RunSpec {
             case: Case::TaylorGreen,
             scheme: "no-such-scheme".into(),
@@ -466,5 +539,30 @@ mod tests {
         assert_eq!(s.time.integrator, "symplectic");
         // wall layers cover the Wendland support 2h = 2.6 dp
         assert_eq!(s.tank.unwrap().layers, 3);
+    }
+
+    #[test]
+    fn cavity_walls_follow_the_resolution_and_the_kernel_support() {
+        let spec = RunSpec {
+            case: Case::Cavity,
+            scheme: "wcsph".into(),
+            diffusion: "none".into(),
+            kernel: "wendland-c2".into(),
+            h_over_dp: 2.0,
+            dp: 0.05,
+            boundary: "dbc".into(),
+            t_end: None,
+        };
+        // support 2h = 4 dp: four layers; the lid a support radius clear of the side walls
+        let s = spec.scene().unwrap();
+        assert_eq!(s.wall.len(), 6);
+        let lid = s.wall.iter().find(|w| w.velocity.is_some()).unwrap();
+        assert!((lid.min[0] - 0.2).abs() < 1e-12 && (lid.max[0] - 0.8).abs() < 1e-12);
+        assert!((s.domain.as_ref().unwrap().min[1] + 0.2).abs() < 1e-12);
+        assert_eq!(s.physics.diffusion, "none");
+        assert_eq!(
+            scheme_overrides("wcsph", "none", &s),
+            ["scheme=wcsph", "physics.diffusion=none"]
+        );
     }
 }

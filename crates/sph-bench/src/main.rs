@@ -49,7 +49,7 @@ struct AccuracyArgs {
     /// Output directory.
     #[arg(long, default_value = "out/accuracy")]
     out: PathBuf,
-    /// Cases, comma-separated: taylor_green, dam_break, poiseuille, hydrostatic.
+    /// Cases, comma-separated: taylor_green, dam_break, poiseuille, hydrostatic, cavity.
     #[arg(long, value_delimiter = ',')]
     cases: Option<Vec<String>>,
     /// Schemes as scheme or scheme/diffusion, comma-separated (e.g. wcsph,delta-sph/antuono).

@@ -278,8 +278,13 @@ impl Grid {
                 (Case::DamBreak, vec![0.1]),
                 (Case::Poiseuille, vec![1e-4]),
                 (Case::Hydrostatic, vec![0.1]),
+                (Case::Cavity, vec![0.05]),
             ],
-            t_end: vec![(Case::TaylorGreen, 0.2), (Case::Hydrostatic, 2.5)],
+            t_end: vec![
+                (Case::TaylorGreen, 0.2),
+                (Case::Hydrostatic, 2.5),
+                (Case::Cavity, 3.0),
+            ],
         }
     }
 
@@ -301,6 +306,7 @@ impl Grid {
                 (Case::DamBreak, vec![0.1, 1.0 / 15.0, 0.05]),
                 (Case::Poiseuille, vec![1e-4, 1e-3 / 15.0, 5e-5]),
                 (Case::Hydrostatic, vec![0.1, 0.05, 0.025]),
+                (Case::Cavity, vec![0.04, 1.0 / 35.0, 0.02]),
             ],
             t_end: vec![(Case::TaylorGreen, 0.5)],
         }
@@ -316,6 +322,7 @@ impl Grid {
                 (Case::DamBreak, vec![0.1, 0.05, 0.025, 0.0125]),
                 (Case::Poiseuille, vec![1e-4, 5e-5, 2.5e-5, 1.25e-5]),
                 (Case::Hydrostatic, vec![0.1, 0.05, 0.025, 0.0125]),
+                (Case::Cavity, vec![0.04, 1.0 / 35.0, 0.02, 1.0 / 70.0]),
             ],
             t_end: vec![],
             ..Self::standard()

@@ -21,7 +21,13 @@ fn quick_sweep_writes_csv_markdown_and_plots() {
         .skip(1)
         .map(|l| l.split(',').collect())
         .collect();
-    for case in ["taylor_green", "dam_break", "poiseuille", "hydrostatic"] {
+    for case in [
+        "taylor_green",
+        "dam_break",
+        "poiseuille",
+        "hydrostatic",
+        "cavity",
+    ] {
         let done: Vec<&Vec<&str>> = rows
             .iter()
             .filter(|r| r[col("case")] == case && r[col("status")] == "completed")
