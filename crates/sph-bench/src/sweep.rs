@@ -288,7 +288,8 @@ impl Grid {
         }
     }
 
-    /// The documented sweep of docs/accuracy.md (about 15 minutes on 2 cores): every scheme and
+    /// The documented sweep of docs/accuracy.md (about 15 minutes on 2 cores, and about as long
+    /// again for the lid-driven cavity, whose runs reach a steady state at t = 5): every scheme and
     /// diffusion at three resolutions with the scene's kernel and h/dx, plus every kernel at
     /// two h/dx with the scene's scheme (see [`Grid::standard_specs`]); Taylor–Green to t = 0.5.
     pub fn standard() -> Self {
@@ -306,7 +307,7 @@ impl Grid {
                 (Case::DamBreak, vec![0.1, 1.0 / 15.0, 0.05]),
                 (Case::Poiseuille, vec![1e-4, 1e-3 / 15.0, 5e-5]),
                 (Case::Hydrostatic, vec![0.1, 0.05, 0.025]),
-                (Case::Cavity, vec![0.04, 1.0 / 35.0, 0.02]),
+                (Case::Cavity, vec![0.04, 1.0 / 30.0, 0.025]),
             ],
             t_end: vec![(Case::TaylorGreen, 0.5)],
         }
