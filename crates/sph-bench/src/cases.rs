@@ -35,8 +35,8 @@ pub const SCHEMES: &[(&str, &str)] = &[
     ("rale-sph", "none"),
 ];
 
-/// Boundary models of the sweep (`dbc` only for now; `mdbc` joins when it exists).
-pub const BOUNDARIES: &[&str] = &["dbc"];
+/// Boundary models of the sweep.
+pub const BOUNDARIES: &[&str] = &["dbc", "mdbc"];
 
 /// A validation case: a built-in scene, how its error is measured and what theory predicts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]

@@ -61,6 +61,9 @@ struct AccuracyArgs {
     /// h/dx values, comma-separated.
     #[arg(long, value_delimiter = ',')]
     h_over_dp: Option<Vec<f64>>,
+    /// Boundary models, comma-separated (dbc, mdbc).
+    #[arg(long, value_delimiter = ',')]
+    boundaries: Option<Vec<String>>,
     /// Time limit of one run (s); a run past it is recorded as `timeout`.
     #[arg(long, default_value_t = 600)]
     timeout: u64,
@@ -136,6 +139,9 @@ fn accuracy(a: AccuracyArgs) -> Result<(), String> {
     }
     if let Some(k) = &a.kernels {
         grid.kernels = k.clone();
+    }
+    if let Some(b) = &a.boundaries {
+        grid.boundaries = b.clone();
     }
     if let Some(h) = &a.h_over_dp {
         grid.h_over_dp = h.clone();

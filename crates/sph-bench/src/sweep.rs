@@ -381,7 +381,8 @@ impl Grid {
 
     /// The documented sweep, cheaper than the product: (a) every scheme × resolution with the
     /// scene's kernel and h/dx, and (b) every kernel × h/dx × resolution with the case's scene
-    /// scheme. Convergence orders come from the groups of (a) and (b) with three resolutions.
+    /// scheme, both on the first boundary model (DBC); (c) every further boundary model (mDBC)
+    /// × resolution with the scene's scheme, kernel and h/dx, on the cases with walls. Convergence orders come from the groups of (a) and (b) with three resolutions.
     pub fn standard_specs(&self) -> Vec<RunSpec> {
         let mut out: Vec<RunSpec> = Vec::new();
         for &case in &self.cases {
@@ -396,7 +397,17 @@ impl Grid {
                 .map_or(("wcsph".to_string(), "none".to_string()), |s| {
                     (s.scheme.clone(), s.physics.diffusion.clone())
                 });
-            for b in &self.boundaries {
+            for (nb, b) in self.boundaries.iter().enumerate() {
+                if nb > 0 {
+                    // (c) the other boundary models with the scene's scheme, kernel and h/dx,
+                    // on the cases that have walls
+                    if case != Case::TaylorGreen {
+                        for dp in self.dps(case) {
+                            out.push(self.spec(case, &s0, &k0, h0, dp, b));
+                        }
+                    }
+                    continue;
+                }
                 for s in &self.schemes {
                     for dp in self.dps(case) {
                         out.push(self.spec(case, s, &k0, h0, dp, b));

@@ -64,7 +64,7 @@ impl BoundaryModel for Dbc {
 /// ([`Particles::normal`](sph_core::Particles) n_w is the vector from x_w to the surface). Before
 /// every force evaluation the fluid around x_g gives ρ_g and ∇ρ_g by a first-order
 /// kernel-corrected (MLS) fit, and the wall takes ρ_w = ρ_g + (x_w − x_g)·∇ρ_g
-/// ([`GhostMoments`]); where the fit's matrix is near-singular (a ghost node near the free
+/// ([`GhostMoments`]) and, for slip conditions, the mirror of the ghost-node velocity v_g; where the fit's matrix is near-singular (a ghost node near the free
 /// surface or a corner) the zeroth-order Shepard value ρ_g = Σ m_j W / Σ V_j W is used, and
 /// with no fluid around the ghost the wall rests at ρ0. Wall densities are clamped at ρ0 from
 /// below, as for [`Dbc`], so that walls never pull the fluid. Velocities at the ghost node give
@@ -210,9 +210,11 @@ impl<T: Real, const D: usize> GhostMoments<T, D> {
         self.vel_g += grad_w * vel.transpose() * vol;
     }
 
-    /// Density and velocity extrapolated to the point x_g + `x_wg` (the wall particle, x_wg =
-    /// x_w − x_g): first order where |det| of the system is at least `threshold`, else the
-    /// Shepard values at the ghost node; `None` with no fluid around it.
+    /// The density extrapolated to the point x_g + `x_wg` (the wall particle, x_wg = x_w − x_g),
+    /// ρ_w = ρ_g + ∇ρ_g·x_wg, and the fluid velocity v_g at the ghost node itself (the slip
+    /// conditions mirror it about the wall: no slip v_w = 2 v_wall − v_g). First order where
+    /// |det| of the system is at least `threshold`, else the Shepard values at the ghost node;
+    /// `None` with no fluid around it.
     pub fn extrapolate(&self, x_wg: &Vector<T, D>, threshold: T) -> Option<(T, Vector<T, D>)> {
         if !(self.a > T::zero()) {
             return None;
@@ -225,10 +227,9 @@ impl<T: Real, const D: usize> GhostMoments<T, D> {
             if det.abs() >= threshold && schur != T::zero() {
                 let rho = (self.rho_w - bm.dot(&self.rho_g)) / schur;
                 let grad_rho = m_inv * (self.rho_g - self.c * rho);
+                // component a: (a − bᵀM⁻¹c) v_a = s_a − bᵀM⁻¹g_a, g_a column a of Σ V ∇W ⊗ v
                 let vel = (self.vel_w - self.vel_g.transpose() * bm) / schur;
-                // column a of the velocity gradient system: M ∇v_a = g_a − c v_a
-                let grad_vel = m_inv * (self.vel_g - self.c * vel.transpose());
-                return Some((rho + grad_rho.dot(x_wg), vel + grad_vel.transpose() * x_wg));
+                return Some((rho + grad_rho.dot(x_wg), vel));
             }
         }
         Some((self.rho_w / self.a, self.vel_w / self.a))
@@ -447,10 +448,11 @@ mod tests {
             let vol = 0.01;
             g.add(vol, vol * rho(x), &vel(x), w(r), &(d * f(r)), &(x - x_g));
         }
-        // the truncated support (no fluid below y = 0) does not matter to a first-order fit
-        let (r_w, v_w) = g.extrapolate(&(x_w - x_g), 1e-3).unwrap();
+        // the truncated support (no fluid below y = 0) does not matter to a first-order fit:
+        // ρ extrapolated to the wall particle, v at the ghost node, both exact
+        let (r_w, v_g) = g.extrapolate(&(x_w - x_g), 1e-3).unwrap();
         assert!((r_w - rho(&x_w)).abs() < 1e-9, "{r_w} vs {}", rho(&x_w));
-        assert!((v_w - vel(&x_w)).norm() < 1e-12, "{v_w:?}");
+        assert!((v_g - vel(&x_g)).norm() < 1e-12, "{v_g:?}");
         // one fluid particle only: the system is singular, Shepard gives its own values
         let mut one = GhostMoments::<f64, 2>::default();
         let x = V2::new(0.5, 0.1);

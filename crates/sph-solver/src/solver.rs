@@ -647,10 +647,10 @@ where
             });
     }
 
-    /// mDBC ([`BoundaryModel::ghost_nodes`]): each wall particle takes the density (and, for
-    /// no- or free-slip, the velocity) of the fluid at its ghost node x_g = x_w + 2 n_w,
-    /// extrapolated to x_w by the first-order fit of [`GhostMoments`] (English et al. 2021),
-    /// then clamped by the model. A wall without a normal (geometry unknown) or without fluid
+    /// mDBC ([`BoundaryModel::ghost_nodes`]): each wall particle takes the density of the fluid
+    /// at its ghost node x_g = x_w + 2 n_w extrapolated to x_w by the first-order fit of
+    /// [`GhostMoments`] (English et al. 2021), clamped by the model, and for no- or free-slip
+    /// the ghost-node velocity mirrored about the wall ([`WallVelocity`]). A wall without a normal (geometry unknown) or without fluid
     /// around its ghost rests at ρ0 with its own velocity. One point query per wall particle.
     fn ghost_node_pass(&mut self) {
         let Some(threshold) = self.boundary.ghost_nodes() else {
@@ -700,9 +700,9 @@ where
                         &(-d),
                     );
                 });
-                if let Some((rho_w, v_w)) = g.extrapolate(&(pos[i] - x_g), threshold) {
+                if let Some((rho_w, v_g)) = g.extrapolate(&(pos[i] - x_g), threshold) {
                     *rho_out = boundary.correct_wall_density(rho_w, rho0);
-                    *vel_out = seen_wall_velocity(mode, &vel[i], &v_w, &normal[i]);
+                    *vel_out = seen_wall_velocity(mode, &vel[i], &v_g, &normal[i]);
                 }
             });
         for (i, r) in self.tmp_scalar.iter().enumerate() {
