@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 use sph_io::compare::{front_error, ghia_error, MARTIN_MOYCE_SHIFT};
 use sph_io::{read_csv, read_csv_str, Summary};
 use sph_kernels::KernelName;
-use sph_solver::scene::BoxSpec;
+use sph_solver::scene::cavity_walls;
 use sph_solver::Scene;
 use std::f64::consts::PI;
 use std::path::Path;
@@ -285,27 +285,6 @@ impl RunSpec {
 /// Wall layers of spacing dp that cover the kernel support κ h: ⌈κ h/dp⌉, at least one.
 pub fn support_layers(kappa: f64, h_over_dp: f64) -> usize {
     (kappa * h_over_dp - 1e-9).ceil().max(1.0) as usize
-}
-
-/// The walls of the unit lid-driven cavity (`lid_driven_cavity_2d`) at spacing `dp`: `layers`
-/// rows of wall particles all round; the lid, at speed `lid` along x, over
-/// layers·dp ≤ x ≤ 1 − layers·dp, and the strips of the top wall above the corners at rest, so
-/// that no moving wall particle has a side wall in its support (the scene file says why).
-pub fn cavity_walls(dp: f64, layers: usize, lid: f64) -> Vec<BoxSpec> {
-    let t = layers as f64 * dp;
-    let b = |min: [f64; 2], max: [f64; 2], v: Option<[f64; 2]>| BoxSpec {
-        min: min.to_vec(),
-        max: max.to_vec(),
-        velocity: v.map(|v| v.to_vec()),
-    };
-    vec![
-        b([-t, -t], [1.0 + t, 0.0], None),
-        b([-t, 0.0], [0.0, 1.0], None),
-        b([1.0, 0.0], [1.0 + t, 1.0], None),
-        b([-t, 1.0], [t, 1.0 + t], None),
-        b([1.0 - t, 1.0], [1.0 + t, 1.0 + t], None),
-        b([t, 1.0], [1.0 - t, 1.0 + t], Some([lid, 0.0])),
-    ]
 }
 
 /// `wcsph`, `delta-sph/molteni`, …: the scheme with its diffusion where it has one.

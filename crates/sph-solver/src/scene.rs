@@ -898,6 +898,27 @@ fn apply_override(root: &mut toml::Value, spec: &str) -> Result<(), SphError> {
     Ok(())
 }
 
+/// The walls of the unit lid-driven cavity (`lid_driven_cavity_2d`) at spacing `dp`: `layers`
+/// rows of wall particles all round; the lid, at speed `lid` along x, over
+/// layers·dp ≤ x ≤ 1 − layers·dp, and the strips of the top wall above the corners at rest, so
+/// that no moving wall particle has a side wall in its support (the scene file says why).
+pub fn cavity_walls(dp: f64, layers: usize, lid: f64) -> Vec<BoxSpec> {
+    let t = layers as f64 * dp;
+    let b = |min: [f64; 2], max: [f64; 2], v: Option<[f64; 2]>| BoxSpec {
+        min: min.to_vec(),
+        max: max.to_vec(),
+        velocity: v.map(|v| v.to_vec()),
+    };
+    vec![
+        b([-t, -t], [1.0 + t, 0.0], None),
+        b([-t, 0.0], [0.0, 1.0], None),
+        b([1.0, 0.0], [1.0 + t, 1.0], None),
+        b([-t, 1.0], [t, 1.0 + t], None),
+        b([1.0 - t, 1.0], [1.0 + t, 1.0 + t], None),
+        b([t, 1.0], [1.0 - t, 1.0 + t], Some([lid, 0.0])),
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,30 +4,11 @@
 
 use sph_io::compare::{ghia_error, CavityError};
 use sph_io::{read_csv, read_csv_str, RunStatus, Summary};
-use sph_solver::scene::BoxSpec;
+use sph_solver::scene::cavity_walls;
 use sph_solver::{run_scene, RunOptions, Scene};
 
 const GHIA_U: &str = include_str!("../../../data/reference/ghia_1982_re100_u.csv");
 const GHIA_V: &str = include_str!("../../../data/reference/ghia_1982_re100_v.csv");
-
-/// The scene's walls at spacing `dp`: `layers` layers all round, the lid (speed `lid`) over
-/// layers·dp ≤ x ≤ 1 − layers·dp, the strips above the corners at rest (see the scene file).
-fn cavity_walls(dp: f64, layers: usize, lid: f64) -> Vec<BoxSpec> {
-    let t = layers as f64 * dp;
-    let b = |min: [f64; 2], max: [f64; 2], v: Option<[f64; 2]>| BoxSpec {
-        min: min.to_vec(),
-        max: max.to_vec(),
-        velocity: v.map(|v| v.to_vec()),
-    };
-    vec![
-        b([-t, -t], [1.0 + t, 0.0], None),
-        b([-t, 0.0], [0.0, 1.0], None),
-        b([1.0, 0.0], [1.0 + t, 1.0], None),
-        b([-t, 1.0], [t, 1.0 + t], None),
-        b([1.0 - t, 1.0], [1.0 + t, 1.0 + t], None),
-        b([t, 1.0], [1.0 - t, 1.0 + t], Some([lid, 0.0])),
-    ]
-}
 
 /// Run the cavity at `n` particles across, to `t_end`, with the lid at speed `lid`; the errors
 /// against Ghia in units of U = 1 (the Ghia profiles scaled by the scene's lid speed 1).
