@@ -211,9 +211,9 @@ pub fn markdown(records: &[Record], case: Case) -> String {
         case.secondary_name()
     );
     s.push_str(
-        "| | scheme | kernel | h/dx | dp | status | error | secondary | wall (s) | particles | steps | Mpart·steps/s | peak RSS (MiB) |\n",
+        "| | scheme | kernel | h/dx | dp | boundary | status | error | secondary | wall (s) | particles | steps | Mpart·steps/s | peak RSS (MiB) |\n",
     );
-    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     let mut order: Vec<usize> = (0..rs.len()).collect();
     order.sort_by(|&a, &b| {
         let (ea, eb) = (rs[a].error, rs[b].error);
@@ -247,12 +247,13 @@ pub fn markdown(records: &[Record], case: Case) -> String {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {:.3e} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {:.3e} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             if front.contains(&k) { "★" } else { "" },
             record_scheme(r),
             r.spec.kernel,
             r.spec.h_over_dp,
             r.spec.dp,
+            r.spec.boundary,
             status,
             sig(r.error),
             sig(r.secondary),
