@@ -58,10 +58,26 @@ fn check_series(text: &str, exact: fn(f64, f64) -> f64, scale: f64) {
 }
 
 /// Largest |u_SPH − u_exact| / scale over the profile layers at each profile time.
-fn run_profile(name: &str, exact: fn(f64, f64) -> f64, scale: f64) -> Vec<(f64, f64)> {
-    let dir = std::env::temp_dir().join(format!("sph_{name}_{}", std::process::id()));
+fn run_profile(
+    name: &str,
+    exact: fn(f64, f64) -> f64,
+    scale: f64,
+    extra: &[&str],
+) -> Vec<(f64, f64)> {
+    let tag = extra.join("_").replace(['=', '.'], "-");
+    let dir = std::env::temp_dir().join(format!("sph_{name}_{tag}_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let scene = Scene::load(name, &["output.frame_interval=0".into()]).unwrap();
+    let mut sets = vec!["output.frame_interval=0".to_string()];
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    let scene = Scene::load(name, &sets).unwrap();
+    assert_eq!(
+        scene.boundary,
+        if extra.contains(&"boundary=mdbc") {
+            "mdbc"
+        } else {
+            "dbc"
+        }
+    );
     let s = run_scene(&scene, RunOptions::new(&dir)).unwrap();
     assert_eq!(s.status, RunStatus::Completed, "{:?}", s.error);
     let prof = read_csv(dir.join("profile.csv")).unwrap();
@@ -84,7 +100,7 @@ fn run_profile(name: &str, exact: fn(f64, f64) -> f64, scale: f64) -> Vec<(f64, 
             20,
             "one value per layer of dp"
         );
-        eprintln!("{name}: t = {t0:.4}: max |Δu|/u_ref = {err:.4}");
+        eprintln!("{name} {tag}: t = {t0:.4}: max |Δu|/u_ref = {err:.4}");
         out.push((t0, err));
     }
     out
@@ -94,7 +110,7 @@ fn run_profile(name: &str, exact: fn(f64, f64) -> f64, scale: f64) -> Vec<(f64, 
 fn poiseuille_profile_follows_the_series_solution() {
     let u_max = F * L * L / (8.0 * NU);
     check_series(POISEUILLE, poiseuille, u_max);
-    for (t, err) in run_profile("poiseuille_2d", poiseuille, u_max) {
+    for (t, err) in run_profile("poiseuille_2d", poiseuille, u_max, &[]) {
         assert!(err < TOL, "t = {t}: error {err}");
     }
 }
@@ -102,8 +118,24 @@ fn poiseuille_profile_follows_the_series_solution() {
 #[test]
 fn couette_profile_follows_the_series_solution() {
     check_series(COUETTE, couette, V0);
-    for (t, err) in run_profile("couette_2d", couette, V0) {
+    for (t, err) in run_profile("couette_2d", couette, V0, &[]) {
         assert!(err < TOL, "t = {t}: error {err}");
+    }
+}
+
+/// The same channels on mDBC walls: the wall velocity mirrors the fluid velocity at each wall
+/// particle's ghost node about the plate's (moving) velocity, which puts the no-slip plane on
+/// the wall surface itself; the remaining error is the interpolation of the ghost value over a
+/// one-sided support, bounded by the same dp/L as DBC's plane offset (measured in the sweep:
+/// 0.040 for Poiseuille at L/20, as DBC).
+#[test]
+fn channels_with_mdbc_walls_follow_the_series_solutions() {
+    let u_max = F * L * L / (8.0 * NU);
+    for (t, err) in run_profile("poiseuille_2d", poiseuille, u_max, &["boundary=mdbc"]) {
+        assert!(err < TOL, "Poiseuille, t = {t}: error {err}");
+    }
+    for (t, err) in run_profile("couette_2d", couette, V0, &["boundary=mdbc"]) {
+        assert!(err < TOL, "Couette, t = {t}: error {err}");
     }
 }
 
