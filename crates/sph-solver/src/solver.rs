@@ -213,6 +213,50 @@ fn seen_wall_velocity<T: Real, const D: usize>(
     }
 }
 
+/// The sums of Fickian particle shifting for one particle ([`SolverParams::shifting`]), shared
+/// by the post-step shift and the shifted transport velocity: ∇C_i = Σ_j V_j ∇_iW_ij and the
+/// Shepard sum Σ_j V_j W_ij (self term included). A particle whose Shepard sum is below
+/// [`ShiftSums::TRUNCATED`] has a truncated support (free surface, splash) and is not shifted,
+/// so that the surface is not pulled apart.
+#[derive(Clone, Copy)]
+struct ShiftSums<T: Real, const D: usize> {
+    grad_c: Vector<T, D>,
+    shepard: T,
+}
+
+impl<T: Real, const D: usize> ShiftSums<T, D> {
+    /// Shepard sums below this mark a truncated support.
+    const TRUNCATED: f64 = 0.95;
+
+    /// Start from the self term V_i W(0).
+    #[inline(always)]
+    fn new(self_term: T) -> Self {
+        Self {
+            grad_c: Vector::zeros(),
+            shepard: self_term,
+        }
+    }
+
+    /// Add neighbour j: volume V_j, W_ij and ∇_iW_ij.
+    #[inline(always)]
+    fn add(&mut self, vol: T, w: T, grad: &Vector<T, D>) {
+        self.grad_c += grad * vol;
+        self.shepard += vol * w;
+    }
+
+    /// −`scale` ∇C_i, or `None` for a truncated support.
+    #[inline(always)]
+    fn try_shift(&self, scale: T) -> Option<Vector<T, D>> {
+        (self.shepard >= T::lit(Self::TRUNCATED)).then(|| self.grad_c * (-scale))
+    }
+
+    /// −`scale` ∇C_i, zero for a truncated support.
+    #[inline(always)]
+    fn shift(&self, scale: T) -> Vector<T, D> {
+        self.try_shift(scale).unwrap_or_else(Vector::zeros)
+    }
+}
+
 /// The largest fluid speed.
 fn max_fluid_speed<T: Real, const D: usize>(p: &Particles<T, D>) -> T {
     p.vel
@@ -790,17 +834,12 @@ where
                 if kind[i] != ParticleKind::Fluid {
                     return;
                 }
-                let mut grad_c = Vector::<T, D>::zeros();
-                let mut shepard = mass[i] / rho[i] * w0;
+                let mut sums = ShiftSums::new(mass[i] / rho[i] * w0);
                 cll.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
                     let r = r2.sqrt();
-                    let vol = mass[j] / rho[j];
-                    grad_c += x_ij * (-k.f(r) * vol);
-                    shepard += vol * k.w(r);
+                    sums.add(mass[j] / rho[j], k.w(r), &(x_ij * (-k.f(r))));
                 });
-                if shepard >= T::lit(0.95) {
-                    *out = grad_c * (-scale);
-                }
+                *out = sums.shift(scale);
             });
     }
 
@@ -1349,8 +1388,7 @@ where
                 if kind[i] != ParticleKind::Fluid {
                     return;
                 }
-                let mut grad_c = Vector::<T, D>::zeros();
-                let mut shepard = mass[i] / rho[i] * w0;
+                let mut sums = ShiftSums::new(mass[i] / rho[i] * w0);
                 let mut moment = Matrix::<T, D>::zeros();
                 let mut dv = Matrix::<T, D>::zeros();
                 let mut drho = Vector::<T, D>::zeros();
@@ -1358,16 +1396,14 @@ where
                     let r = r2.sqrt();
                     let vol = mass[j] / rho[j];
                     let grad = x_ij * (-k.f(r));
-                    grad_c += grad * vol;
-                    shepard += vol * k.w(r);
+                    sums.add(vol, k.w(r), &grad);
                     if kind[j] == ParticleKind::Fluid {
                         moment += pair::renormalization_moment(&grad, &x_ij, vol);
                         dv += grad * (vel[j] - vel[i]).transpose() * vol;
                         drho += grad * ((rho[j] - rho[i]) * vol);
                     }
                 });
-                if shepard >= T::lit(0.95) {
-                    let dx = grad_c * (-scale);
+                if let Some(dx) = sums.try_shift(scale) {
                     // Taylor correction to the new position (Xu et al. 2009; Lind et al. 2012):
                     // φ(x + δx) ≈ φ + δx·∇φ with renormalised gradients, so that shifting moves
                     // the particle without dragging its velocity and density along.
