@@ -22,6 +22,9 @@
 
 use sph_core::{Matrix, Real, Vector};
 
+mod open;
+pub use open::{GhostFit, OpenBoundary, OpenEvent, OpenKind, OpenPressure, OpenVelocity};
+
 /// What the solver does with wall particles.
 pub trait BoundaryModel: Copy + Send + Sync + std::fmt::Debug {
     /// Scene-file name of the type (`dbc`, `mdbc`; `any` for the run-time choice).
@@ -216,6 +219,15 @@ impl<T: Real, const D: usize> GhostMoments<T, D> {
     /// |det| of the system is at least `threshold`, else the Shepard values at the ghost node;
     /// `None` with no fluid around it.
     pub fn extrapolate(&self, x_wg: &Vector<T, D>, threshold: T) -> Option<(T, Vector<T, D>)> {
+        self.fit(threshold)
+            .map(|f| (f.rho + f.grad_rho.dot(x_wg), f.vel))
+    }
+
+    /// The fit at the ghost node: ρ_g, ∇ρ_g, v_g and ∇v_g (row a: ∇v_a =
+    /// M⁻¹(g_a − c v_a), g_a column a of Σ V ∇W ⊗ v). First order where |det| of the system is
+    /// at least `threshold`, else the Shepard values with zero gradients; `None` with no fluid
+    /// around the node.
+    pub fn fit(&self, threshold: T) -> Option<GhostFit<T, D>> {
         if !(self.a > T::zero()) {
             return None;
         }
@@ -229,10 +241,21 @@ impl<T: Real, const D: usize> GhostMoments<T, D> {
                 let grad_rho = m_inv * (self.rho_g - self.c * rho);
                 // component a: (a − bᵀM⁻¹c) v_a = s_a − bᵀM⁻¹g_a, g_a column a of Σ V ∇W ⊗ v
                 let vel = (self.vel_w - self.vel_g.transpose() * bm) / schur;
-                return Some((rho + grad_rho.dot(x_wg), vel));
+                let grad_vel = (m_inv * (self.vel_g - self.c * vel.transpose())).transpose();
+                return Some(GhostFit {
+                    rho,
+                    grad_rho,
+                    vel,
+                    grad_vel,
+                });
             }
         }
-        Some((self.rho_w / self.a, self.vel_w / self.a))
+        Some(GhostFit {
+            rho: self.rho_w / self.a,
+            grad_rho: Vector::zeros(),
+            vel: self.vel_w / self.a,
+            grad_vel: Matrix::zeros(),
+        })
     }
 }
 
@@ -453,6 +476,12 @@ mod tests {
         let (r_w, v_g) = g.extrapolate(&(x_w - x_g), 1e-3).unwrap();
         assert!((r_w - rho(&x_w)).abs() < 1e-9, "{r_w} vs {}", rho(&x_w));
         assert!((v_g - vel(&x_g)).norm() < 1e-12, "{v_g:?}");
+        // and the gradients of the fit: ∇ρ = (3, −7), ∇v = [[0, 2], [−1, 0]] (rows ∇v_a), so
+        // that the open boundaries' first-order extrapolation of velocity is exact too
+        let fit = g.fit(1e-3).unwrap();
+        assert!((fit.grad_rho - V2::new(3.0, -7.0)).norm() < 1e-8, "{fit:?}");
+        let gv = Matrix::<f64, 2>::new(0.0, 2.0, -1.0, 0.0);
+        assert!((fit.grad_vel - gv).norm() < 1e-10, "{:?}", fit.grad_vel);
         // one fluid particle only: the system is singular, Shepard gives its own values
         let mut one = GhostMoments::<f64, 2>::default();
         let x = V2::new(0.5, 0.1);

@@ -181,6 +181,26 @@ impl<T: Real, const D: usize> Particles<T, D> {
         apply(&mut self.normal, &flags);
     }
 
+    /// Keep the particles whose `keep` entry is true, preserving order, without allocating
+    /// (`keep` has one entry per particle).
+    pub fn retain_mask(&mut self, keep: &[bool]) {
+        assert_eq!(keep.len(), self.len(), "one keep flag per particle");
+        fn apply<X>(v: &mut Vec<X>, keep: &[bool]) {
+            let mut k = 0;
+            v.retain(|_| {
+                k += 1;
+                keep[k - 1]
+            });
+        }
+        apply(&mut self.pos, keep);
+        apply(&mut self.vel, keep);
+        apply(&mut self.rho, keep);
+        apply(&mut self.mass, keep);
+        apply(&mut self.pressure, keep);
+        apply(&mut self.kind, keep);
+        apply(&mut self.normal, keep);
+    }
+
     /// Reorder every field so that new particle `k` is old particle `order[k]`.
     ///
     /// `scratch` is reused between calls so that a solver that sorts by cell every step does not

@@ -86,6 +86,9 @@ pub(crate) fn check_scene(scene: &Scene) -> SphResult<()> {
     if scene.wall.iter().any(|w| w.velocity.is_some()) {
         return unsupported("wall.velocity", "a moving wall");
     }
+    if !scene.inlet.is_empty() || !scene.outlet.is_empty() {
+        return unsupported("inlet/outlet", "open boundaries");
+    }
     GpuKernel::parse(&scene.kernel)?;
     Ok(())
 }

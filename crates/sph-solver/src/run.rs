@@ -1,9 +1,10 @@
 //! Running a scene: build particles, choose the monomorphised solver, write output.
 
-use crate::scene::Scene;
+use crate::scene::{OpenSpec, OpenValueSpec, Scene};
 use crate::solver::{DensityMode, Integrator, Solver, SolverParams, WallVelocity};
 use sph_boundary::{
     box_wall_normal, lattice_box, tank_wall_normal, tank_walls, AnyBoundary, BoundaryModel,
+    OpenBoundary, OpenKind, OpenPressure, OpenVelocity,
 };
 use sph_core::{ParticleKind, Particles, SphError, SphResult, Vector};
 use sph_io::{CsvWriter, Frame, FrameWriter, RunStatus, Summary};
@@ -205,6 +206,26 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
             p.push_wall(x, v, rho0, mass, n);
         }
     }
+    for z in open_zones_of::<D>(scene)? {
+        let v = match z.velocity {
+            OpenVelocity::Fixed(v) => v,
+            _ => Vector::zeros(),
+        };
+        for x in lattice_box(z.min, z.max, dp) {
+            if !z.contains(&x) {
+                continue; // above the water level
+            }
+            let rho = match z.pressure {
+                OpenPressure::Hydrostatic => {
+                    let depth = z.water_level.map_or(0.0, |l| (l - x[D - 1]).max(0.0));
+                    eos.density(rho0 * g * depth + scene.physics.p0)
+                }
+                OpenPressure::Fixed(pg) => eos.density(pg + scene.physics.p0),
+                _ => rho0,
+            };
+            p.push(x, v, rho, mass, ParticleKind::Buffer);
+        }
+    }
     let per = periodicity_of::<D>(scene)?;
     if let Some(i) = (0..p.len()).find(|&i| per.wrap(&p.pos[i]) != p.pos[i]) {
         return Err(SphError::invalid(
@@ -222,6 +243,44 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
         ));
     }
     Ok(p)
+}
+
+/// The scene's `[[inlet]]` and `[[outlet]]` zones (validated by the scene).
+pub fn open_zones_of<const D: usize>(scene: &Scene) -> SphResult<Vec<OpenBoundary<f64, D>>> {
+    let zone = |kind: OpenKind, z: &OpenSpec| -> SphResult<OpenBoundary<f64, D>> {
+        let velocity = match &z.velocity {
+            Some(OpenValueSpec::Vector(v)) => OpenVelocity::Fixed(vec_of::<D>(v)),
+            Some(OpenValueSpec::Name(n)) if n == "extrapolated" => OpenVelocity::Extrapolated,
+            _ => OpenVelocity::ZeroGradient,
+        };
+        let pressure = match (&z.pressure, kind) {
+            (Some(OpenValueSpec::Number(p)), _) => OpenPressure::Fixed(*p),
+            (Some(OpenValueSpec::Name(n)), _) if n == "hydrostatic" => OpenPressure::Hydrostatic,
+            (Some(OpenValueSpec::Name(n)), _) if n == "zero-gradient" => OpenPressure::ZeroGradient,
+            (None, OpenKind::Outlet) => OpenPressure::Fixed(0.0),
+            _ => OpenPressure::Extrapolated,
+        };
+        let b = OpenBoundary::new(
+            kind,
+            vec_of::<D>(&z.min),
+            vec_of::<D>(&z.max),
+            vec_of::<D>(&z.normal),
+            velocity,
+            pressure,
+        )?;
+        Ok(match z.water_level {
+            Some(l) => b.with_water_level(l, D - 1),
+            None => b,
+        })
+    };
+    let mut out = Vec::new();
+    for z in &scene.inlet {
+        out.push(zone(OpenKind::Inlet, z)?);
+    }
+    for z in &scene.outlet {
+        out.push(zone(OpenKind::Outlet, z)?);
+    }
+    Ok(out)
 }
 
 fn periodicity_of<const D: usize>(scene: &Scene) -> SphResult<Periodicity<f64, D>> {
@@ -371,7 +430,13 @@ where
     };
     let boundary = AnyBoundary::parse(&scene.boundary)
         .ok_or_else(|| SphError::invalid("boundary", format!("unknown `{}`", scene.boundary)))?;
+    let zones = open_zones_of::<D>(scene)?;
+    let buffers = particles.count(ParticleKind::Buffer);
     let mut solver = Solver::<f64, D, K, S, AnyBoundary>::new(particles, params, scheme, boundary)?;
+    if !zones.is_empty() {
+        // an inlet can fill the domain by its own buffer before the outlet drains anything
+        solver = solver.with_open_boundaries(zones, 2 * buffers)?;
+    }
     run_simulation(scene, opts, &mut solver)
 }
 
@@ -395,6 +460,10 @@ pub trait Simulation<const D: usize> {
     fn step(&mut self) -> SphResult<f64>;
     /// The particle state in host memory as of the last step (a device copies it back first).
     fn host(&mut self) -> SphResult<HostState<'_, D>>;
+    /// With open boundaries: the fluid mass that has entered and left so far.
+    fn open_flux(&self) -> Option<(f64, f64)> {
+        None
+    }
 }
 
 /// A host view of the particle state: particles in the simulation's current order, and the
@@ -440,6 +509,9 @@ where
             ids: &self.ids,
         })
     }
+    fn open_flux(&self) -> Option<(f64, f64)> {
+        (!self.open_boundaries().is_empty()).then(|| (self.inflow_mass(), self.outflow_mass()))
+    }
 }
 
 /// Observables recorded while the simulation runs.
@@ -461,6 +533,11 @@ struct Observer<const D: usize> {
     /// Centre-line profiles at t_end (`observables.centerline`): the bounding box of the fluid
     /// blocks, whose middle lines are sampled.
     centerline: Option<(Vector<f64, D>, Vector<f64, D>)>,
+    /// `flux.csv` and the (t, inflow, outflow) of its last row.
+    flux: Option<CsvWriter>,
+    flux_last: (f64, f64, f64),
+    /// Range of the first axis the profile averages over.
+    profile_window: (f64, f64),
 }
 
 fn kinetic_energy<const D: usize>(p: &Particles<f64, D>) -> f64 {
@@ -556,8 +633,9 @@ impl<const D: usize> Observer<D> {
         }
         let io = |e: sph_io::IoError| SphError::Other(e.to_string());
         let mut bins: Vec<(f64, usize)> = Vec::new();
+        let (wx0, wx1) = self.profile_window;
         for i in 0..p.len() {
-            if p.kind[i] != ParticleKind::Fluid {
+            if p.kind[i] != ParticleKind::Fluid || p.pos[i][0] < wx0 || p.pos[i][0] > wx1 {
                 continue;
             }
             let k = ((p.pos[i][D - 1] - self.y_lo) / dp).floor();
@@ -673,7 +751,23 @@ pub fn run_simulation<const D: usize, Sim: Simulation<D>>(
         y_floor: lo[D - 1],
         probe: ScaledKernel::new(scene.h()),
         centerline: None,
+        flux: None,
+        flux_last: (0.0, 0.0, 0.0),
+        profile_window: scene
+            .observables
+            .profile_window
+            .as_ref()
+            .map_or((f64::NEG_INFINITY, f64::INFINITY), |w| (w[0], w[1])),
     };
+    if scene.observables.flux {
+        observer.flux = Some(
+            CsvWriter::create(
+                out.join("flux.csv"),
+                &["t", "inflow", "outflow", "fluid_particles"],
+            )
+            .map_err(io)?,
+        );
+    }
     if scene.observables.centerline {
         let (mut blo, mut bhi) = (
             Vector::<f64, D>::repeat(f64::INFINITY),
@@ -770,9 +864,24 @@ pub fn run_simulation<const D: usize, Sim: Simulation<D>>(
             let frame_due = frames.is_some() && t >= next_frame - 1e-12;
             if obs_due || frame_due {
                 let steps = sim.steps();
+                let flux_now = sim.open_flux();
                 let host = sim.host()?;
                 if obs_due {
                     observer.observe(host.particles, t, scene)?;
+                    if let (Some(w), Some((fin, fout))) = (&mut observer.flux, flux_now) {
+                        let (t0, in0, out0) = observer.flux_last;
+                        if t > t0 {
+                            let fluid = host.particles.count(ParticleKind::Fluid) as f64;
+                            w.write_row(&[
+                                t,
+                                (fin - in0) / (t - t0),
+                                (fout - out0) / (t - t0),
+                                fluid,
+                            ])
+                            .map_err(io)?;
+                        }
+                        observer.flux_last = (t, fin, fout);
+                    }
                     next_obs += scene.output.observe_interval;
                     if let Some(cb) = opts.progress.as_mut() {
                         let wall = start.elapsed().as_secs_f64().max(1e-9);
@@ -817,7 +926,19 @@ pub fn run_simulation<const D: usize, Sim: Simulation<D>>(
         .host()
         .map(|h| h.particles.total_mass(ParticleKind::Fluid))
         .unwrap_or(f64::NAN);
-    summary.mass_error = ((mass - mass0) / mass0).abs();
+    // with open boundaries the fluid mass changes by what crossed them
+    let (fin, fout) = sim.open_flux().unwrap_or((0.0, 0.0));
+    summary.mass_error = ((mass - mass0 - fin + fout) / mass0).abs();
+    if sim.open_flux().is_some() {
+        summary.set_extra("inflow_mass", fin);
+        summary.set_extra("outflow_mass", fout);
+        summary.set_extra(
+            "fluid_particles_end",
+            sim.host()
+                .map(|h| h.particles.count(ParticleKind::Fluid) as f64)
+                .unwrap_or(f64::NAN),
+        );
+    }
     match result {
         Ok(()) => summary.status = RunStatus::Completed,
         Err(e) => {

@@ -39,6 +39,10 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
         "lid_driven_cavity_2d",
         include_str!("../../../scenes/lid_driven_cavity_2d.toml"),
     ),
+    (
+        "channel_inlet_outlet_2d",
+        include_str!("../../../scenes/channel_inlet_outlet_2d.toml"),
+    ),
 ];
 
 /// A whole scene.
@@ -85,6 +89,12 @@ pub struct Scene {
     pub wall: Vec<BoxSpec>,
     /// An analytic initial flow field for the fluid.
     pub initial: Option<InitialSpec>,
+    /// Inlet buffer zones (`[[inlet]]`), filled with buffer particles at the start.
+    #[serde(default)]
+    pub inlet: Vec<OpenSpec>,
+    /// Outlet buffer zones (`[[outlet]]`).
+    #[serde(default)]
+    pub outlet: Vec<OpenSpec>,
     /// Which observables to record.
     #[serde(default)]
     pub observables: Observables,
@@ -282,6 +292,45 @@ pub struct DomainSpec {
     pub periodic: Vec<bool>,
 }
 
+/// An inlet or outlet buffer zone (`sph_boundary::OpenBoundary`): the box [min, max] outside the
+/// fluid, filled with buffer particles at spacing dp, and the unit normal of its interface into
+/// the fluid (a coordinate axis, ±e_k). Its thickness along the normal must cover the kernel
+/// support κh, so that fluid next to the interface has a full support.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct OpenSpec {
+    /// Lower corner of the buffer box.
+    pub min: Vec<f64>,
+    /// Upper corner.
+    pub max: Vec<f64>,
+    /// Interface normal into the fluid, e.g. `[1.0, 0.0]` for an inlet on the left.
+    pub normal: Vec<f64>,
+    /// A vector (fixed velocity; an inlet must have one unless it extrapolates),
+    /// `"zero-gradient"` or `"extrapolated"` (from the fluid at the ghost node). Default: the
+    /// inlet has none (an error), the outlet `"zero-gradient"`.
+    #[serde(default)]
+    pub velocity: Option<OpenValueSpec>,
+    /// A number (fixed gauge pressure, Pa), `"hydrostatic"` (ρ0 |g| below `water_level`),
+    /// `"zero-gradient"` or `"extrapolated"`. Default: inlet `"extrapolated"`, outlet `0`.
+    #[serde(default)]
+    pub pressure: Option<OpenValueSpec>,
+    /// Free-surface water level along the last axis: no buffer particle above it.
+    #[serde(default)]
+    pub water_level: Option<f64>,
+}
+
+/// A value of an open boundary: a number, a vector or a rule name.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum OpenValueSpec {
+    /// A fixed scalar.
+    Number(f64),
+    /// A fixed vector.
+    Vector(Vec<f64>),
+    /// `zero-gradient`, `extrapolated`, `hydrostatic`.
+    Name(String),
+}
+
 /// An analytic initial flow field.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -326,6 +375,13 @@ pub struct Observables {
     /// pulled inwards within 2h of a wall, where the support is one-sided), at which the
     /// average is a second-order estimate.
     pub centerline: bool,
+    /// Open boundaries → `flux.csv` (`t,inflow,outflow,fluid_particles`): the fluid mass per
+    /// second that entered through the inlets and left through the outlets over each observe
+    /// interval ending at t, and the fluid particle count at t.
+    pub flux: bool,
+    /// `[x_min, x_max]`: the channel profile averages only the fluid particles in this range of
+    /// the first axis (default: all).
+    pub profile_window: Option<Vec<f64>>,
 }
 
 fn bad(name: &str, reason: impl Into<String>) -> SphError {
@@ -807,7 +863,22 @@ impl Scene {
                 return Err(bad("initial.u0", "must be finite"));
             }
         }
+        self.validate_open()?;
         let o = &self.observables;
+        if o.flux && self.inlet.is_empty() && self.outlet.is_empty() {
+            return Err(bad(
+                "observables.flux",
+                "fluxes are measured at open boundaries: the scene has no [[inlet]] or [[outlet]]",
+            ));
+        }
+        if let Some(w) = &o.profile_window {
+            if w.len() != 2 || !(w[1] > w[0]) {
+                return Err(bad(
+                    "observables.profile_window",
+                    "needs [x_min, x_max] with x_max > x_min",
+                ));
+            }
+        }
         if (o.front || o.hydrostatic) && self.tank.is_none() {
             return Err(bad(
                 "observables",
@@ -862,6 +933,96 @@ impl Scene {
                     ));
                 }
             }
+        }
+        Ok(())
+    }
+}
+
+impl Scene {
+    /// Check the `[[inlet]]` and `[[outlet]]` zones.
+    fn validate_open(&self) -> Result<(), SphError> {
+        let d = self.dimension;
+        let support = KernelName::parse(&self.kernel)?.support() * self.h();
+        for (name, zones) in [("inlet", &self.inlet), ("outlet", &self.outlet)] {
+            for (n, z) in zones.iter().enumerate() {
+                let key = format!("{name}[{n}]");
+                if z.min.len() != d || z.max.len() != d || z.normal.len() != d {
+                    return Err(bad(
+                        &key,
+                        format!("min, max and normal need {d} components"),
+                    ));
+                }
+                let axis = (0..d).filter(|&k| z.normal[k] != 0.0).collect::<Vec<_>>();
+                if axis.len() != 1 || z.normal[axis[0]].abs() != 1.0 {
+                    return Err(bad(
+                        &format!("{key}.normal"),
+                        "must be a coordinate axis, ±e_k, pointing into the fluid",
+                    ));
+                }
+                if (0..d).any(|k| !(z.max[k] > z.min[k])) {
+                    return Err(bad(&key, "max must exceed min on every axis"));
+                }
+                let width = z.max[axis[0]] - z.min[axis[0]];
+                if width < support - 1e-9 * self.dp {
+                    return Err(bad(
+                        &format!("{key}.min"),
+                        format!(
+                            "the buffer is {width} thick along its normal, less than the kernel                              support κh = {support}: fluid at the interface would miss neighbours"
+                        ),
+                    ));
+                }
+                match &z.velocity {
+                    None if name == "inlet" => {
+                        return Err(bad(
+                            &format!("{key}.velocity"),
+                            "an inlet needs a velocity: a vector, `zero-gradient` or `extrapolated`",
+                        ))
+                    }
+                    None => {}
+                    Some(OpenValueSpec::Vector(v)) if v.len() == d => {}
+                    Some(OpenValueSpec::Name(s)) if s == "zero-gradient" || s == "extrapolated" => {}
+                    Some(v) => {
+                        return Err(bad(
+                            &format!("{key}.velocity"),
+                            format!(
+                                "expected a vector of {d} components, `zero-gradient` or `extrapolated`, got {v:?}"
+                            ),
+                        ))
+                    }
+                }
+                match &z.pressure {
+                    None => {}
+                    Some(OpenValueSpec::Number(p)) if p.is_finite() => {}
+                    Some(OpenValueSpec::Name(s)) if s == "hydrostatic" => {
+                        if z.water_level.is_none() {
+                            return Err(bad(
+                                &format!("{key}.pressure"),
+                                "`hydrostatic` needs a water_level",
+                            ));
+                        }
+                    }
+                    Some(OpenValueSpec::Name(s)) if s == "zero-gradient" || s == "extrapolated" => {}
+                    Some(v) => {
+                        return Err(bad(
+                            &format!("{key}.pressure"),
+                            format!(
+                                "expected a number (Pa), `hydrostatic`, `zero-gradient` or `extrapolated`, got {v:?}"
+                            ),
+                        ))
+                    }
+                }
+                if z.water_level.is_some_and(|l| !l.is_finite()) {
+                    return Err(bad(&format!("{key}.water_level"), "must be finite"));
+                }
+            }
+        }
+        if (!self.inlet.is_empty() || !self.outlet.is_empty())
+            && self.physics.transport.as_deref() == Some("eulerian")
+        {
+            return Err(bad(
+                "physics.transport",
+                "open boundaries need moving particles: lagrangian or shifted",
+            ));
         }
         Ok(())
     }

@@ -1,7 +1,10 @@
 //! The generic solver: neighbour search, pair loop, integrator, time-step control.
 
 use rayon::prelude::*;
-use sph_boundary::{BoundaryModel, GhostMoments};
+use sph_boundary::{
+    BoundaryModel, GhostFit, GhostMoments, OpenBoundary, OpenEvent, OpenKind, OpenPressure,
+    OpenVelocity,
+};
 use sph_core::{
     Matrix, ParticleKind, Particles, PermuteScratch, Real, SphError, SphResult, Vector,
 };
@@ -127,6 +130,7 @@ impl<T: Real, const D: usize> DataView<'_, T, D> {
         let p = self.p;
         let vel = p.vel[i];
         let fluid = p.kind[i] == ParticleKind::Fluid;
+        let wall = p.kind[i] == ParticleKind::Boundary;
         let v0 = if !fluid {
             vel
         } else {
@@ -144,10 +148,10 @@ impl<T: Real, const D: usize> DataView<'_, T, D> {
             .copied()
             .unwrap_or((Vector::zeros(), Matrix::zeros()));
         ParticleData {
-            vel: if fluid {
-                vel
-            } else {
+            vel: if wall {
                 self.wall_vel.get(i).copied().unwrap_or(vel)
+            } else {
+                vel
             },
             rho: p.rho[i],
             p: p.pressure[i],
@@ -356,7 +360,24 @@ pub struct Solver<
     blocks: Vec<BlockScratch<T, D>>,
     /// Lattice calibration of summation density.
     summation_kappa: T,
+    /// Open boundaries (inlet/outlet zones); empty for closed domains.
+    open: Vec<OpenBoundary<T, D>>,
+    /// Zone of each buffer particle ([`NO_ZONE`] for the others); empty without open zones.
+    zone: Vec<u8>,
+    zone_tmp: Vec<u8>,
+    /// Id of the next particle an inlet creates.
+    next_id: u32,
+    /// Fluid mass that entered through inlets and left through outlets so far.
+    inflow_mass: T,
+    outflow_mass: T,
+    /// Per-step scratch of the open boundaries: which particles stay, which are created.
+    open_keep: Vec<bool>,
+    open_spawn: Vec<(Vector<T, D>, Vector<T, D>, T, T, u8)>,
+    open_values: Vec<(Vector<T, D>, T)>,
 }
+
+/// [`Solver`]'s zone index of particles that are not in a buffer.
+const NO_ZONE: u8 = u8::MAX;
 
 impl<T, const D: usize, K, S, B> Solver<T, D, K, S, B>
 where
@@ -462,6 +483,15 @@ where
             needs_resort: true,
             blocks: Vec::new(),
             summation_kappa: T::one(),
+            open: Vec::new(),
+            zone: Vec::new(),
+            zone_tmp: Vec::new(),
+            next_id: n as u32,
+            inflow_mass: T::zero(),
+            outflow_mass: T::zero(),
+            open_keep: Vec::new(),
+            open_spawn: Vec::new(),
+            open_values: Vec::new(),
             particles,
         };
         s.summation_kappa = s.lattice_kappa();
@@ -502,6 +532,98 @@ where
     /// The neighbour search of the last force evaluation.
     pub fn neighbors(&self) -> &N {
         &self.cll
+    }
+
+    /// Add open boundaries (inlet and outlet buffer zones, [`OpenBoundary`]): every
+    /// [`ParticleKind::Buffer`] particle must lie in one zone's buffer, and no fluid particle
+    /// may. Storage for `reserve` more particles is set aside, so that a run whose particle count
+    /// changes by up to that much never reallocates (it still works beyond it, amortised).
+    pub fn with_open_boundaries(
+        mut self,
+        zones: Vec<OpenBoundary<T, D>>,
+        reserve: usize,
+    ) -> SphResult<Self> {
+        if zones.len() >= NO_ZONE as usize {
+            return Err(SphError::invalid(
+                "inlet/outlet",
+                format!("at most {} open boundaries", NO_ZONE as usize - 1),
+            ));
+        }
+        if self.scheme.transport() == Transport::Eulerian {
+            return Err(SphError::invalid(
+                "physics.transport",
+                "open boundaries need moving particles (a Lagrangian or shifted transport)",
+            ));
+        }
+        let p = &self.particles;
+        let mut zone = vec![NO_ZONE; p.len()];
+        for i in 0..p.len() {
+            let inside = zones.iter().position(|z| z.contains(&p.pos[i]));
+            match (p.kind[i], inside) {
+                (ParticleKind::Buffer, Some(z)) => zone[i] = z as u8,
+                (ParticleKind::Buffer, None) => {
+                    return Err(SphError::invalid(
+                        "inlet/outlet",
+                        format!(
+                            "buffer particle {} at {:?} lies in no open boundary's buffer",
+                            self.ids[i],
+                            p.pos[i].as_slice()
+                        ),
+                    ))
+                }
+                (ParticleKind::Fluid, Some(z)) => {
+                    return Err(SphError::invalid(
+                        "inlet/outlet",
+                        format!(
+                            "fluid particle {} at {:?} lies in the buffer of open boundary {z}",
+                            self.ids[i],
+                            p.pos[i].as_slice()
+                        ),
+                    ))
+                }
+                _ => {}
+            }
+        }
+        self.zone = zone;
+        self.open = zones;
+        let n = self.particles.len() + reserve;
+        let pa = &mut self.particles;
+        for v in [&mut pa.rho, &mut pa.mass, &mut pa.pressure] {
+            v.reserve(n.saturating_sub(v.len()));
+        }
+        for v in [&mut pa.pos, &mut pa.vel, &mut pa.normal] {
+            v.reserve(n.saturating_sub(v.len()));
+        }
+        pa.kind.reserve(n.saturating_sub(pa.kind.len()));
+        for v in [
+            &mut self.rates.drho,
+            &mut self.rates.dmass,
+            &mut self.rho_prev,
+            &mut self.sound,
+        ] {
+            v.reserve(n.saturating_sub(v.len()));
+        }
+        for v in [&mut self.rates.acc, &mut self.vel_prev] {
+            v.reserve(n.saturating_sub(v.len()));
+        }
+        self.ids.reserve(n.saturating_sub(self.ids.len()));
+        self.zone.reserve(n.saturating_sub(self.zone.len()));
+        Ok(self)
+    }
+
+    /// The open boundaries.
+    pub fn open_boundaries(&self) -> &[OpenBoundary<T, D>] {
+        &self.open
+    }
+
+    /// Fluid mass that has entered through the inlets so far (net of back flow).
+    pub fn inflow_mass(&self) -> T {
+        self.inflow_mass
+    }
+
+    /// Fluid mass that has left through the outlets so far (net of back flow).
+    pub fn outflow_mass(&self) -> T {
+        self.outflow_mass
     }
 
     fn gravity_at(&self, t: T) -> Vector<T, D> {
@@ -556,6 +678,7 @@ where
         gather(&mut self.rates.drho, order, &mut self.tmp_scalar);
         gather(&mut self.rates.dmass, order, &mut self.tmp_scalar);
         gather(&mut self.sound, order, &mut self.tmp_scalar);
+        gather(&mut self.zone, order, &mut self.zone_tmp);
         // The cell structure already describes the permuted arrays.
         self.cll.mark_permuted();
         Ok(())
@@ -672,7 +795,7 @@ where
             .enumerate()
             .with_min_len(256)
             .for_each(|(i, out)| {
-                if kind[i] == ParticleKind::Fluid {
+                if kind[i] != ParticleKind::Boundary {
                     return;
                 }
                 let (mut sw, mut sv) = (T::zero(), Vector::<T, D>::zeros());
@@ -720,7 +843,7 @@ where
             .for_each(|(i, (rho_out, vel_out))| {
                 *rho_out = rho_now[i];
                 *vel_out = vel[i];
-                if kind[i] == ParticleKind::Fluid {
+                if kind[i] != ParticleKind::Boundary {
                     return;
                 }
                 *rho_out = rho0;
@@ -750,12 +873,225 @@ where
                 }
             });
         for (i, r) in self.tmp_scalar.iter().enumerate() {
-            if kind[i] != ParticleKind::Fluid {
+            if kind[i] == ParticleKind::Boundary {
                 p.rho[i] = *r;
             }
         }
         if mode == WallVelocity::Prescribed {
             self.wall_vel.clear();
+        }
+    }
+
+    /// Open boundaries ([`OpenBoundary`]): the velocity and density of every buffer particle,
+    /// fixed or from the first-order fit of the fluid at its ghost node x_g = x − 2 d n_b (the
+    /// [`GhostMoments`] of mDBC; Tafuni et al. 2018), before the pressure is computed. A fixed
+    /// gauge pressure p becomes ρ = ρ(p + p0) by the equation of state; the hydrostatic one
+    /// p = ρ0 |g| (z_level − z). Where no fluid is near the ghost node the particle keeps its
+    /// state. One point query per buffer particle that needs the fit.
+    fn open_boundary_values(&mut self) {
+        if self.open.is_empty() {
+            return;
+        }
+        // the determinant threshold of mDBC's fit (English et al. 2021)
+        let threshold = T::lit(1e-3);
+        let eos = *self.scheme.eos();
+        let rho0 = eos.rho0();
+        let p0 = eos.pressure(rho0);
+        let g = self.params.gravity.norm();
+        let k = self.kernel;
+        let cll = &self.cll;
+        let open = &self.open;
+        let zone = &self.zone;
+        let p = &self.particles;
+        let (pos, vel, rho, mass, kind) = (&p.pos, &p.vel, &p.rho, &p.mass, &p.kind);
+        self.open_values.clear();
+        self.open_values
+            .resize(p.len(), (Vector::zeros(), T::zero()));
+        self.open_values
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(i, out)| {
+                *out = (vel[i], rho[i]);
+                if kind[i] != ParticleKind::Buffer {
+                    return;
+                }
+                let z = &open[zone[i] as usize];
+                let x = pos[i];
+                let fixed_v = matches!(z.velocity, OpenVelocity::Fixed(_));
+                let fixed_p = matches!(
+                    z.pressure,
+                    OpenPressure::Fixed(_) | OpenPressure::Hydrostatic
+                );
+                let x_g = z.ghost(&x);
+                let fit: Option<GhostFit<T, D>> = if fixed_v && fixed_p {
+                    None
+                } else {
+                    let mut gm = GhostMoments::<T, D>::default();
+                    cll.for_each_near_point(&x_g, |j, d, r2| {
+                        if kind[j] != ParticleKind::Fluid {
+                            return;
+                        }
+                        let r = r2.sqrt();
+                        // d = x_g − x_j, ∇_gW_gj = −d f(r)
+                        gm.add(
+                            mass[j] / rho[j],
+                            mass[j],
+                            &vel[j],
+                            k.w(r),
+                            &(d * (-k.f(r))),
+                            &(-d),
+                        );
+                    });
+                    gm.fit(threshold)
+                };
+                let v = z.velocity_at(&x, fit.as_ref(), &vel[i]);
+                let r = match (z.pressure, fit) {
+                    (OpenPressure::Fixed(pg), _) => eos.density(pg + p0),
+                    (OpenPressure::Hydrostatic, _) => {
+                        let depth = z.water_level.map_or(T::zero(), |l| l - x[z.level_axis]);
+                        eos.density(rho0 * g * depth.max(T::zero()) + p0)
+                    }
+                    (OpenPressure::ZeroGradient, Some(f)) => f.rho,
+                    (OpenPressure::Extrapolated, Some(f)) => f.rho + f.grad_rho.dot(&(x - x_g)),
+                    (_, None) => rho[i],
+                };
+                *out = (v, r);
+            });
+        let p = &mut self.particles;
+        for (i, (v, r)) in self.open_values.iter().enumerate() {
+            if p.kind[i] == ParticleKind::Buffer {
+                p.vel[i] = *v;
+                p.rho[i] = *r;
+            }
+        }
+    }
+
+    /// The end-of-step events of the open boundaries ([`OpenBoundary::classify`]): buffer
+    /// particles advance with their velocity; inlet buffer particles that crossed the interface
+    /// become fluid and are replaced at the back of the buffer; fluid entering an outlet becomes
+    /// buffer; particles leaving a buffer's far side (or flowing back into an inlet) are removed.
+    /// Every per-particle array is compacted and extended in place, so storage grows only when
+    /// the particle count exceeds its largest value so far.
+    fn open_boundary_step(&mut self, dt: T) {
+        if self.open.is_empty() {
+            return;
+        }
+        let n = self.particles.len();
+        {
+            let p = &mut self.particles;
+            for i in 0..n {
+                if p.kind[i] == ParticleKind::Buffer {
+                    let v = p.vel[i];
+                    p.pos[i] += v * dt;
+                }
+            }
+        }
+        self.open_keep.clear();
+        self.open_keep.resize(n, true);
+        self.open_spawn.clear();
+        let mut removed = false;
+        let p = &mut self.particles;
+        for i in 0..n {
+            match p.kind[i] {
+                ParticleKind::Buffer => {
+                    let z = &self.open[self.zone[i] as usize];
+                    match z.classify(&p.pos[i], true) {
+                        OpenEvent::EnterFluid => {
+                            p.kind[i] = ParticleKind::Fluid;
+                            // the leapfrog history of the new fluid particle is its own state
+                            self.vel_prev[i] = p.vel[i];
+                            self.rho_prev[i] = p.rho[i];
+                            if let Some(m) = self.mass_prev.get_mut(i) {
+                                *m = p.mass[i];
+                            }
+                            match z.kind {
+                                OpenKind::Inlet => {
+                                    self.inflow_mass += p.mass[i];
+                                    let x = z.spawn_position(&p.pos[i]);
+                                    if z.below_level(&x) {
+                                        self.open_spawn.push((
+                                            x,
+                                            p.vel[i],
+                                            p.rho[i],
+                                            p.mass[i],
+                                            self.zone[i],
+                                        ));
+                                    }
+                                }
+                                OpenKind::Outlet => self.outflow_mass -= p.mass[i],
+                            }
+                            self.zone[i] = NO_ZONE;
+                        }
+                        OpenEvent::Remove => {
+                            self.open_keep[i] = false;
+                            removed = true;
+                        }
+                        OpenEvent::Stay | OpenEvent::EnterBuffer => {}
+                    }
+                }
+                ParticleKind::Fluid => {
+                    for (zi, z) in self.open.iter().enumerate() {
+                        match z.classify(&p.pos[i], false) {
+                            OpenEvent::EnterBuffer => {
+                                p.kind[i] = ParticleKind::Buffer;
+                                self.zone[i] = zi as u8;
+                                self.outflow_mass += p.mass[i];
+                                break;
+                            }
+                            OpenEvent::Remove => {
+                                self.open_keep[i] = false;
+                                removed = true;
+                                self.inflow_mass -= p.mass[i];
+                                break;
+                            }
+                            _ => {}
+                        }
+                    }
+                }
+                ParticleKind::Boundary => {}
+            }
+        }
+        if removed {
+            let keep = &self.open_keep;
+            p.retain_mask(keep);
+            fn compact<X>(v: &mut Vec<X>, keep: &[bool]) {
+                if v.len() == keep.len() {
+                    let mut k = 0;
+                    v.retain(|_| {
+                        k += 1;
+                        keep[k - 1]
+                    });
+                }
+            }
+            compact(&mut self.ids, keep);
+            compact(&mut self.zone, keep);
+            compact(&mut self.sound, keep);
+            compact(&mut self.vel_prev, keep);
+            compact(&mut self.rho_prev, keep);
+            compact(&mut self.mass_prev, keep);
+            compact(&mut self.rates.acc, keep);
+            compact(&mut self.rates.drho, keep);
+            compact(&mut self.rates.dmass, keep);
+        }
+        let c0 = self.scheme.eos().c0();
+        for &(x, v, rho, m, z) in &self.open_spawn {
+            p.push(x, v, rho, m, ParticleKind::Buffer);
+            self.ids.push(self.next_id);
+            self.next_id = self.next_id.wrapping_add(1);
+            self.zone.push(z);
+            self.sound.push(c0);
+            self.vel_prev.push(v);
+            self.rho_prev.push(rho);
+            if S::EVOLVES_MASS {
+                self.mass_prev.push(m);
+            }
+            self.rates.acc.push(Vector::zeros());
+            self.rates.drho.push(T::zero());
+            self.rates.dmass.push(T::zero());
+        }
+        if !self.open_spawn.is_empty() {
+            self.update_pressure();
         }
     }
 
@@ -791,7 +1127,8 @@ where
                 let mut g = Vector::<T, D>::zeros();
                 let mut gv = Matrix::<T, D>::zeros();
                 cll.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
-                    if kind[j] != ParticleKind::Fluid {
+                    // buffer particles carry fluid states; only walls are left out
+                    if kind[j] == ParticleKind::Boundary {
                         return;
                     }
                     let grad = x_ij * (-k.f(r2.sqrt()));
@@ -891,7 +1228,9 @@ where
             .for_each(|(i, (drho, dmass))| {
                 let pi = view.get(i);
                 let (mut d, mut dm) = (T::zero(), T::zero());
-                if kind[i] == ParticleKind::Fluid || walls_evolve {
+                if kind[i] == ParticleKind::Fluid
+                    || (walls_evolve && kind[i] == ParticleKind::Boundary)
+                {
                     cll.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
                         let pair = PairData {
                             x_ij,
@@ -900,17 +1239,15 @@ where
                             z_ij: x_ij.dot(&up),
                         };
                         let pj = view.get(j);
-                        let r = match (
-                            kind[i] == ParticleKind::Fluid,
-                            kind[j] == ParticleKind::Fluid,
-                        ) {
-                            (true, true) => scheme.fluid_pair(&pi, &pj, &pair),
-                            (true, false) => scheme.wall_pair(&pi, &pj, &pair),
-                            (false, true) => PairRates {
+                        use ParticleKind::{Boundary, Buffer, Fluid};
+                        let r = match (kind[i], kind[j]) {
+                            (Fluid, Fluid | Buffer) => scheme.fluid_pair(&pi, &pj, &pair),
+                            (Fluid, Boundary) => scheme.wall_pair(&pi, &pj, &pair),
+                            (Boundary, Fluid) => PairRates {
                                 drho: scheme.wall_density_rate(&pi, &pj, &pair),
                                 ..PairRates::default()
                             },
-                            (false, false) => PairRates::default(),
+                            _ => PairRates::default(),
                         };
                         d += r.drho;
                         if S::EVOLVES_MASS {
@@ -930,6 +1267,7 @@ where
             self.summation_density();
         }
         self.ghost_node_pass();
+        self.open_boundary_values();
         self.update_pressure();
         self.gradient_pass();
         self.transport_pass();
@@ -1014,9 +1352,20 @@ where
                             z_ij: -pair.z_ij,
                             ..pair
                         };
-                        let (ri, rj) = match (fluid_i, fluid_j) {
-                            (true, true) => scheme.fluid_pair_both(&pi, &pj, &pair),
-                            (true, false) => {
+                        use ParticleKind::{Boundary, Buffer, Fluid};
+                        let (ri, rj) = match (kind[i], kind[j]) {
+                            (Fluid, Fluid) => scheme.fluid_pair_both(&pi, &pj, &pair),
+                            // a buffer particle acts on the fluid as a fluid neighbour; its own
+                            // state is imposed by the open boundary
+                            (Fluid, Buffer) => (
+                                scheme.fluid_pair_both(&pi, &pj, &pair).0,
+                                PairRates::default(),
+                            ),
+                            (Buffer, Fluid) => (
+                                PairRates::default(),
+                                scheme.fluid_pair_both(&pi, &pj, &pair).1,
+                            ),
+                            (Fluid, _) => {
                                 let ri = scheme.wall_pair(&pi, &pj, &pair);
                                 let dj = if walls_evolve {
                                     scheme.wall_density_rate(&pj, &pi, &back())
@@ -1031,7 +1380,7 @@ where
                                     },
                                 )
                             }
-                            _ => {
+                            (Boundary, _) => {
                                 let rj = scheme.wall_pair(&pj, &pi, &back());
                                 let di = if walls_evolve {
                                     scheme.wall_density_rate(&pi, &pj, &pair)
@@ -1047,6 +1396,7 @@ where
                                     rj,
                                 )
                             }
+                            (Buffer, _) => return,
                         };
                         a_i += ri.acc;
                         d_i += ri.drho;
@@ -1128,6 +1478,13 @@ where
 
     /// Advance one time step; returns Δt. On instability the error names step, time and particle.
     pub fn step(&mut self) -> SphResult<T> {
+        if self.steps == 0 && self.open.is_empty() && self.particles.count(ParticleKind::Buffer) > 0
+        {
+            return Err(SphError::invalid(
+                "inlet/outlet",
+                "buffer particles without open boundaries (Solver::with_open_boundaries)",
+            ));
+        }
         self.needs_resort = self
             .steps
             .is_multiple_of(self.params.resort_interval as u64);
@@ -1140,6 +1497,7 @@ where
         if self.scheme.transport() == Transport::Lagrangian {
             self.shift_particles(dt)?;
         }
+        self.open_boundary_step(dt);
         self.time += dt;
         self.steps += 1;
         self.last_dt = dt;
@@ -1197,7 +1555,7 @@ where
                     } else {
                         *rp + d * two_dt
                     };
-                } else {
+                } else if p.kind[i] == ParticleKind::Boundary {
                     let r = if euler {
                         *rho + d * dt
                     } else {
@@ -1255,10 +1613,10 @@ where
                 .with_min_len(1024)
                 .for_each(|(i, rho)| {
                     let r = *rho + rates.drho[i] * dt;
-                    *rho = if p.kind[i] == ParticleKind::Fluid {
-                        r
-                    } else {
+                    *rho = if p.kind[i] == ParticleKind::Boundary {
                         b.correct_wall_density(r, rho0)
+                    } else {
+                        r
                     };
                 });
             if S::EVOLVES_MASS {
@@ -1317,7 +1675,7 @@ where
                         }
                         *v += rates.acc[i] * half;
                         *rho += rates.drho[i] * half;
-                    } else {
+                    } else if p.kind[i] == ParticleKind::Boundary {
                         *rho = b.correct_wall_density(*rho + rates.drho[i] * half, rho0);
                     }
                 });
@@ -1351,7 +1709,7 @@ where
                         *x = x0[i] + u * dt;
                     }
                     *rho = r0[i] + rates.drho[i] * dt;
-                } else {
+                } else if p.kind[i] == ParticleKind::Boundary {
                     *rho = b.correct_wall_density(r0[i] + rates.drho[i] * dt, rho0);
                 }
             });
@@ -1397,7 +1755,7 @@ where
                     let vol = mass[j] / rho[j];
                     let grad = x_ij * (-k.f(r));
                     sums.add(vol, k.w(r), &grad);
-                    if kind[j] == ParticleKind::Fluid {
+                    if kind[j] != ParticleKind::Boundary {
                         moment += pair::renormalization_moment(&grad, &x_ij, vol);
                         dv += grad * (vel[j] - vel[i]).transpose() * vol;
                         drho += grad * ((rho[j] - rho[i]) * vol);
