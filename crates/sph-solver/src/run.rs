@@ -196,11 +196,14 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
             .map(|v| vec_of::<D>(v))
             .unwrap_or_else(Vector::zeros);
         for x in lattice_box(vec_of::<D>(&b.min), vec_of::<D>(&b.max), dp) {
-            // the wall surface is the nearest face of the fluid the scene starts with
+            // the wall surface is the nearest face of the fluid the scene starts with (open
+            // boundaries' buffers included: a plate alongside an inlet bounds its buffer too)
             let n = scene
                 .fluid
                 .iter()
-                .map(|f| box_wall_normal(&x, &vec_of::<D>(&f.min), &vec_of::<D>(&f.max), false))
+                .map(|f| (&f.min, &f.max))
+                .chain(scene.inlet.iter().chain(&scene.outlet).map(|z| (&z.min, &z.max)))
+                .map(|(lo, hi)| box_wall_normal(&x, &vec_of::<D>(lo), &vec_of::<D>(hi), false))
                 .min_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared()))
                 .unwrap_or_else(Vector::zeros);
             p.push_wall(x, v, rho0, mass, n);
@@ -807,12 +810,14 @@ pub fn run_simulation<const D: usize, Sim: Simulation<D>>(
     } else {
         None
     };
-    let (fluid, walls, mass0) = {
+    let (fluid, walls, buffers, mass0) = {
         let h = sim.host()?;
         let fluid = h.particles.count(ParticleKind::Fluid);
+        let buffers = h.particles.count(ParticleKind::Buffer);
         (
             fluid,
-            h.particles.len() - fluid,
+            h.particles.len() - fluid - buffers,
+            buffers,
             h.particles.total_mass(ParticleKind::Fluid),
         )
     };
@@ -847,8 +852,11 @@ pub fn run_simulation<const D: usize, Sim: Simulation<D>>(
     if scene.observables.hydrostatic {
         summary.set_extra("water_depth", scene.fluid_height());
     }
+    if buffers > 0 {
+        summary.set_extra("buffer_particles", buffers as f64);
+    }
 
-    let n = fluid + walls;
+    let n = fluid + walls + buffers;
     let start = Instant::now();
     let mut next_frame = 0.0;
     let mut next_obs = 0.0;
