@@ -16,7 +16,8 @@ use sph::schemes::{
     Wcsph, Q2,
 };
 use sph::solver::{
-    build_particles, DensityMode, Integrator, Scene, Solver, SolverParams, WallVelocity,
+    build_particles, DensityMode, Integrator, KernelCorrection, Scene, Solver, SolverParams,
+    WallVelocity,
 };
 use std::time::Instant;
 
@@ -52,6 +53,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         surface_shepard: 0.0,
         wall_velocity: WallVelocity::Prescribed,
         shifting: 0.0,
+        kernel_correction: KernelCorrection::None,
     };
     let typed = Wcsph::<f64, 2, _, Q2, _, _>::new(
         eos,

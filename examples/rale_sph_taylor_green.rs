@@ -10,7 +10,7 @@ use sph::core::{ParticleKind, Particles, Vector};
 use sph::kernels::WendlandC2;
 use sph::neighbors::Periodicity;
 use sph::schemes::{EquationOfState, Hllc, LaminarViscosity, LinearEos, RaleSph, Transport};
-use sph::solver::{DensityMode, Integrator, Solver, SolverParams, WallVelocity};
+use sph::solver::{DensityMode, Integrator, KernelCorrection, Solver, SolverParams, WallVelocity};
 use std::f64::consts::PI;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -66,6 +66,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         wall_velocity: WallVelocity::Prescribed,
         // the shifting coefficient A of δv = −A h U ∇C (used by `shifted` only)
         shifting: 10.0,
+        kernel_correction: KernelCorrection::None,
     };
     let mut solver =
         Solver::<f64, 2, WendlandC2, _, _>::new(p, params, scheme, sph::boundary::Dbc)?;

@@ -9,7 +9,7 @@ use sph::core::{ParticleKind, Particles, Vector};
 use sph::kernels::WendlandC2;
 use sph::neighbors::Periodicity;
 use sph::schemes::{EquationOfState, LowDissipationRiemann, NoViscosity, RiemannSph, Tait};
-use sph::solver::{DensityMode, Integrator, Solver, SolverParams, WallVelocity};
+use sph::solver::{DensityMode, Integrator, KernelCorrection, Solver, SolverParams, WallVelocity};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (dp, rho0, g): (f64, f64, f64) = (0.04, 1000.0, 9.81);
@@ -52,6 +52,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         surface_shepard: 0.0,
         wall_velocity: WallVelocity::Prescribed,
         shifting: 0.0,
+        kernel_correction: KernelCorrection::None,
     };
     let mut solver = Solver::<f64, 2, WendlandC2, _, Dbc>::new(p, params, scheme, Dbc)?;
     let mut next = 0.0;

@@ -260,6 +260,7 @@ fn params<T: Real>(
         surface_shepard: T::zero(),
         wall_velocity: sph_solver::WallVelocity::Prescribed,
         shifting: T::lit(shifting),
+        kernel_correction: sph_solver::KernelCorrection::None,
     }
 }
 

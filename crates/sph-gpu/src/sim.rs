@@ -83,6 +83,15 @@ pub(crate) fn check_scene(scene: &Scene) -> SphResult<()> {
     if scene.physics.shifting != 0.0 {
         return unsupported("physics.shifting", "particle shifting");
     }
+    if scene.physics.kernel_correction != "none" {
+        return unsupported(
+            "physics.kernel_correction",
+            &format!(
+                "`{}` (none is; kernel corrections run on the CPU solver)",
+                scene.physics.kernel_correction
+            ),
+        );
+    }
     if scene.wall.iter().any(|w| w.velocity.is_some()) {
         return unsupported("wall.velocity", "a moving wall");
     }

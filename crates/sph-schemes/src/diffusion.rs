@@ -226,12 +226,7 @@ mod tests {
     }
 
     fn vertical_pair(z_ij: f64) -> PairData<f64, 2> {
-        PairData {
-            x_ij: V2::new(0.0, z_ij),
-            r2: z_ij * z_ij,
-            f: 1.0,
-            z_ij,
-        }
+        PairData::new(V2::new(0.0, z_ij), z_ij * z_ij, 1.0, z_ij)
     }
 
     #[test]
@@ -242,12 +237,7 @@ mod tests {
         let (xi, xj) = (V2::new(0.1, 0.4), V2::new(0.12, 0.37));
         let (pi, pj) = (particle(rho(xi), grad), particle(rho(xj), grad));
         let x_ij = xi - xj;
-        let pair = PairData {
-            x_ij,
-            r2: x_ij.norm_squared(),
-            f: 1.0,
-            z_ij: x_ij.y,
-        };
+        let pair = PairData::new(x_ij, x_ij.norm_squared(), 1.0, x_ij.y);
         // a linear field is reproduced exactly by the gradient term (round-off of ρ ≈ 1e3)
         assert!(a.psi(&pi, &pj, &pair).abs() < 1e-10);
         // with other gradients ψ is nonzero and odd: ψ_ji = −ψ_ij
@@ -255,11 +245,7 @@ mod tests {
             particle(1001.0, V2::new(1.0, 2.0)),
             particle(999.5, V2::zeros()),
         );
-        let back = PairData {
-            x_ij: -x_ij,
-            z_ij: -pair.z_ij,
-            ..pair
-        };
+        let back = pair.reversed();
         let (fwd, bwd) = (a.psi(&qi, &qj, &pair), a.psi(&qj, &qi, &back));
         assert!(fwd.abs() > 0.1);
         assert_eq!(fwd, -bwd);

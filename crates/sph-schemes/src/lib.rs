@@ -40,7 +40,7 @@
 //! );
 //! let a = ParticleData::new(Vector::<f64, 2>::zeros(), 1001.0, eos.pressure(1001.0), 0.1, 20.0);
 //! let b = ParticleData { rho: 1000.0, p: 0.0, ..a };
-//! let pair = PairData { x_ij: Vector::<f64, 2>::new(0.01, 0.0), r2: 1e-4, f: 1.0e5, z_ij: 0.0 };
+//! let pair = PairData::new(Vector::<f64, 2>::new(0.01, 0.0), 1e-4, 1.0e5, 0.0);
 //! let r = scheme.fluid_pair(&a, &b, &pair);
 //! // the compressed particle is pushed away from its neighbour (+x) ...
 //! assert!(r.acc.x > 0.0);

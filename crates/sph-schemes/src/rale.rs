@@ -9,6 +9,13 @@ use crate::wcsph::{FluidScheme, PairData, PairRates, ParticleData};
 use crate::{EquationOfState, NoViscosity, Viscosity};
 use sph_core::{Real, Vector};
 
+/// ∇̃_iW_ij·n, the component of the pair's kernel gradient ([`PairData::grad`]) along the pair
+/// axis `n` = −x_ij/|x_ij|: r F for the uncorrected gradient −x_ij F.
+#[inline(always)]
+fn axial_gradient<T: Real, const D: usize>(pair: &PairData<T, D>, n: &Vector<T, D>) -> T {
+    pair.grad.dot(n)
+}
+
 /// The transport velocity v0 with which particles (the discretisation points) move
 /// (lecture, "R-ALE-SPH variants": dx_i/dt = v0_i).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -175,6 +182,11 @@ where
     }
 
     /// The normal flux g = G_E·n of the pair and the geometric factor r F (∇_iW = n r F).
+    ///
+    /// The geometric factor is the component ∇̃_iW_ij·n of the pair's kernel gradient
+    /// [`PairData::grad`] along the pair axis, r F uncorrected (to round-off). The Riemann flux
+    /// is one-dimensional, along n, so a kernel correction enters only through that component;
+    /// its part normal to the axis has no flux to act on.
     #[inline(always)]
     fn flux(
         &self,
@@ -189,7 +201,7 @@ where
         let lambda0 = (i.v0 + j.v0).dot(&n) * T::lit(0.5);
         let mut g = self.riemann.ale_flux(&l, &r, &n, lambda0);
         g.momentum += n * (T::lit(0.5) * dp_h);
-        (g, n, pair.r2.sqrt() * pair.f)
+        (g, n, axial_gradient(pair, &n))
     }
 
     /// Rates of particle `a` from the mass and momentum exchanges `dm`, `dp` and the volume
@@ -291,7 +303,7 @@ where
         pair: &PairData<T, D>,
     ) -> PairRates<T, D> {
         let n = pair_axis(pair);
-        let rf = pair.r2.sqrt() * pair.f;
+        let rf = axial_gradient(pair, &n);
         let left = RiemannState {
             rho: i.rho,
             u: i.vel.dot(&n),
@@ -327,7 +339,7 @@ where
         j: &ParticleData<T, D>,
         pair: &PairData<T, D>,
     ) -> T {
-        -j.mass * pair.f * (i.vel - j.vel).dot(&pair.x_ij)
+        j.mass * (i.vel - j.vel).dot(&pair.grad)
     }
 
     fn dt_limit(&self) -> T {

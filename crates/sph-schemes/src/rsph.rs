@@ -89,6 +89,10 @@ pub fn interface_velocity<T: Real, const D: usize>(
 /// - momentum Dv_i/Dt = −2 Σ_j p*/(ρ_iρ_j) ∇_iW_ij m_j + viscous terms (+ body force, added by
 ///   the solver).
 ///
+/// ∇_iW_ij is the pair's [`PairData::grad`], the kernel-corrected gradient when the solver
+/// applies a kernel correction (the Riemann problem itself stays on the pair axis n_ij); the
+/// viscous term keeps the plain F.
+///
 /// There is no artificial viscosity: the Riemann solver's dissipation replaces it. For equal
 /// pressures the linearised solver gives v* = v̄ and the continuity term becomes
 /// ρ_i v_ij·∇_iW_ij m_j/ρ_j, which is the WCSPH term m_j v_ij·∇_iW_ij when ρ_i = ρ_j.
@@ -117,7 +121,7 @@ pub fn interface_velocity<T: Real, const D: usize>(
 /// // i sits at +x of j and moves towards it
 /// let i = ParticleData::new(Vector::<f64, 2>::new(-1.0, 0.0), 1000.0, 0.0, 0.1, 20.0);
 /// let j = ParticleData { vel: Vector::<f64, 2>::zeros(), ..i };
-/// let pair = PairData { x_ij: Vector::<f64, 2>::new(0.01, 0.0), r2: 1e-4, f: 1.0e5, z_ij: 0.0 };
+/// let pair = PairData::new(Vector::<f64, 2>::new(0.01, 0.0), 1e-4, 1.0e5, 0.0);
 /// let r = rsph.fluid_pair(&i, &j, &pair);
 /// // compression: p* > 0 pushes i back (+x) and raises its density
 /// assert!(r.acc.x > 0.0 && r.drho > 0.0);
@@ -358,7 +362,7 @@ where
         j: &ParticleData<T, D>,
         pair: &PairData<T, D>,
     ) -> T {
-        -j.mass * pair.f * (i.vel - j.vel).dot(&pair.x_ij)
+        j.mass * (i.vel - j.vel).dot(&pair.grad)
     }
 
     fn dt_limit(&self) -> T {

@@ -49,6 +49,14 @@ impl<T: Real, const D: usize> ParticleData<T, D> {
 }
 
 /// Geometry of one pair (i, j), computed once by the solver's neighbour loop.
+///
+/// Two kernel derivatives are carried. [`grad`](Self::grad) is the (possibly corrected) kernel
+/// gradient ∇̃_iW_ij of the first-derivative terms: the pressure gradient and the continuity /
+/// velocity-divergence terms of every scheme use it. [`f`](Self::f) is the plain radial factor
+/// F of ∇_iW_ij = −x_ij F, kept by the Laplacian-type terms (Morris and artificial viscosity)
+/// and the δ-SPH density diffusion: those are second-derivative approximations built from
+/// x_ij·∇W/|x_ij|² = F, whose consistency a gradient correction L_i does not restore (lecture,
+/// "SPH - Boundary conditions - kernel corrections" corrects ∇W of the first derivatives).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PairData<T: Real, const D: usize> {
     /// x_ij = x_i − x_j (minimum image).
@@ -59,13 +67,41 @@ pub struct PairData<T: Real, const D: usize> {
     pub f: T,
     /// Height of i above j along the direction opposite to gravity (for hydrostatic terms).
     pub z_ij: T,
+    /// The kernel gradient ∇̃_iW_ij of the pressure-gradient and continuity terms: −x_ij F
+    /// uncorrected ([`PairData::new`]); with a kernel correction (solver option
+    /// `physics.kernel_correction`) the pair-averaged ½(L_i + L_j) ∇_iW_ij, which stays
+    /// antisymmetric in i ↔ j ([`reversed`](Self::reversed) negates it).
+    pub grad: Vector<T, D>,
 }
 
 impl<T: Real, const D: usize> PairData<T, D> {
-    /// ∇_iW_ij.
+    /// The uncorrected pair: `grad` = ∇_iW_ij = −x_ij F.
+    #[inline(always)]
+    pub fn new(x_ij: Vector<T, D>, r2: T, f: T, z_ij: T) -> Self {
+        Self {
+            x_ij,
+            r2,
+            f,
+            z_ij,
+            grad: x_ij * (-f),
+        }
+    }
+
+    /// The same pair seen from j: x_ji = −x_ij, z_ji = −z_ij, ∇̃_jW_ji = −∇̃_iW_ij.
+    #[inline(always)]
+    pub fn reversed(&self) -> Self {
+        Self {
+            x_ij: -self.x_ij,
+            z_ij: -self.z_ij,
+            grad: -self.grad,
+            ..*self
+        }
+    }
+
+    /// ∇̃_iW_ij, the kernel gradient of the first-derivative terms ([`grad`](Self::grad)).
     #[inline(always)]
     pub fn grad_w(&self) -> Vector<T, D> {
-        self.x_ij * (-self.f)
+        self.grad
     }
 }
 
@@ -221,12 +257,10 @@ pub trait FluidScheme<T: Real, const D: usize>: Send + Sync {
         j: &ParticleData<T, D>,
         pair: &PairData<T, D>,
     ) -> (PairRates<T, D>, PairRates<T, D>) {
-        let back = PairData {
-            x_ij: -pair.x_ij,
-            z_ij: -pair.z_ij,
-            ..*pair
-        };
-        (self.fluid_pair(i, j, pair), self.fluid_pair(j, i, &back))
+        (
+            self.fluid_pair(i, j, pair),
+            self.fluid_pair(j, i, &pair.reversed()),
+        )
     }
     /// Contribution of wall particle j to fluid particle i.
     fn wall_pair(
@@ -358,13 +392,14 @@ where
         pair: &PairData<T, D>,
     ) -> (PairRates<T, D>, PairRates<T, D>) {
         let v_ij = i.vel - j.vel;
-        // continuity: both particles see −m F (v_ij·x_ij) with the other's mass
-        let c = -pair.f * v_ij.dot(&pair.x_ij);
+        // continuity: both particles see m v_ij·∇̃_iW_ij with the other's mass (v_ji = −v_ij,
+        // ∇̃_jW_ji = −∇̃_iW_ij); uncorrected −m F (v_ij·x_ij)
+        let c = v_ij.dot(&pair.grad);
         let (mut drho_i, mut drho_j) = (j.mass * c, i.mass * c);
-        // momentum: a_i = m_j G, a_j = −m_i G with G = (P_ij F) x_ij + viscous G_ij
+        // momentum: a_i = m_j G, a_j = −m_i G with G = −P_ij ∇̃_iW_ij + viscous G_ij
         let p_ij = self.pressure.coefficient(i.p, i.rho, j.p, j.rho);
         let (visc, mu) = self.visc.pair_term(i, j, pair, self.h);
-        let g = pair.x_ij * (p_ij * pair.f) + visc;
+        let g = pair.grad * (-p_ij) + visc;
         if Dd::ACTIVE {
             // ψ_ji = −ψ_ij: δ h c0 · 2 ψ F V for both
             let k = self.diff_coef * self.diffusion.psi(i, j, pair) * pair.f;
@@ -395,11 +430,11 @@ where
         pair: &PairData<T, D>,
     ) -> PairRates<T, D> {
         let v_ij = i.vel - j.vel;
-        // Σ m_j v_ij·∇_iW = −m_j F (v_ij·x_ij)
-        let drho = -j.mass * pair.f * v_ij.dot(&pair.x_ij);
-        // −m_j P_ij ∇_iW = m_j P_ij F x_ij
+        // Σ m_j v_ij·∇̃_iW (uncorrected −m_j F (v_ij·x_ij))
+        let drho = j.mass * v_ij.dot(&pair.grad);
+        // −m_j P_ij ∇̃_iW (uncorrected m_j P_ij F x_ij)
         let p_ij = self.pressure.coefficient(i.p, i.rho, j.p, j.rho);
-        let mut acc = pair.x_ij * (j.mass * p_ij * pair.f);
+        let mut acc = pair.grad * (-j.mass * p_ij);
         let (visc, mu) = self.visc.accel(i, j, pair, self.h);
         acc += visc;
         PairRates {
@@ -413,11 +448,11 @@ where
     #[inline(always)]
     fn wall_density_rate(
         &self,
-        _i: &ParticleData<T, D>,
+        i: &ParticleData<T, D>,
         j: &ParticleData<T, D>,
         pair: &PairData<T, D>,
     ) -> T {
-        -j.mass * pair.f * (_i.vel - j.vel).dot(&pair.x_ij)
+        j.mass * (i.vel - j.vel).dot(&pair.grad)
     }
 
     fn dt_limit(&self) -> T {
@@ -448,18 +483,8 @@ mod tests {
         let a = data([0.3, -0.1], 1003.0, &eos);
         let b = data([-0.2, 0.4], 998.0, &eos);
         let x = Vector::<f64, 2>::new(0.011, -0.007);
-        let pij = PairData {
-            x_ij: x,
-            r2: x.norm_squared(),
-            f: 3.0e5,
-            z_ij: x.y,
-        };
-        let pji = PairData {
-            x_ij: -x,
-            r2: x.norm_squared(),
-            f: 3.0e5,
-            z_ij: -x.y,
-        };
+        let pij = PairData::new(x, x.norm_squared(), 3.0e5, x.y);
+        let pji = PairData::new(-x, x.norm_squared(), 3.0e5, -x.y);
         let rij = s.fluid_pair(&a, &b, &pij);
         let rji = s.fluid_pair(&b, &a, &pji);
         let net = rij.acc * a.mass + rji.acc * b.mass;
@@ -481,18 +506,8 @@ mod tests {
         let a = data([0.3, -0.1], 1003.0, &eos);
         let b = data([-0.2, 0.4], 998.0, &eos);
         let x = Vector::<f64, 2>::new(0.011, -0.007);
-        let pij = PairData {
-            x_ij: x,
-            r2: x.norm_squared(),
-            f: 3.0e5,
-            z_ij: x.y,
-        };
-        let pji = PairData {
-            x_ij: -x,
-            r2: x.norm_squared(),
-            f: 3.0e5,
-            z_ij: -x.y,
-        };
+        let pij = PairData::new(x, x.norm_squared(), 3.0e5, x.y);
+        let pji = PairData::new(-x, x.norm_squared(), 3.0e5, -x.y);
         let (ri, rj) = s.fluid_pair_both(&a, &b, &pij);
         let (ei, ej) = (s.fluid_pair(&a, &b, &pij), s.fluid_pair(&b, &a, &pji));
         // same formulas, regrouped: equal to a few ulps of the terms
@@ -530,18 +545,8 @@ mod tests {
             ..data([0.0, 0.0], 1000.0, &eos)
         };
         let x = Vector::<f64, 2>::new(0.0, 0.012);
-        let pij = PairData {
-            x_ij: x,
-            r2: x.norm_squared(),
-            f: 2.0e5,
-            z_ij: x.y,
-        };
-        let pji = PairData {
-            x_ij: -x,
-            r2: x.norm_squared(),
-            f: 2.0e5,
-            z_ij: -x.y,
-        };
+        let pij = PairData::new(x, x.norm_squared(), 2.0e5, x.y);
+        let pji = PairData::new(-x, x.norm_squared(), 2.0e5, -x.y);
         for (rij, rji) in [
             (
                 m.fluid_pair(&a, &b, &pij).drho,

@@ -65,12 +65,7 @@ fn rates<S: FluidScheme<f64, 2>>(s: &S, c: &Cloud) -> Vec<PairRates<f64, 2>> {
             if i == j || r >= k.radius() || r < 1e-9 {
                 continue;
             }
-            let pair = PairData {
-                x_ij: x,
-                r2: r * r,
-                f: k.f(r),
-                z_ij: x.y,
-            };
+            let pair = PairData::new(x, r * r, k.f(r), x.y);
             let rij = s.fluid_pair(&c.data[i], &c.data[j], &pair);
             out[i].drho += rij.drho;
             out[i].acc += rij.acc;
@@ -210,12 +205,7 @@ fn wall_pair_mirrors_the_fluid() {
         // wall particle below the fluid particle
         let x = V2::new(0.0, 0.01);
         let k = ScaledKernel::<WendlandC2, f64, 2>::new(H);
-        let pair = PairData {
-            x_ij: x,
-            r2: 1e-4,
-            f: k.f(0.01),
-            z_ij: 0.01,
-        };
+        let pair = PairData::new(x, 1e-4, k.f(0.01), 0.01);
         let r = s.wall_pair(&fluid, &wall, &pair);
         assert!(r.dmass.abs() < 1e-15, "mass through the wall: {}", r.dmass);
         // −2 ω_iω_j p_i ∇_iW / m_i: pushes the fluid up, away from the wall

@@ -44,12 +44,7 @@ fn state() -> impl Strategy<Value = RiemannState<f64>> {
 }
 
 fn pairs(x: V2, f: f64) -> (PairData<f64, 2>, PairData<f64, 2>) {
-    let pd = |x: V2| PairData {
-        x_ij: x,
-        r2: x.norm_squared(),
-        f,
-        z_ij: x.y,
-    };
+    let pd = |x: V2| PairData::new(x, x.norm_squared(), f, x.y);
     (pd(x), pd(-x))
 }
 
@@ -265,7 +260,7 @@ proptest! {
                 if i == j || x_ij.norm_squared() < 1e-12 {
                     continue;
                 }
-                let pd = PairData { x_ij, r2: x_ij.norm_squared(), f: 1e5, z_ij: 0.0 };
+                let pd = PairData::new(x_ij, x_ij.norm_squared(), 1e5, 0.0);
                 let n = pair_axis(&pd);
                 let lambda0 = v0(&((xi + xj) * 0.5)).dot(&n);
                 let si = EulerState { rho: *ri, vel: *vi, p: *pi, c: *ci };
@@ -319,7 +314,7 @@ proptest! {
         let mid = q(&((xi + xj) * 0.5));
         let grad_v = Matrix::<f64, 2>::new(a.0, a.1, a.2, a.3);
         let v = |x: &V2| grad_v * x + v0;
-        let pd = PairData { x_ij, r2: x_ij.norm_squared(), f: 1.0, z_ij: 0.0 };
+        let pd = PairData::new(x_ij, x_ij.norm_squared(), 1.0, 0.0);
         let n = pair_axis(&pd);
         let u_mid = v(&((xi + xj) * 0.5)).dot(&n);
         macro_rules! check {
@@ -365,12 +360,7 @@ fn rsph_signs() {
         ..a
     };
     // i is at +x of j and moves towards it
-    let pair = PairData {
-        x_ij: V2::new(0.01, 0.0),
-        r2: 1e-4,
-        f: 1.0e5,
-        z_ij: 0.0,
-    };
+    let pair = PairData::new(V2::new(0.01, 0.0), 1e-4, 1.0e5, 0.0);
     let r = s.fluid_pair(&a, &b, &pair);
     assert!(r.acc.x > 0.0, "{r:?}");
     assert!(r.drho > 0.0, "{r:?}");

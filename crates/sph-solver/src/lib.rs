@@ -26,4 +26,4 @@ pub use run::{
     RunOptions, Simulation,
 };
 pub use scene::{Scene, BUILTIN_SCENES};
-pub use solver::{DensityMode, Integrator, Solver, SolverParams, WallVelocity};
+pub use solver::{DensityMode, Integrator, KernelCorrection, Solver, SolverParams, WallVelocity};

@@ -1,7 +1,9 @@
 //! Running a scene: build particles, choose the monomorphised solver, write output.
 
 use crate::scene::Scene;
-use crate::solver::{DensityMode, Integrator, Solver, SolverParams, WallVelocity};
+use crate::solver::{
+    DensityMode, Integrator, KernelCorrection, Solver, SolverParams, WallVelocity,
+};
 use sph_boundary::{
     box_wall_normal, lattice_box, tank_wall_normal, tank_walls, AnyBoundary, BoundaryModel,
 };
@@ -368,6 +370,7 @@ where
             _ => WallVelocity::Prescribed,
         },
         shifting: scene.physics.shifting,
+        kernel_correction: KernelCorrection::parse(&scene.physics.kernel_correction)?,
     };
     let boundary = AnyBoundary::parse(&scene.boundary)
         .ok_or_else(|| SphError::invalid("boundary", format!("unknown `{}`", scene.boundary)))?;
@@ -745,6 +748,7 @@ pub fn run_simulation<const D: usize, Sim: Simulation<D>>(
     summary.set_extra("integrator", scene.time.integrator.clone());
     summary.set_extra("diffusion", scene.physics.diffusion.clone());
     summary.set_extra("viscosity", scene.physics.viscosity.clone());
+    summary.set_extra("kernel_correction", scene.physics.kernel_correction.clone());
     if scene.observables.front {
         let b = &scene.fluid[0];
         summary.set_extra("column_width", b.max[0] - b.min[0]);

@@ -152,6 +152,11 @@ pub struct Physics {
     pub wall_velocity: String,
     /// Particle shifting coefficient A (0 = off; 2 is usual): δx = −A h |v| Δt ∇C.
     pub shifting: f64,
+    /// Kernel-gradient correction of the pressure-gradient and continuity terms (lecture, "SPH -
+    /// Boundary conditions - kernel corrections"): `none` (the default), `shepard`
+    /// (L_i = I/Σ_j W_ij V_j) or `mls` (renormalisation, L_i = [Σ_j ∇_iW_ij ⊗ (x_j − x_i) V_j]⁻¹);
+    /// see `sph_solver::KernelCorrection`.
+    pub kernel_correction: String,
     /// Initialise the fluid density from the hydrostatic pressure (default true unless a
     /// gravity ramp is set).
     pub hydrostatic_init: Option<bool>,
@@ -183,6 +188,7 @@ impl Default for Physics {
             surface_shepard: 0.99,
             wall_velocity: "wall".into(),
             shifting: 0.0,
+            kernel_correction: "none".into(),
             hydrostatic_init: None,
         }
     }
@@ -664,6 +670,15 @@ impl Scene {
                 ),
             ));
         }
+        if !matches!(p.kernel_correction.as_str(), "none" | "shepard" | "mls") {
+            return Err(bad(
+                "physics.kernel_correction",
+                format!(
+                    "unknown `{}`; expected none, shepard or mls",
+                    p.kernel_correction
+                ),
+            ));
+        }
         if p.density != "continuity" && p.density != "summation" {
             return Err(bad(
                 "physics.density",
@@ -986,6 +1001,8 @@ mod tests {
         assert!(Scene::parse(DAM, &["boundary=mdbc".into(), "tank.layers=3".into()]).is_ok());
         assert!(err(DAM, &["boundary=ghost"]).contains("boundary"));
         assert!(err(DAM, &["physics.wall_velocity=slip"]).contains("physics.wall_velocity"));
+        assert!(err(DAM, &["physics.kernel_correction=renormalise"])
+            .contains("physics.kernel_correction"));
         let missing = DAM.replace("t_end", "# t_end");
         assert!(
             err(&missing, &[]).contains("t_end"),

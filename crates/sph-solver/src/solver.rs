@@ -69,6 +69,118 @@ pub enum WallVelocity {
     FreeSlip,
 }
 
+/// Kernel-gradient correction of the first-derivative pair terms (scene key
+/// `physics.kernel_correction`; lecture, "SPH - Boundary conditions - kernel corrections"):
+/// the correction compensates the neighbours missing from a truncated support (free surface,
+/// thin wall layers) by ∇W(x_i − x_j) → ∇W^L = L(x_i) ∇W(x_i − x_j).
+///
+/// The solver computes L_i for every fluid particle in a pre-pass of each force evaluation
+/// (one neighbour pass, only when the option is on) and hands the pair terms the
+/// pair-averaged gradient ∇̃_iW_ij = ½(L_i + L_j) ∇_iW_ij ([`PairData::grad`]): it stays
+/// antisymmetric in i ↔ j, so the symmetric pair loop still conserves momentum exactly (the
+/// form SPHinXsys uses for its kernel-gradient correction). For a fluid–wall pair both sides use
+/// the fluid particle's L_i (wall particles have no correction of their own: their density is
+/// set by the boundary model, not by a consistent sum over their support). The sums over the
+/// support run over all neighbours of the fluid particle, fluid and wall, with volumes
+/// V_j = m_j/ρ_j, so next to DBC wall layers that fill the kernel support L_i ≈ I and the
+/// correction acts where neighbours are actually missing.
+///
+/// Corrected are the pressure gradient and the continuity (velocity-divergence) terms of every
+/// scheme; the viscous (Morris, artificial) and δ-SPH density-diffusion terms keep the plain
+/// kernel factor F ([`PairData`] documents why).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum KernelCorrection {
+    /// No correction (the default): ∇̃W = ∇W, and the pre-pass is skipped.
+    #[default]
+    None,
+    /// Shepard: L_i = I / γ_i, γ_i = Σ_j W_ij m_j/ρ_j with the self term j = i.
+    Shepard,
+    /// MLS / renormalisation: L_i = [Σ_j ∇_iW_ij ⊗ (x_j − x_i) m_j/ρ_j]⁻¹ (identity on a full
+    /// lattice in the continuum limit), the identity where that moment matrix is singular or
+    /// ill-conditioned ([`Renormalization::from_moment`]: isolated or splashing particles).
+    Mls,
+}
+
+impl KernelCorrection {
+    /// Parse a scene name: `none`, `shepard`, `mls`.
+    pub fn parse(name: &str) -> SphResult<Self> {
+        match name {
+            "none" => Ok(Self::None),
+            "shepard" => Ok(Self::Shepard),
+            "mls" => Ok(Self::Mls),
+            x => Err(SphError::invalid(
+                "physics.kernel_correction",
+                format!("unknown `{x}`; expected none, shepard or mls"),
+            )),
+        }
+    }
+}
+
+/// The support sums of one fluid particle's kernel correction ([`KernelCorrection`]): the
+/// Shepard sum γ_i = Σ_j V_j W_ij (self term included) and the moment matrix
+/// M_i = Σ_j V_j ∇_iW_ij ⊗ (x_j − x_i) ([`pair::renormalization_moment`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct CorrectionSums<T: Real, const D: usize> {
+    gamma: T,
+    moment: Matrix<T, D>,
+}
+
+impl<T: Real, const D: usize> CorrectionSums<T, D> {
+    /// Start from the self term V_i W(0) (∇W(0) = 0 adds nothing to M_i).
+    #[inline(always)]
+    pub(crate) fn new(self_term: T) -> Self {
+        Self {
+            gamma: self_term,
+            moment: Matrix::zeros(),
+        }
+    }
+
+    /// Add neighbour j: volume V_j, W_ij, ∇_iW_ij and x_ij = x_i − x_j.
+    #[inline(always)]
+    pub(crate) fn add(&mut self, vol: T, w: T, grad: &Vector<T, D>, x_ij: &Vector<T, D>) {
+        self.gamma += vol * w;
+        self.moment += pair::renormalization_moment(grad, x_ij, vol);
+    }
+
+    /// L_i of `mode`.
+    #[inline(always)]
+    pub(crate) fn matrix(
+        &self,
+        mode: KernelCorrection,
+        cfg: &RenormalizationConfig<T>,
+    ) -> Matrix<T, D> {
+        match mode {
+            KernelCorrection::None => Matrix::identity(),
+            KernelCorrection::Shepard => Matrix::identity() * (T::one() / self.gamma),
+            KernelCorrection::Mls => Renormalization::from_moment(&self.moment, cfg).matrix,
+        }
+    }
+}
+
+/// ∇̃_iW_ij of the pair (i, j) from the plain gradient `grad` = ∇_iW_ij and the per-particle
+/// corrections `corr` ([`KernelCorrection`]): `grad` itself when `corr` is empty (no
+/// correction), ½(L_i + L_j) ∇_iW_ij for two fluid particles, and the fluid particle's L for a
+/// fluid–wall pair. Exactly antisymmetric: swapping i and j with −`grad` negates the result.
+#[inline(always)]
+fn pair_gradient<T: Real, const D: usize>(
+    corr: &[Matrix<T, D>],
+    i: usize,
+    j: usize,
+    fluid_i: bool,
+    fluid_j: bool,
+    grad: Vector<T, D>,
+) -> Vector<T, D> {
+    if corr.is_empty() {
+        return grad;
+    }
+    match (fluid_i, fluid_j) {
+        (true, true) => (corr[i] * grad + corr[j] * grad) * T::lit(0.5),
+        (true, false) => corr[i] * grad,
+        (false, true) => corr[j] * grad,
+        (false, false) => grad,
+    }
+}
+
 /// Solver parameters (plain data, documented defaults in the scene module).
 #[derive(Clone, Copy, Debug)]
 pub struct SolverParams<T: Real, const D: usize> {
@@ -104,6 +216,9 @@ pub struct SolverParams<T: Real, const D: usize> {
     /// Particles whose Shepard sum Σ_j V_j W_ij is below 0.95 (a truncated support: free
     /// surface or a splash) are not shifted, so the surface is not pulled apart.
     pub shifting: T,
+    /// Kernel-gradient correction of the pressure-gradient and continuity terms
+    /// ([`KernelCorrection`]; default none).
+    pub kernel_correction: KernelCorrection,
 }
 
 /// What the pair physics reads of the particles: the state arrays and the optional per-particle
@@ -327,6 +442,9 @@ pub struct Solver<
     grads: Vec<(Vector<T, D>, Matrix<T, D>)>,
     /// Shifting velocity δv per particle, only for the shifted transport of R-ALE-SPH.
     shift_dv: Vec<Vector<T, D>>,
+    /// Kernel correction L_i per particle ([`KernelCorrection`]; the identity for walls), empty
+    /// when the option is off.
+    corr: Vec<Matrix<T, D>>,
     rates: Rates<T, D>,
     // integrator state
     vel_prev: Vec<Vector<T, D>>,
@@ -430,6 +548,7 @@ where
             wall_vel: Vec::new(),
             grads: Vec::new(),
             shift_dv: Vec::new(),
+            corr: Vec::new(),
             rates: Rates {
                 acc: vec![Vector::zeros(); n],
                 drho: vec![T::zero(); n],
@@ -502,6 +621,11 @@ where
     /// The neighbour search of the last force evaluation.
     pub fn neighbors(&self) -> &N {
         &self.cll
+    }
+    /// The kernel corrections L_i of the last force evaluation, in the current particle order
+    /// ([`KernelCorrection`]; the identity for wall particles); empty when the option is off.
+    pub fn kernel_corrections(&self) -> &[Matrix<T, D>] {
+        &self.corr
     }
 
     fn gravity_at(&self, t: T) -> Vector<T, D> {
@@ -809,6 +933,40 @@ where
             });
     }
 
+    /// The kernel corrections L_i of the fluid particles ([`KernelCorrection`], lecture "SPH -
+    /// Boundary conditions - kernel corrections") from the current positions and volumes, over
+    /// all neighbours (fluid and wall) and, for Shepard, the self term. Skipped, with `corr`
+    /// left empty, when the option is off; the buffer is reused from step to step.
+    fn correction_pass(&mut self) {
+        let mode = self.params.kernel_correction;
+        if mode == KernelCorrection::None {
+            return;
+        }
+        let k = self.kernel;
+        let cll = &self.cll;
+        let p = &self.particles;
+        let (pos, rho, mass, kind) = (&p.pos, &p.rho, &p.mass, &p.kind);
+        let w0 = k.w(T::zero());
+        let cfg = RenormalizationConfig::default();
+        self.corr.resize(p.len(), Matrix::identity());
+        self.corr
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(i, out)| {
+                *out = Matrix::identity();
+                if kind[i] != ParticleKind::Fluid {
+                    return;
+                }
+                let mut sums = CorrectionSums::new(mass[i] / rho[i] * w0);
+                cll.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
+                    let r = r2.sqrt();
+                    sums.add(mass[j] / rho[j], k.w(r), &(x_ij * (-k.f(r))), &x_ij);
+                });
+                *out = sums.matrix(mode, &cfg);
+            });
+    }
+
     /// The shifting velocity of the shifted transport (R-ALE-SPH, [`Transport::Shifted`]):
     /// δv_i = −A h U ∇C_i, ∇C_i = Σ_j V_j ∇_iW_ij, U the largest fluid speed (the displacement of
     /// [`SolverParams::shifting`] per unit time); zero where the Shepard sum is below 0.95
@@ -868,6 +1026,8 @@ where
         self.gradient_pass();
         self.transport_pass();
         self.wall_velocity_pass();
+        self.correction_pass();
+        let corr = &self.corr;
         let kernel = self.kernel;
         let scheme = &self.scheme;
         let cll = &self.cll;
@@ -891,19 +1051,20 @@ where
             .for_each(|(i, (drho, dmass))| {
                 let pi = view.get(i);
                 let (mut d, mut dm) = (T::zero(), T::zero());
-                if kind[i] == ParticleKind::Fluid || walls_evolve {
+                let fluid_i = kind[i] == ParticleKind::Fluid;
+                if fluid_i || walls_evolve {
                     cll.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
+                        let fluid_j = kind[j] == ParticleKind::Fluid;
+                        let f = kernel.f(r2.sqrt());
                         let pair = PairData {
                             x_ij,
                             r2,
-                            f: kernel.f(r2.sqrt()),
+                            f,
                             z_ij: x_ij.dot(&up),
+                            grad: pair_gradient(corr, i, j, fluid_i, fluid_j, x_ij * (-f)),
                         };
                         let pj = view.get(j);
-                        let r = match (
-                            kind[i] == ParticleKind::Fluid,
-                            kind[j] == ParticleKind::Fluid,
-                        ) {
+                        let r = match (fluid_i, fluid_j) {
                             (true, true) => scheme.fluid_pair(&pi, &pj, &pair),
                             (true, false) => scheme.wall_pair(&pi, &pj, &pair),
                             (false, true) => PairRates {
@@ -934,6 +1095,8 @@ where
         self.gradient_pass();
         self.transport_pass();
         self.wall_velocity_pass();
+        self.correction_pass();
+        let corr = &self.corr;
         let gravity = self.gravity_at(t);
         let kernel = self.kernel;
         let scheme = &self.scheme;
@@ -1002,18 +1165,16 @@ where
                         if !fluid_i && !fluid_j {
                             return;
                         }
+                        let f = kernel.f(r2.sqrt());
                         let pair = PairData {
                             x_ij,
                             r2,
-                            f: kernel.f(r2.sqrt()),
+                            f,
                             z_ij: x_ij.dot(&up),
+                            grad: pair_gradient(corr, i, j, fluid_i, fluid_j, x_ij * (-f)),
                         };
                         let pj = data(j);
-                        let back = || PairData {
-                            x_ij: -x_ij,
-                            z_ij: -pair.z_ij,
-                            ..pair
-                        };
+                        let back = || pair.reversed();
                         let (ri, rj) = match (fluid_i, fluid_j) {
                             (true, true) => scheme.fluid_pair_both(&pi, &pj, &pair),
                             (true, false) => {
@@ -1480,5 +1641,171 @@ where
             });
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sph_kernels::WendlandC2;
+
+    type V2 = Vector<f64, 2>;
+
+    /// A square lattice of spacing `dp` filling y ≤ 0 (a flat free surface at the top row),
+    /// wide and deep enough that the particles checked below see only the surface truncation.
+    fn half_plane(dp: f64) -> Vec<V2> {
+        let mut x = Vec::new();
+        for i in -8..=8 {
+            for j in -8..=0 {
+                x.push(V2::new(i as f64 * dp, j as f64 * dp));
+            }
+        }
+        x
+    }
+
+    /// The support sums of the particle at `xi` over the lattice `pos` with uniform volume `vol`.
+    fn sums_at(
+        k: &ScaledKernel<WendlandC2, f64, 2>,
+        pos: &[V2],
+        xi: V2,
+        vol: f64,
+    ) -> CorrectionSums<f64, 2> {
+        let mut s = CorrectionSums::new(vol * k.w(0.0));
+        for xj in pos {
+            let x_ij = xi - xj;
+            let r = x_ij.norm();
+            if r > 0.0 && r < k.radius() {
+                s.add(vol, k.w(r), &(x_ij * (-k.f(r))), &x_ij);
+            }
+        }
+        s
+    }
+
+    /// Σ_j V (f_j − f_i) L ∇_iW_ij for a field `f`.
+    fn gradient_sum(
+        k: &ScaledKernel<WendlandC2, f64, 2>,
+        pos: &[V2],
+        xi: V2,
+        vol: f64,
+        l: &Matrix<f64, 2>,
+        f: impl Fn(&V2) -> f64,
+    ) -> V2 {
+        let mut g = V2::zeros();
+        for xj in pos {
+            let x_ij = xi - xj;
+            let r = x_ij.norm();
+            if r > 0.0 && r < k.radius() {
+                g += l * (x_ij * (-k.f(r))) * ((f(xj) - f(&xi)) * vol);
+            }
+        }
+        g
+    }
+
+    /// MLS (lecture, "SPH - Boundary conditions - kernel corrections"): for a linear field
+    /// f = a + b·x, Σ_j V_j (f_j − f_i) ∇_iW_ij = M_i b exactly, M_i the moment matrix, so
+    /// L_i = M_i⁻¹ returns b up to round-off, whatever the support: ~30 terms of size |b| dp F V
+    /// times cond(M) ≲ 10 at a flat surface give errors of order 1e-14 |b|, bounded by 1e-12.
+    /// Uncorrected, the surface row misses the upper half of its support: M_yy ≈ ½, the normal
+    /// gradient is about half the true one (anything beyond 10 % would already show the
+    /// truncation).
+    #[test]
+    fn mls_correction_reproduces_linear_gradients_at_a_free_surface() {
+        let dp = 0.1;
+        let k = ScaledKernel::<WendlandC2, f64, 2>::new(1.3 * dp);
+        let pos = half_plane(dp);
+        let vol = dp * dp;
+        let b = V2::new(2.0, -5.0);
+        let f = |x: &V2| 3.0 + b.dot(x);
+        let cfg = RenormalizationConfig::default();
+        let surface = V2::zeros();
+        let sums = sums_at(&k, &pos, surface, vol);
+        let l = sums.matrix(KernelCorrection::Mls, &cfg);
+        let corrected = gradient_sum(&k, &pos, surface, vol, &l, f);
+        assert!(
+            (corrected - b).norm() <= 1e-12 * b.norm(),
+            "MLS-corrected gradient {corrected:?}, exact {b:?}"
+        );
+        let plain = gradient_sum(&k, &pos, surface, vol, &Matrix::identity(), f);
+        let err = (plain - b).norm() / b.norm();
+        eprintln!("surface row: uncorrected linear gradient off by {err:.3} (relative)");
+        assert!(err > 0.1, "uncorrected surface gradient off by only {err}");
+        // one row deeper the support is complete to within the kernel's reach (2h = 2.6 dp):
+        // the correction is then only the lattice quadrature error (≈ 2.6 % for Wendland C2 at
+        // h = 1.3 dp, docs/operators.md), and still exact for the linear field
+        let deep = V2::new(0.0, -4.0 * dp);
+        let l_deep = sums_at(&k, &pos, deep, vol).matrix(KernelCorrection::Mls, &cfg);
+        assert!((l_deep - Matrix::identity()).norm() < 0.05, "L = {l_deep}");
+        let g_deep = gradient_sum(&k, &pos, deep, vol, &l_deep, f);
+        assert!((g_deep - b).norm() <= 1e-12 * b.norm());
+        // no correction is the identity
+        assert_eq!(
+            sums.matrix(KernelCorrection::None, &cfg),
+            Matrix::<f64, 2>::identity()
+        );
+    }
+
+    /// Shepard: L_i = I/γ_i with γ_i = Σ_j V_j W_ij, self term included (sum recomputed here
+    /// term by term; the two agree to the round-off of ~30 positive terms, 1e-14 relative).
+    /// At the surface row γ is well below 1 (about half the support is empty); in the bulk it
+    /// is the full lattice sum.
+    #[test]
+    fn shepard_factor_is_the_inverse_shepard_sum() {
+        let dp = 0.1;
+        let k = ScaledKernel::<WendlandC2, f64, 2>::new(1.3 * dp);
+        let pos = half_plane(dp);
+        let vol = dp * dp;
+        let cfg = RenormalizationConfig::default();
+        for (xi, truncated) in [(V2::zeros(), true), (V2::new(0.1, -0.4), false)] {
+            let gamma: f64 = pos
+                .iter()
+                .map(|xj| (xi - xj).norm())
+                .filter(|&r| r < k.radius())
+                .map(|r| vol * k.w(r))
+                .sum();
+            let l = sums_at(&k, &pos, xi, vol).matrix(KernelCorrection::Shepard, &cfg);
+            let expect = Matrix::<f64, 2>::identity() / gamma;
+            assert!(
+                (l - expect).norm() <= 1e-14 * expect.norm(),
+                "{l} vs {expect}"
+            );
+            eprintln!("γ = {gamma:.4} at {xi:?}");
+            if truncated {
+                assert!(gamma < 0.9, "surface γ = {gamma}");
+            } else {
+                // complete support: γ is the infinite-lattice sum Σ_k V W(|k| dp), self term
+                // included (1.0105 for Wendland C2 at h = 1.3 dp: the lattice quadrature error
+                // that the summation density's κ removes; without the self term it would be
+                // lower by V W(0) ≈ 0.3)
+                let lattice: f64 = (-4..=4)
+                    .flat_map(|a| (-4..=4).map(move |b| V2::new(a as f64, b as f64) * dp))
+                    .map(|x| vol * k.w(x.norm()))
+                    .sum();
+                assert!(
+                    (gamma - lattice).abs() <= 1e-14,
+                    "bulk γ = {gamma}, lattice {lattice}"
+                );
+            }
+        }
+    }
+
+    /// The pair gradient is exactly antisymmetric (i ↔ j with −∇W negates it), which is what
+    /// lets the symmetric pair loop conserve momentum with the correction on; without
+    /// corrections it is the plain gradient, bit for bit.
+    #[test]
+    fn pair_gradient_is_antisymmetric_and_plain_without_corrections() {
+        let corr = [
+            Matrix::<f64, 2>::new(1.7, 0.2, -0.1, 0.9),
+            Matrix::<f64, 2>::new(1.1, -0.3, 0.05, 2.2),
+        ];
+        let g = V2::new(0.37, -1.3);
+        for (fi, fj) in [(true, true), (true, false), (false, true)] {
+            let ij = pair_gradient(&corr, 0, 1, fi, fj, g);
+            let ji = pair_gradient(&corr, 1, 0, fj, fi, -g);
+            assert_eq!(ij, -ji, "fluid {fi}, {fj}");
+            assert_ne!(ij, g, "the correction acts");
+        }
+        // a fluid–wall pair uses the fluid particle's L
+        assert_eq!(pair_gradient(&corr, 0, 1, true, false, g), corr[0] * g);
+        assert_eq!(pair_gradient(&[], 0, 1, true, true, g), g);
     }
 }

@@ -25,6 +25,7 @@ fn params(scene: &Scene) -> SolverParams<f64, 2> {
         surface_shepard: 0.0,
         wall_velocity: sph_solver::WallVelocity::Prescribed,
         shifting: 0.0,
+        kernel_correction: sph_solver::KernelCorrection::None,
     }
 }
 
