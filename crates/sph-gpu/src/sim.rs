@@ -639,3 +639,22 @@ impl<const D: usize> Simulation<D> for GpuWcsph<D> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Kernel corrections are a CPU-solver option: the device path refuses them before it
+    /// starts, naming the key (no device needed for the check).
+    #[test]
+    fn kernel_corrections_are_refused_naming_the_key() {
+        let scene = |c: &str| {
+            Scene::load("dam_break_2d", &[format!("physics.kernel_correction={c}")]).unwrap()
+        };
+        check_scene(&scene("none")).unwrap();
+        for c in ["shepard", "mls"] {
+            let e = check_scene(&scene(c)).unwrap_err().to_string();
+            assert!(e.contains("physics.kernel_correction"), "{e}");
+        }
+    }
+}

@@ -7,7 +7,7 @@
 use sph_core::{ParticleKind, Particles, Vector};
 use sph_io::compare::{front_error, MARTIN_MOYCE_SHIFT};
 use sph_io::{read_csv, read_csv_str, RunStatus};
-use sph_kernels::WendlandC2;
+use sph_kernels::{ScaledKernel, WendlandC2};
 use sph_neighbors::Periodicity;
 use sph_schemes::{ArtificialViscosity, NoDiffusion, Tait, Wcsph, Q2};
 use sph_solver::{
@@ -121,16 +121,53 @@ fn tank(correction: &str) -> f64 {
     mean
 }
 
+/// The tank holds with either correction, and each moves the floor pressure the way its bulk
+/// value of L predicts. In equilibrium the discrete pressure force balances gravity only up to
+/// the lattice moment m = Σ_j V_j y_ji² F(r_ij) of the kernel (0.974 for Wendland C2 at
+/// h = 1.3 dp, tests/hydrostatic.rs), so the uncorrected column needs a 1/m steeper pressure
+/// gradient: ρ0 g H/m ≈ 924 Pa of the measured 925 Pa. MLS makes L_i M_i = I, which removes
+/// that excess: the floor pressure must come closer to ρ0 g H than half the uncorrected
+/// excess (what remains is DBC's wall offset). Shepard divides the gradient by the bulk
+/// γ = Σ_j V_j W_ij > 1 (the lattice sum, 1.0105), so the column needs a γ times steeper
+/// gradient and the floor pressure rises.
 #[test]
 fn hydrostatic_tank_holds_with_shepard_and_mls() {
-    let plain = tank("none");
-    for c in ["shepard", "mls"] {
-        let mean = tank(c);
-        eprintln!(
-            "tank {c}: mean p_bottom {:+.2} Pa against none",
-            mean - plain
-        );
+    let dp = 0.05;
+    let k = ScaledKernel::<WendlandC2, f64, 2>::new(1.3 * dp);
+    let (mut moment, mut gamma) = (0.0, 0.0);
+    for a in -4..=4 {
+        for b in -4..=4 {
+            let x = Vector::<f64, 2>::new(a as f64, b as f64) * dp;
+            let r = x.norm();
+            if r < k.radius() {
+                moment += dp * dp * x.y * x.y * k.f(r);
+                gamma += dp * dp * k.w(r);
+            }
+        }
     }
+    let exact = 1000.0 * 1.0 * 0.9;
+    let plain = tank("none");
+    let shepard = tank("shepard");
+    let mls = tank("mls");
+    eprintln!(
+        "lattice moment m = {moment:.4} (ρ0 g H/m = {:.1} Pa), bulk γ = {gamma:.4}; p_bottom: \
+         none {plain:.2}, shepard {shepard:.2} ({:+.2}), mls {mls:.2} ({:+.2}) Pa",
+        exact / moment,
+        shepard - plain,
+        mls - plain
+    );
+    assert!(
+        moment < 1.0 && gamma > 1.0,
+        "the lattice errors this test relies on"
+    );
+    assert!(
+        (mls - exact).abs() < 0.5 * (plain - exact).abs(),
+        "MLS p_bottom {mls} Pa, uncorrected {plain} Pa"
+    );
+    assert!(
+        shepard > plain,
+        "Shepard p_bottom {shepard} Pa, uncorrected {plain} Pa"
+    );
 }
 
 /// The dam break of tests/dam_break.rs (dp = a/20, WCSPH, one DBC wall layer) with the given
