@@ -83,6 +83,15 @@ pub(crate) fn check_scene(scene: &Scene) -> SphResult<()> {
     if scene.physics.shifting != 0.0 {
         return unsupported("physics.shifting", "particle shifting");
     }
+    if scene.physics.kernel_correction != "none" {
+        return unsupported(
+            "physics.kernel_correction",
+            &format!(
+                "`{}` (none is; kernel corrections run on the CPU solver)",
+                scene.physics.kernel_correction
+            ),
+        );
+    }
     if scene.wall.iter().any(|w| w.velocity.is_some()) {
         return unsupported("wall.velocity", "a moving wall");
     }
@@ -631,5 +640,24 @@ impl<const D: usize> Simulation<D> for GpuWcsph<D> {
             particles: &self.host,
             ids: &self.host_ids,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Kernel corrections are a CPU-solver option: the device path refuses them before it
+    /// starts, naming the key (no device needed for the check).
+    #[test]
+    fn kernel_corrections_are_refused_naming_the_key() {
+        let scene = |c: &str| {
+            Scene::load("dam_break_2d", &[format!("physics.kernel_correction={c}")]).unwrap()
+        };
+        check_scene(&scene("none")).unwrap();
+        for c in ["shepard", "mls"] {
+            let e = check_scene(&scene(c)).unwrap_err().to_string();
+            assert!(e.contains("physics.kernel_correction"), "{e}");
+        }
     }
 }
