@@ -204,7 +204,13 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
                 .fluid
                 .iter()
                 .map(|f| (&f.min, &f.max))
-                .chain(scene.inlet.iter().chain(&scene.outlet).map(|z| (&z.min, &z.max)))
+                .chain(
+                    scene
+                        .inlet
+                        .iter()
+                        .chain(&scene.outlet)
+                        .map(|z| (&z.min, &z.max)),
+                )
                 .map(|(lo, hi)| box_wall_normal(&x, &vec_of::<D>(lo), &vec_of::<D>(hi), false))
                 .min_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared()))
                 .unwrap_or_else(Vector::zeros);

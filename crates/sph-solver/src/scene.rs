@@ -1008,14 +1008,15 @@ impl Scene {
                 match &z.pressure {
                     None => {}
                     Some(OpenValueSpec::Number(p)) if p.is_finite() => {}
-                    Some(OpenValueSpec::Name(s)) if s == "hydrostatic" => {
-                        if z.water_level.is_none() {
-                            return Err(bad(
-                                &format!("{key}.pressure"),
-                                "`hydrostatic` needs a water_level",
-                            ));
-                        }
+                    Some(OpenValueSpec::Name(s))
+                        if s == "hydrostatic" && z.water_level.is_none() =>
+                    {
+                        return Err(bad(
+                            &format!("{key}.pressure"),
+                            "`hydrostatic` needs a water_level",
+                        ));
                     }
+                    Some(OpenValueSpec::Name(s)) if s == "hydrostatic" => {}
                     Some(OpenValueSpec::Name(s)) if s == "zero-gradient" || s == "extrapolated" => {}
                     Some(v) => {
                         return Err(bad(

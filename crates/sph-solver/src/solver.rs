@@ -422,6 +422,10 @@ struct Rates<T: Real, const D: usize> {
     dmass: Vec<T>,
 }
 
+/// A particle an inlet creates at the back of its buffer in the current step: position,
+/// velocity, density, mass and the index of its open boundary.
+type Spawn<T, const D: usize> = (Vector<T, D>, Vector<T, D>, T, T, u8);
+
 /// A WCSPH-family solver generic over float `T`, dimension `D`, kernel `K`, scheme `S`,
 /// boundary model `B` and neighbour search `N` (the cell linked list by default; any
 /// [`NeighborVisitor`]). The step reads like the algorithm: search, pressure, pair loop,
@@ -494,7 +498,7 @@ pub struct Solver<
     outflow_mass: T,
     /// Per-step scratch of the open boundaries: which particles stay, which are created.
     open_keep: Vec<bool>,
-    open_spawn: Vec<(Vector<T, D>, Vector<T, D>, T, T, u8)>,
+    open_spawn: Vec<Spawn<T, D>>,
     open_values: Vec<(Vector<T, D>, T)>,
 }
 

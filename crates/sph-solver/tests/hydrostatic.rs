@@ -147,8 +147,9 @@ fn mdbc_holds_the_floor_pressure_within_one_percent() {
 /// The level rise the lecture warns about ("δ-SPH: Molteni & Colagrossi"): Molteni's diffusion
 /// term is not zero for the hydrostatic density gradient, so it carries mass upwards and the
 /// surface rises; Fourtakas' term subtracts the hydrostatic part and the level holds. mDBC,
-/// whose walls take the extrapolated fluid density instead of their own, halves the rise but
-/// does not remove it (measured at dp = H/18: 0.11 dp with DBC, 0.066 dp with mDBC).
+/// whose walls take the extrapolated fluid density instead of their own, halves the rise
+/// (measured at dp = H/18: 0.11 dp with DBC, 0.063 dp with mDBC): below the 0.1 dp drift bound
+/// of the mDBC test above, though not zero.
 #[test]
 fn molteni_raises_the_level_and_fourtakas_does_not() {
     let dp = 0.05;
@@ -164,5 +165,9 @@ fn molteni_raises_the_level_and_fourtakas_does_not() {
     assert!(
         mdbc_molteni < molteni,
         "mDBC + Molteni {mdbc_molteni} dp against DBC + Molteni {molteni} dp"
+    );
+    assert!(
+        mdbc_molteni < 0.1,
+        "mDBC + Molteni: level drift {mdbc_molteni} dp"
     );
 }
