@@ -280,6 +280,18 @@ mod tests {
         .unwrap()
     }
 
+    fn outlet() -> OpenBoundary<f64, 2> {
+        OpenBoundary::new(
+            OpenKind::Outlet,
+            V::new(3.0, 0.0),
+            V::new(3.4, 1.0),
+            V::new(-1.0, 0.0),
+            OpenVelocity::Extrapolated,
+            OpenPressure::Fixed(0.0),
+        )
+        .unwrap()
+    }
+
     #[test]
     fn geometry_of_an_inlet() {
         let z = inlet();
@@ -302,15 +314,7 @@ mod tests {
         assert_eq!(z.classify(&V::new(0.0, 0.5), true), OpenEvent::EnterFluid);
         assert_eq!(z.classify(&V::new(-0.1, 0.5), false), OpenEvent::Remove);
         assert_eq!(z.classify(&V::new(0.1, 0.5), false), OpenEvent::Stay);
-        let o = OpenBoundary::new(
-            OpenKind::Outlet,
-            V::new(3.0, 0.0),
-            V::new(3.4, 1.0),
-            V::new(-1.0, 0.0),
-            OpenVelocity::Extrapolated,
-            OpenPressure::Fixed(0.0),
-        )
-        .unwrap();
+        let o = outlet();
         assert!((o.distance(&V::new(2.9, 0.5)) - 0.1).abs() < 1e-14);
         assert_eq!(o.classify(&V::new(3.1, 0.5), false), OpenEvent::EnterBuffer);
         assert_eq!(o.classify(&V::new(2.9, 0.5), false), OpenEvent::Stay);
@@ -351,15 +355,7 @@ mod tests {
 
     #[test]
     fn extrapolated_velocity_is_linear() {
-        let o = OpenBoundary::new(
-            OpenKind::Outlet,
-            V::new(3.0, 0.0),
-            V::new(3.4, 1.0),
-            V::new(-1.0, 0.0),
-            OpenVelocity::Extrapolated,
-            OpenPressure::Fixed(0.0),
-        )
-        .unwrap();
+        let o = outlet();
         // u = 1 + 0.5 x at the ghost node x_g = 2.8 of the particle at 3.2
         let fit = GhostFit {
             rho: 1.0,

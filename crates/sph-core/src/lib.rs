@@ -30,7 +30,9 @@ mod particles;
 mod real;
 
 pub use error::{SphError, SphResult};
-pub use particles::{ParticleKind, Particles, ParticlesMut, ParticlesRef, PermuteScratch};
+pub use particles::{
+    retain_by_mask, ParticleKind, Particles, ParticlesMut, ParticlesRef, PermuteScratch,
+};
 pub use real::Real;
 
 /// A `D`-dimensional column vector of `T` (nalgebra's statically sized vector).

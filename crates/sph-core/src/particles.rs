@@ -185,20 +185,13 @@ impl<T: Real, const D: usize> Particles<T, D> {
     /// (`keep` has one entry per particle).
     pub fn retain_mask(&mut self, keep: &[bool]) {
         assert_eq!(keep.len(), self.len(), "one keep flag per particle");
-        fn apply<X>(v: &mut Vec<X>, keep: &[bool]) {
-            let mut k = 0;
-            v.retain(|_| {
-                k += 1;
-                keep[k - 1]
-            });
-        }
-        apply(&mut self.pos, keep);
-        apply(&mut self.vel, keep);
-        apply(&mut self.rho, keep);
-        apply(&mut self.mass, keep);
-        apply(&mut self.pressure, keep);
-        apply(&mut self.kind, keep);
-        apply(&mut self.normal, keep);
+        retain_by_mask(&mut self.pos, keep);
+        retain_by_mask(&mut self.vel, keep);
+        retain_by_mask(&mut self.rho, keep);
+        retain_by_mask(&mut self.mass, keep);
+        retain_by_mask(&mut self.pressure, keep);
+        retain_by_mask(&mut self.kind, keep);
+        retain_by_mask(&mut self.normal, keep);
     }
 
     /// Reorder every field so that new particle `k` is old particle `order[k]`.
@@ -337,6 +330,17 @@ pub struct PermuteScratch<T: Real, const D: usize> {
     vec: Vec<Vector<T, D>>,
     scalar: Vec<T>,
     kind: Vec<ParticleKind>,
+}
+
+/// Keep the entries of a per-particle array whose `keep` flag is true, preserving order and
+/// capacity (the compaction of [`Particles::retain_mask`], for arrays a solver keeps beside the
+/// particles). `keep` has one flag per entry.
+pub fn retain_by_mask<X>(v: &mut Vec<X>, keep: &[bool]) {
+    let mut k = 0;
+    v.retain(|_| {
+        k += 1;
+        keep[k - 1]
+    });
 }
 
 #[cfg(test)]

@@ -1187,13 +1187,10 @@ where
         if removed {
             let keep = &self.open_keep;
             p.retain_mask(keep);
+            // arrays not in use (empty, or sized by another scheme) are left alone
             fn compact<X>(v: &mut Vec<X>, keep: &[bool]) {
                 if v.len() == keep.len() {
-                    let mut k = 0;
-                    v.retain(|_| {
-                        k += 1;
-                        keep[k - 1]
-                    });
+                    sph_core::retain_by_mask(v, keep);
                 }
             }
             compact(&mut self.ids, keep);
