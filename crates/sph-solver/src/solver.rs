@@ -422,6 +422,37 @@ struct Rates<T: Real, const D: usize> {
     dmass: Vec<T>,
 }
 
+/// The first-order moments ([`GhostMoments`]) of the fluid particles around a point x_g: an
+/// mDBC ghost node or an open-boundary buffer particle's mirror node (English et al. 2021),
+/// volumes m_j/ρ_j with the given densities.
+fn fluid_moments_at<T: Real, const D: usize, K: Kernel, N: NeighborVisitor<T, D>>(
+    cll: &N,
+    k: &ScaledKernel<K, T, D>,
+    x_g: &Vector<T, D>,
+    kind: &[ParticleKind],
+    mass: &[T],
+    rho: &[T],
+    vel: &[Vector<T, D>],
+) -> GhostMoments<T, D> {
+    let mut g = GhostMoments::<T, D>::default();
+    cll.for_each_near_point(x_g, |j, d, r2| {
+        if kind[j] != ParticleKind::Fluid {
+            return;
+        }
+        let r = r2.sqrt();
+        // d = x_g − x_j, ∇_gW_gj = −d f(r) in the kernel's sign convention
+        g.add(
+            mass[j] / rho[j],
+            mass[j],
+            &vel[j],
+            k.w(r),
+            &(d * (-k.f(r))),
+            &(-d),
+        );
+    });
+    g
+}
+
 /// A particle an inlet creates at the back of its buffer in the current step: position,
 /// velocity, density, mass and the index of its open boundary.
 type Spawn<T, const D: usize> = (Vector<T, D>, Vector<T, D>, T, T, u8);
@@ -983,22 +1014,7 @@ where
                     return;
                 }
                 let x_g = pos[i] + normal[i] * T::lit(2.0);
-                let mut g = GhostMoments::<T, D>::default();
-                cll.for_each_near_point(&x_g, |j, d, r2| {
-                    if kind[j] != ParticleKind::Fluid {
-                        return;
-                    }
-                    let r = r2.sqrt();
-                    // d = x_g − x_j, ∇_gW_gj = −d f(r) in the kernel's sign convention
-                    g.add(
-                        mass[j] / rho_now[j],
-                        mass[j],
-                        &vel[j],
-                        k.w(r),
-                        &(d * (-k.f(r))),
-                        &(-d),
-                    );
-                });
+                let g = fluid_moments_at(cll, &k, &x_g, kind, mass, rho_now, vel);
                 if let Some((rho_w, v_g)) = g.extrapolate(&(pos[i] - x_g), threshold) {
                     *rho_out = boundary.correct_wall_density(rho_w, rho0);
                     *vel_out = seen_wall_velocity(mode, &vel[i], &v_g, &normal[i]);
@@ -1059,23 +1075,7 @@ where
                 let fit: Option<GhostFit<T, D>> = if fixed_v && fixed_p {
                     None
                 } else {
-                    let mut gm = GhostMoments::<T, D>::default();
-                    cll.for_each_near_point(&x_g, |j, d, r2| {
-                        if kind[j] != ParticleKind::Fluid {
-                            return;
-                        }
-                        let r = r2.sqrt();
-                        // d = x_g − x_j, ∇_gW_gj = −d f(r)
-                        gm.add(
-                            mass[j] / rho[j],
-                            mass[j],
-                            &vel[j],
-                            k.w(r),
-                            &(d * (-k.f(r))),
-                            &(-d),
-                        );
-                    });
-                    gm.fit(threshold)
+                    fluid_moments_at(cll, &k, &x_g, kind, mass, rho, vel).fit(threshold)
                 };
                 let v = z.velocity_at(&x, fit.as_ref(), &vel[i]);
                 let r = match (z.pressure, fit) {
