@@ -17,13 +17,15 @@
 //! assert!(summary.steps > 0 && summary.fluid_particles == 200);
 //! ```
 
+mod models;
 mod run;
 pub mod scene;
 mod solver;
 
+pub use models::{DensityMode, Integrator, KernelCorrection, WallVelocity};
 pub use run::{
     build_particles, run_scene, run_scene_on, run_simulation, DeviceBackend, HostState, Progress,
     RunOptions, Simulation,
 };
 pub use scene::{Scene, BUILTIN_SCENES};
-pub use solver::{DensityMode, Integrator, KernelCorrection, Solver, SolverParams, WallVelocity};
+pub use solver::{Solver, SolverParams};

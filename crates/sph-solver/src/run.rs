@@ -1,9 +1,8 @@
 //! Running a scene: build particles, choose the monomorphised solver, write output.
 
+use crate::models::{DensityMode, Integrator, KernelCorrection, WallVelocity};
 use crate::scene::{OpenSpec, OpenValueSpec, Scene};
-use crate::solver::{
-    DensityMode, Integrator, KernelCorrection, Solver, SolverParams, WallVelocity,
-};
+use crate::solver::{Solver, SolverParams};
 use sph_boundary::{
     box_wall_normal, lattice_box, tank_wall_normal, tank_walls, AnyBoundary, BoundaryModel,
     OpenBoundary, OpenKind, OpenPressure, OpenVelocity,
