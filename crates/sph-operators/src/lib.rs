@@ -16,6 +16,8 @@
 //!   allocation-free [`CellLinkedList`](sph_neighbors::CellLinkedList) visitor
 //!   ([`CellNeighborhood`], which also answers probe queries at arbitrary points, as MLS
 //!   interpolation at mDBC ghost nodes needs).
+//! - [`support`]: the sums over one particle's support that several corrections share (Shepard
+//!   sum, ∇C, moment matrices, raw ∇ρ and ∇v), accumulated once per neighbour pass.
 //! - [`Scalars`]: a per-particle scalar input given as a slice, a constant ([`Uniform`]) or
 //!   m_j/ρ_j ([`MassDensity`]), so volumes and viscosities need no temporary array.
 //!
@@ -57,6 +59,7 @@ mod neighborhood;
 mod operators;
 pub mod pair;
 mod shifting;
+pub mod support;
 
 pub use corrections::{mls_at_probes, Renormalization, RenormalizationConfig};
 pub use diffusion::DensityDiffusion;
@@ -65,6 +68,7 @@ pub use neighborhood::{CellNeighborhood, ListNeighborhood, Neighborhood, ProbeNe
 pub use operators::{Operators, QForm};
 pub use pair::{Hydrostatic, MlsConfig, MlsFit, MlsStatus};
 pub use shifting::{FreeSurfaceDetector, ShiftCoefficient, ShiftParams, SurfaceTreatment};
+pub use support::{SupportRequest, SupportSums};
 
 use sph_core::{Real, SphError, SphResult, Vector};
 use std::ops::{Add, AddAssign, Mul, Sub};

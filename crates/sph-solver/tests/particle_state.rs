@@ -16,14 +16,17 @@ use std::path::PathBuf;
 
 /// Run `scene` with `sets` and return the last frame.
 fn last_frame(scene: &str, tag: &str, sets: &[&str]) -> Frame {
-    let dir: PathBuf =
-        std::env::temp_dir().join(format!("sph_state_{tag}_{}", std::process::id()));
+    let dir: PathBuf = std::env::temp_dir().join(format!("sph_state_{tag}_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     let scene = Scene::load(scene, &sets).unwrap();
     let summary = run_scene(&scene, RunOptions::new(&dir)).unwrap();
     assert_eq!(summary.status, RunStatus::Completed, "{:?}", summary.error);
-    assert!(summary.steps > 50, "too short to test: {} steps", summary.steps);
+    assert!(
+        summary.steps > 50,
+        "too short to test: {} steps",
+        summary.steps
+    );
     let pvd = read_pvd(dir.join("frames.pvd")).unwrap();
     let frame = read_frame(dir.join(&pvd.last().unwrap().file)).unwrap();
     let _ = std::fs::remove_dir_all(&dir);

@@ -1,0 +1,262 @@
+//! The sums over one particle's kernel support that several corrections share: the Shepard sum,
+//! the concentration gradient, the renormalisation moment matrix and the raw density and
+//! velocity gradients. A solver computes them in one neighbour pass per force evaluation and
+//! derives from them what its models ask for: the kernel correction L_i (Shepard or MLS), the
+//! renormalised ∇ρ and ∇v of Antuono's δ-SPH and of MUSCL reconstruction, and the Fickian
+//! shifting displacement.
+//!
+//! Walls count in the support (they fill it), but not in the gradients of the fluid fields:
+//! wall densities and velocities are boundary data, not samples of the fluid's field, so the
+//! moment matrix of the renormalised gradients runs over the non-wall neighbours only
+//! ([`SupportSums::fluid_moment`]), and the one of the kernel correction over all of them
+//! ([`SupportSums::moment`]).
+
+use crate::pair::renormalization_moment;
+use crate::{Renormalization, RenormalizationConfig};
+use sph_core::{Matrix, Real, Vector};
+
+/// Which support sums a pass needs (each is skipped, at no cost per neighbour beyond a
+/// predictable branch, when not asked for).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SupportRequest {
+    /// γ_i = Σ_j V_j W_ij (self term included) and ∇C_i = Σ_j V_j ∇_iW_ij, over all neighbours.
+    pub shepard: bool,
+    /// M_i = Σ_j V_j ∇_iW_ij ⊗ (x_j − x_i) over all neighbours (the MLS kernel correction).
+    pub moment: bool,
+    /// The moment matrix over non-wall neighbours, with the raw density gradient.
+    pub density_gradient: bool,
+    /// The moment matrix over non-wall neighbours, with the raw velocity gradient.
+    pub velocity_gradient: bool,
+}
+
+impl SupportRequest {
+    /// Whether any sum is asked for.
+    pub fn any(&self) -> bool {
+        self.shepard || self.moment || self.density_gradient || self.velocity_gradient
+    }
+
+    /// Both requests together.
+    pub fn union(self, other: Self) -> Self {
+        Self {
+            shepard: self.shepard || other.shepard,
+            moment: self.moment || other.moment,
+            density_gradient: self.density_gradient || other.density_gradient,
+            velocity_gradient: self.velocity_gradient || other.velocity_gradient,
+        }
+    }
+
+    fn fluid_gradients(&self) -> bool {
+        self.density_gradient || self.velocity_gradient
+    }
+}
+
+/// Shepard sums below this mark a truncated support (free surface, splash): Fickian shifting
+/// leaves such particles where they are, so that the surface is not pulled apart.
+pub const TRUNCATED_SUPPORT: f64 = 0.95;
+
+/// The support sums of one particle i (volumes V_j = m_j/ρ_j, ∇_iW_ij = −x_ij F(r)):
+///
+/// - γ_i = V_i W(0) + Σ_j V_j W_ij and ∇C_i = Σ_j V_j ∇_iW_ij (all neighbours);
+/// - M_i = Σ_j V_j ∇_iW_ij ⊗ (x_j − x_i) (all neighbours; [`renormalization_moment`]);
+/// - M^f_i, Σ_j (ρ_j − ρ_i) ∇_iW_ij V_j and Σ_j ∇_iW_ij ⊗ (v_j − v_i) V_j over the non-wall
+///   neighbours (Antuono et al. 2010; lecture, "MLS / renormalisation").
+#[derive(Clone, Copy, Debug)]
+pub struct SupportSums<T: Real, const D: usize> {
+    request: SupportRequest,
+    /// γ_i.
+    pub shepard: T,
+    /// ∇C_i.
+    pub grad_c: Vector<T, D>,
+    /// M_i.
+    pub moment: Matrix<T, D>,
+    /// M^f_i.
+    pub fluid_moment: Matrix<T, D>,
+    /// Σ_j (ρ_j − ρ_i) ∇_iW_ij V_j over non-wall neighbours.
+    pub grad_rho: Vector<T, D>,
+    /// Σ_j ∇_iW_ij (v_j − v_i)ᵀ V_j over non-wall neighbours (row a: ∇W_a, column b: v_b).
+    pub grad_vel: Matrix<T, D>,
+}
+
+impl<T: Real, const D: usize> SupportSums<T, D> {
+    /// Start the sums of `request` for a particle with self term V_i W(0) (∇W(0) = 0 adds
+    /// nothing to the others).
+    #[inline(always)]
+    pub fn new(request: SupportRequest, self_term: T) -> Self {
+        Self {
+            request,
+            shepard: self_term,
+            grad_c: Vector::zeros(),
+            moment: Matrix::zeros(),
+            fluid_moment: Matrix::zeros(),
+            grad_rho: Vector::zeros(),
+            grad_vel: Matrix::zeros(),
+        }
+    }
+
+    /// Add neighbour j: volume V_j, W_ij, ∇_iW_ij, x_ij = x_i − x_j, whether j is a wall
+    /// particle, ρ_j − ρ_i and v_j − v_i.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn add(
+        &mut self,
+        vol: T,
+        w: T,
+        grad: &Vector<T, D>,
+        x_ij: &Vector<T, D>,
+        wall: bool,
+        rho_ji: T,
+        vel_ji: &Vector<T, D>,
+    ) {
+        let r = self.request;
+        if r.shepard {
+            self.grad_c += grad * vol;
+            self.shepard += vol * w;
+        }
+        if r.moment {
+            self.moment += renormalization_moment(grad, x_ij, vol);
+        }
+        if r.fluid_gradients() && !wall {
+            self.fluid_moment += renormalization_moment(grad, x_ij, vol);
+            if r.velocity_gradient {
+                self.grad_vel += grad * vel_ji.transpose() * vol;
+            }
+            if r.density_gradient {
+                self.grad_rho += grad * (rho_ji * vol);
+            }
+        }
+    }
+
+    /// The kernel correction of Shepard: I / γ_i.
+    #[inline(always)]
+    pub fn shepard_correction(&self) -> Matrix<T, D> {
+        Matrix::identity() * (T::one() / self.shepard)
+    }
+
+    /// The MLS kernel correction L_i = M_i⁻¹, the identity where M_i is ill-conditioned
+    /// ([`Renormalization::from_moment`]).
+    #[inline(always)]
+    pub fn mls_correction(&self, cfg: &RenormalizationConfig<T>) -> Matrix<T, D> {
+        Renormalization::from_moment(&self.moment, cfg).matrix
+    }
+
+    /// The renormalised gradients (⟨∇ρ⟩^L_i, ⟨∇v⟩^L_i) = (L^f_i Σ(ρ_j − ρ_i)∇W V_j,
+    /// (L^f_i Σ ∇W (v_j − v_i)ᵀ V_j)ᵀ) with L^f_i = (M^f_i)⁻¹ or the identity; (∇v)_ab = ∂v_a/∂x_b.
+    #[inline(always)]
+    pub fn renormalized_gradients(
+        &self,
+        cfg: &RenormalizationConfig<T>,
+    ) -> (Vector<T, D>, Matrix<T, D>) {
+        let l = Renormalization::from_moment(&self.fluid_moment, cfg).matrix;
+        (l * self.grad_rho, (l * self.grad_vel).transpose())
+    }
+
+    /// Whether the support is truncated (γ_i below [`TRUNCATED_SUPPORT`]).
+    #[inline(always)]
+    pub fn truncated(&self) -> bool {
+        !(self.shepard >= T::lit(TRUNCATED_SUPPORT))
+    }
+
+    /// The Fickian shifting displacement −`scale` ∇C_i (Skillen et al. 2013; Sun et al. 2017),
+    /// or `None` for a truncated support.
+    #[inline(always)]
+    pub fn fickian_shift(&self, scale: T) -> Option<Vector<T, D>> {
+        (!self.truncated()).then(|| self.grad_c * (-scale))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sph_kernels::{ScaledKernel, WendlandC2};
+
+    type V2 = Vector<f64, 2>;
+
+    /// Sums at the origin of a full lattice (dp = 1, h = 1.3) with field values f(x).
+    fn lattice_sums(
+        request: SupportRequest,
+        rho: impl Fn(&V2) -> f64,
+        vel: impl Fn(&V2) -> V2,
+    ) -> SupportSums<f64, 2> {
+        let k = ScaledKernel::<WendlandC2, f64, 2>::new(1.3);
+        let xi = V2::zeros();
+        let mut s = SupportSums::new(request, k.w(0.0));
+        for a in -3..=3 {
+            for b in -3..=3 {
+                let xj = V2::new(a as f64, b as f64);
+                let x_ij = xi - xj;
+                let r = x_ij.norm();
+                if r == 0.0 || r > k.radius() {
+                    continue;
+                }
+                let grad = x_ij * (-k.f(r));
+                s.add(
+                    1.0,
+                    k.w(r),
+                    &grad,
+                    &x_ij,
+                    false,
+                    rho(&xj) - rho(&xi),
+                    &(vel(&xj) - vel(&xi)),
+                );
+            }
+        }
+        s
+    }
+
+    #[test]
+    fn renormalised_gradients_are_exact_for_linear_fields() {
+        let all = SupportRequest {
+            shepard: true,
+            moment: true,
+            density_gradient: true,
+            velocity_gradient: true,
+        };
+        let s = lattice_sums(
+            all,
+            |x| 1000.0 + 3.0 * x.x - 2.0 * x.y,
+            |x| V2::new(0.5 * x.y, -x.x + 0.25 * x.y),
+        );
+        let (g, gv) = s.renormalized_gradients(&RenormalizationConfig::default());
+        // first-order consistency by construction: exact to round-off
+        assert!((g - V2::new(3.0, -2.0)).norm() < 1e-12, "{g}");
+        let want = Matrix::<f64, 2>::new(0.0, 0.5, -1.0, 0.25);
+        assert!((gv - want).norm() < 1e-12, "{gv}");
+        // a full symmetric support: ∇C = 0 and γ is the lattice sum of W (≈ 1 within the
+        // quadrature error of Wendland C2 at h/dp = 1.3, a few per cent)
+        assert!(s.grad_c.norm() < 1e-14);
+        assert!((s.shepard - 1.0).abs() < 0.05, "{}", s.shepard);
+        assert!(s.fickian_shift(1.0).unwrap().norm() < 1e-14);
+        assert!(
+            (s.mls_correction(&RenormalizationConfig::default()) * s.moment - Matrix::identity())
+                .norm()
+                < 1e-12
+        );
+    }
+
+    #[test]
+    fn unrequested_sums_stay_zero_and_walls_stay_out_of_the_gradients() {
+        let s = lattice_sums(SupportRequest::default(), |x| x.x, |_| V2::zeros());
+        assert_eq!(s.moment, Matrix::<f64, 2>::zeros());
+        assert_eq!(s.grad_c, V2::zeros());
+        let mut w = SupportSums::<f64, 2>::new(
+            SupportRequest {
+                density_gradient: true,
+                ..Default::default()
+            },
+            0.0,
+        );
+        w.add(
+            1.0,
+            0.5,
+            &V2::new(1.0, 0.0),
+            &V2::new(-1.0, 0.0),
+            true,
+            1.0,
+            &V2::zeros(),
+        );
+        assert_eq!(w.grad_rho, V2::zeros());
+        assert_eq!(w.fluid_moment, Matrix::<f64, 2>::zeros());
+        assert!(w.truncated(), "an empty support is truncated");
+        assert_eq!(w.fickian_shift(1.0), None);
+    }
+}
