@@ -53,16 +53,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         shifting: 0.0,
         kernel_correction: KernelCorrection::None,
     };
-    let mut solver = Solver::<f64, 2, WendlandC2, _, Dbc>::new(p, params, scheme, Dbc)?;
+    let mut solver = Solver::<f64, 2, WendlandC2, _>::new(p, params, scheme, Dbc)?;
     while solver.time() < 3.0 {
         solver.step()?;
     }
     // mean pressure of the bottom fluid row, extrapolated to the floor with ρ0 g dp/2
-    let bottom: Vec<f64> = (0..solver.particles.len())
+    let bottom: Vec<f64> = (0..solver.particles().len())
         .filter(|&i| {
-            solver.particles.kind[i] == ParticleKind::Fluid && solver.particles.pos[i].y < dp
+            solver.particles().kind[i] == ParticleKind::Fluid && solver.particles().pos[i].y < dp
         })
-        .map(|i| solver.particles.pressure[i] + rho0 * g * solver.particles.pos[i].y)
+        .map(|i| solver.particles().pressure[i] + rho0 * g * solver.particles().pos[i].y)
         .collect();
     let p_bottom = bottom.iter().sum::<f64>() / bottom.len() as f64;
     println!(

@@ -67,26 +67,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         AnyDiffusion::Fourtakas(Fourtakas::new(delta, rho0, g, c0)),
         h,
     );
-    let mut a = Solver::<f64, 2, WendlandC2, _, Dbc>::new(
-        build_particles::<2>(&scene)?,
-        params,
-        typed,
-        Dbc,
-    )?;
-    let mut b = Solver::<f64, 2, WendlandC2, _, Dbc>::new(
-        build_particles::<2>(&scene)?,
-        params,
-        runtime,
-        Dbc,
-    )?;
-    let n = a.particles.len();
+    let mut a =
+        Solver::<f64, 2, WendlandC2, _>::new(build_particles::<2>(&scene)?, params, typed, Dbc)?;
+    let mut b =
+        Solver::<f64, 2, WendlandC2, _>::new(build_particles::<2>(&scene)?, params, runtime, Dbc)?;
+    let n = a.particles().len();
     println!(
         "dam break dp = {dp}: {n} particles, {steps} steps per repeat, {repeats} repeats ({} / {})",
         a.scheme().name(),
         b.scheme().name()
     );
     fn time<S: FluidScheme<f64, 2>>(
-        s: &mut Solver<f64, 2, WendlandC2, S, Dbc>,
+        s: &mut Solver<f64, 2, WendlandC2, S>,
         steps: usize,
     ) -> Result<f64, Box<dyn std::error::Error>> {
         let t = Instant::now();
@@ -113,10 +105,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("run-time / typed time: {:.3}", mb / ma);
     // both solvers did the same physics: their states agree to round-off
     let dx = a
-        .particles
+        .particles()
         .pos
         .iter()
-        .zip(&b.particles.pos)
+        .zip(&b.particles().pos)
         .map(|(x, y)| (x - y).norm())
         .fold(0.0, f64::max);
     println!("largest position difference after the run: {dx:.3e} m");

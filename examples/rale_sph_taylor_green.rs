@@ -68,8 +68,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         shifting: 10.0,
         kernel_correction: KernelCorrection::None,
     };
-    let mut solver =
-        Solver::<f64, 2, WendlandC2, _, _>::new(p, params, scheme, sph::boundary::Dbc)?;
+    let mut solver = Solver::<f64, 2, WendlandC2, _>::new(p, params, scheme, sph::boundary::Dbc)?;
     let decay = -8.0 * PI * PI / re;
     let mut next = 0.0;
     while solver.time() < 1.0 {
@@ -77,7 +76,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if solver.time() >= next {
             let t = solver.time();
             let u_max = solver
-                .particles
+                .particles()
                 .vel
                 .iter()
                 .map(|v| v.norm())
@@ -90,7 +89,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             next += 0.1;
         }
     }
-    let mass: f64 = solver.particles.mass.iter().sum();
+    let mass: f64 = solver.particles().mass.iter().sum();
     println!(
         "{} steps; total mass {mass:.12} (initial {:.12})",
         solver.steps(),

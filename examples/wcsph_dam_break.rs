@@ -57,16 +57,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         shifting: 0.0,
         kernel_correction: KernelCorrection::None,
     };
-    let mut solver = Solver::<f64, 2, WendlandC2, _, Dbc>::new(p, params, scheme, Dbc)?;
+    let mut solver = Solver::<f64, 2, WendlandC2, _>::new(p, params, scheme, Dbc)?;
     let mut next = 0.0;
     while solver.time() < 0.6 {
         solver.step()?;
         if solver.time() >= next {
             let front = solver
-                .particles
+                .particles()
                 .pos
                 .iter()
-                .zip(&solver.particles.kind)
+                .zip(&solver.particles().kind)
                 .filter(|(_, k)| **k == ParticleKind::Fluid)
                 .map(|(x, _)| x.x)
                 .fold(0.0, f64::max);

@@ -273,11 +273,11 @@ fn run_lib<T: Real, S: FluidScheme<T, 2>>(
     steps: usize,
 ) -> Result<Vec<[f64; 2]>, String> {
     let mut s =
-        Solver::<T, 2, WendlandC2, S, Dbc>::new(p, prm, scheme, Dbc).map_err(|e| e.to_string())?;
+        Solver::<T, 2, WendlandC2, S>::new(p, prm, scheme, Dbc).map_err(|e| e.to_string())?;
     for _ in 0..steps {
         s.step().map_err(|e| e.to_string())?;
     }
-    let p = &s.particles;
+    let p = s.particles();
     for i in 0..p.len() {
         let ok = p.pos[i]
             .iter()
@@ -287,8 +287,8 @@ fn run_lib<T: Real, S: FluidScheme<T, 2>>(
             && p.pressure[i].is_finite();
         assert!(ok, "a step returned Ok with a non-finite particle {i}");
     }
-    let mut out = vec![[0.0; 2]; s.ids.len()];
-    for (k, &id) in s.ids.iter().enumerate() {
+    let mut out = vec![[0.0; 2]; s.ids().len()];
+    for (k, &id) in s.ids().iter().enumerate() {
         out[id as usize] = [p.pos[k][0].to_f64(), p.pos[k][1].to_f64()];
     }
     Ok(out)

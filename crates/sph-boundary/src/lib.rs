@@ -124,6 +124,18 @@ impl AnyBoundary {
     }
 }
 
+impl From<Dbc> for AnyBoundary {
+    fn from(b: Dbc) -> Self {
+        Self::Dbc(b)
+    }
+}
+
+impl From<Mdbc> for AnyBoundary {
+    fn from(b: Mdbc) -> Self {
+        Self::Mdbc(b)
+    }
+}
+
 impl BoundaryModel for AnyBoundary {
     const NAME: &'static str = "any";
     fn name(&self) -> &'static str {

@@ -18,9 +18,11 @@
 //! ```
 
 mod models;
+mod passes;
 mod run;
 pub mod scene;
 mod solver;
+pub mod state;
 
 pub use models::{DensityMode, Integrator, KernelCorrection, WallVelocity};
 pub use run::{
@@ -29,3 +31,4 @@ pub use run::{
 };
 pub use scene::{Scene, BUILTIN_SCENES};
 pub use solver::{Solver, SolverParams};
+pub use state::ParticleState;

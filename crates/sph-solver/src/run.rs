@@ -443,7 +443,7 @@ where
         .ok_or_else(|| SphError::invalid("boundary", format!("unknown `{}`", scene.boundary)))?;
     let zones = open_zones_of::<D>(scene)?;
     let buffers = particles.count(ParticleKind::Buffer);
-    let mut solver = Solver::<f64, D, K, S, AnyBoundary>::new(particles, params, scheme, boundary)?;
+    let mut solver = Solver::<f64, D, K, S>::new(particles, params, scheme, boundary)?;
     if !zones.is_empty() {
         // an inlet can fill the domain by its own buffer before the outlet drains anything
         solver = solver.with_open_boundaries(zones, 2 * buffers)?;
@@ -486,11 +486,10 @@ pub struct HostState<'a, const D: usize> {
     pub ids: &'a [u32],
 }
 
-impl<const D: usize, K, S, B, N> Simulation<D> for Solver<f64, D, K, S, B, N>
+impl<const D: usize, K, S, N> Simulation<D> for Solver<f64, D, K, S, N>
 where
     K: Kernel,
     S: FluidScheme<f64, D>,
-    B: BoundaryModel,
     N: NeighborVisitor<f64, D>,
 {
     fn scheme_name(&self) -> &'static str {
@@ -516,8 +515,8 @@ where
     }
     fn host(&mut self) -> SphResult<HostState<'_, D>> {
         Ok(HostState {
-            particles: &self.particles,
-            ids: &self.ids,
+            particles: self.particles(),
+            ids: self.ids(),
         })
     }
     fn open_flux(&self) -> Option<(f64, f64)> {

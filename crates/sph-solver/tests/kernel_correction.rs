@@ -229,7 +229,7 @@ type Scheme = Wcsph<f64, 2, Tait<f64>, Q2, ArtificialViscosity<f64>, NoDiffusion
 /// mirror symmetry, so the corrections of its free surface do not cancel by symmetry) with a
 /// swirling, translating velocity field and a density perturbation, so that pressures and
 /// their corrections vary along the surface.
-fn blob(correction: KernelCorrection) -> Solver<f64, 2, WendlandC2, Scheme, sph_boundary::Dbc> {
+fn blob(correction: KernelCorrection) -> Solver<f64, 2, WendlandC2, Scheme> {
     let (dp, rho0, c0) = (0.02, 1000.0, 20.0);
     let eos = Tait::new(rho0, c0, 7, 0.0);
     let mut p = Particles::<f64, 2>::new();
@@ -276,8 +276,8 @@ fn blob(correction: KernelCorrection) -> Solver<f64, 2, WendlandC2, Scheme, sph_
 }
 
 /// Σ_i m_i v_i.
-fn momentum(s: &Solver<f64, 2, WendlandC2, Scheme, sph_boundary::Dbc>) -> Vector<f64, 2> {
-    let p = &s.particles;
+fn momentum(s: &Solver<f64, 2, WendlandC2, Scheme>) -> Vector<f64, 2> {
+    let p = s.particles();
     p.vel.iter().zip(&p.mass).map(|(v, m)| v * *m).sum()
 }
 
@@ -286,8 +286,8 @@ fn momentum(s: &Solver<f64, 2, WendlandC2, Scheme, sph_boundary::Dbc>) -> Vector
 /// |Σ_i Σ_j m_i m_j P_ij L_i ∇W_ij|): the scale of the pair forces, the net force of the
 /// pair-averaged correction the solver uses, and the net force a one-sided correction L_i∇W_ij
 /// would exert.
-fn pressure_sums(s: &Solver<f64, 2, WendlandC2, Scheme, sph_boundary::Dbc>) -> (f64, f64, f64) {
-    let p = &s.particles;
+fn pressure_sums(s: &Solver<f64, 2, WendlandC2, Scheme>) -> (f64, f64, f64) {
+    let p = s.particles();
     let l = s.kernel_corrections();
     let k = s.kernel();
     let per = Periodicity::new(
@@ -345,10 +345,10 @@ fn momentum_is_conserved_with_shepard_and_mls() {
                 f_max = f_max.max(scale);
                 one_sided = one_sided.max(one);
                 let mv: f64 = s
-                    .particles
+                    .particles()
                     .vel
                     .iter()
-                    .zip(&s.particles.mass)
+                    .zip(&s.particles().mass)
                     .map(|(v, m)| v.norm() * m)
                     .sum();
                 v_max = v_max.max(mv);

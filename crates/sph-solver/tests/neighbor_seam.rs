@@ -41,7 +41,7 @@ fn scheme(scene: &Scene) -> Scheme {
 /// Positions by original id after `steps` steps.
 fn run<N: NeighborVisitor<f64, 2>>(scene: &Scene, n: N, steps: usize) -> Vec<[f64; 2]> {
     let p = build_particles::<2>(scene).unwrap();
-    let mut s = Solver::<f64, 2, WendlandC2, Scheme, Dbc, N>::with_neighbors(
+    let mut s = Solver::<f64, 2, WendlandC2, Scheme, N>::with_neighbors(
         p,
         params(scene),
         scheme(scene),

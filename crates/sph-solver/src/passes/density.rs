@@ -1,0 +1,104 @@
+//! Densities and pressures: the equation of state and summation density.
+
+use super::each_particle;
+use rayon::prelude::*;
+use sph_core::{ParticleKind, Particles, Real};
+use sph_kernels::{Kernel, ScaledKernel};
+use sph_neighbors::NeighborVisitor;
+use sph_schemes::EquationOfState;
+
+/// p_i = p(ρ_i) and c_i = c(ρ_i) by the equation of state, for every particle.
+pub(crate) fn update_pressure<T: Real, const D: usize, E: EquationOfState<T>>(
+    p: &mut Particles<T, D>,
+    sound: &mut [T],
+    eos: &E,
+) {
+    p.pressure
+        .par_iter_mut()
+        .zip(sound.par_iter_mut())
+        .zip(p.rho.par_iter())
+        .with_min_len(super::UPDATE_TASK)
+        .for_each(|((pr, c), &rho)| {
+            *pr = eos.pressure(rho);
+            *c = eos.sound_speed(rho);
+        });
+}
+
+/// Summation density for fluid particles (self term included), free-surface form:
+/// ρ_i = κ Σ_j m_j W_ij, where κ = ρ0 / (m Σ_k W(|k| dp)) over the infinite square lattice at
+/// the initial spacing dp = (m/ρ0)^{1/D} ([`lattice_kappa`]). κ removes the lattice-sum error of
+/// the kernel (O(0.1–1 %) at h/dp ≈ 1.3, which the Tait law would turn into a pressure offset of
+/// order c0² Δρ, larger than the hydrostatic pressure of a dam break). A particle whose support
+/// is truncated by a free surface (Shepard sum Σ_j V_j W_ij below `surface_shepard`) takes
+/// max(ρ_i, ρ0): its missing neighbours would otherwise read as tension and glue the surface
+/// together. Other particles keep their density. `out` receives the new densities.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn summation_density<T: Real, const D: usize, K: Kernel, N: NeighborVisitor<T, D>>(
+    nb: &N,
+    k: &ScaledKernel<K, T, D>,
+    p: &Particles<T, D>,
+    kappa: T,
+    surface_shepard: T,
+    rho0: T,
+    out: &mut Vec<T>,
+) {
+    let w0 = k.w(T::zero());
+    let (pos, mass, rho, kind) = (&p.pos, &p.mass, &p.rho, &p.kind);
+    out.clear();
+    out.resize(p.len(), T::zero());
+    each_particle(out, |i, out| {
+        if kind[i] != ParticleKind::Fluid {
+            *out = rho[i];
+            return;
+        }
+        let mut sum = mass[i] * w0;
+        let mut shepard = mass[i] / rho[i] * w0;
+        nb.for_each_neighbor(&pos[i], i, |j, _, r2| {
+            let w = k.w(r2.sqrt());
+            sum += mass[j] * w;
+            shepard += mass[j] / rho[j] * w;
+        });
+        let r = kappa * sum;
+        *out = if shepard < surface_shepard {
+            r.max(rho0)
+        } else {
+            r
+        };
+    });
+}
+
+/// κ of [`summation_density`] from the first fluid particle's mass (1 without fluid).
+pub(crate) fn lattice_kappa<T: Real, const D: usize, K: Kernel>(
+    k: &ScaledKernel<K, T, D>,
+    p: &Particles<T, D>,
+    rho0: T,
+) -> T {
+    let Some(i) = (0..p.len()).find(|&i| p.kind[i] == ParticleKind::Fluid) else {
+        return T::one();
+    };
+    let m = p.mass[i];
+    let dp = (m / rho0).powf(T::one() / T::lit(D as f64));
+    let reach = (k.radius() / dp).ceil().to_f64() as i64;
+    let mut sum = T::zero();
+    let mut idx = [-reach; D];
+    loop {
+        let r2 = idx
+            .iter()
+            .map(|&c| T::lit(c as f64) * dp)
+            .fold(T::zero(), |a, x| a + x * x);
+        sum += k.w(r2.sqrt());
+        let mut d = 0;
+        while d < D {
+            idx[d] += 1;
+            if idx[d] <= reach {
+                break;
+            }
+            idx[d] = -reach;
+            d += 1;
+        }
+        if d == D {
+            break;
+        }
+    }
+    rho0 / (m * sum)
+}

@@ -1,0 +1,424 @@
+//! The pair loops: the symmetric loop of a force evaluation (accelerations, density and mass
+//! rates, every pair once) and the one-sided loop of the density rates alone (kick–drift–kick).
+//! These are the only code generic over the scheme: everything a pair needs of the particles
+//! is gathered by [`PairView`], and what a pair of kinds contributes is decided in one match
+//! per loop.
+
+use crate::state::ParticleState;
+use rayon::prelude::*;
+use sph_core::{Matrix, ParticleKind, Particles, Real, Vector};
+use sph_kernels::{Kernel, ScaledKernel};
+use sph_neighbors::NeighborVisitor;
+use sph_schemes::{FluidScheme, PairData, PairRates, ParticleData, Transport};
+
+/// What the pair physics reads of the particles: the state arrays and the optional
+/// per-particle fields of the pre-passes (each empty unless a model uses it).
+pub(crate) struct PairView<'a, T: Real, const D: usize> {
+    p: &'a Particles<T, D>,
+    sound: &'a [T],
+    grads: &'a [(Vector<T, D>, Matrix<T, D>)],
+    shift_dv: &'a [Vector<T, D>],
+    wall_vel: &'a [Vector<T, D>],
+    corr: &'a [Matrix<T, D>],
+    transport: Transport,
+}
+
+/// Split the state into the pair loop's view and its rate arrays (acc, drho, dmass).
+#[allow(clippy::type_complexity)]
+fn split<T: Real, const D: usize>(
+    s: &mut ParticleState<T, D>,
+    transport: Transport,
+) -> (
+    PairView<'_, T, D>,
+    (&mut [Vector<T, D>], &mut [T], &mut [T]),
+) {
+    let ParticleState {
+        particles,
+        sound,
+        grads,
+        shift_dv,
+        wall_vel,
+        corr,
+        acc,
+        drho,
+        dmass,
+        ..
+    } = s;
+    (
+        PairView {
+            p: particles,
+            sound,
+            grads,
+            shift_dv,
+            wall_vel,
+            corr,
+            transport,
+        },
+        (acc, drho, dmass),
+    )
+}
+
+impl<T: Real, const D: usize> PairView<'_, T, D> {
+    /// Particle `i` as the pair physics sees it.
+    #[inline(always)]
+    fn get(&self, i: usize) -> ParticleData<T, D> {
+        let (s, p) = (self, self.p);
+        let vel = p.vel[i];
+        let fluid = p.kind[i] == ParticleKind::Fluid;
+        let wall = p.kind[i] == ParticleKind::Boundary;
+        let v0 = if !fluid {
+            vel
+        } else {
+            match self.transport {
+                Transport::Lagrangian => vel,
+                Transport::Eulerian => Vector::zeros(),
+                Transport::Shifted => {
+                    vel + s.shift_dv.get(i).copied().unwrap_or_else(Vector::zeros)
+                }
+            }
+        };
+        let (grad_rho, grad_vel) = s
+            .grads
+            .get(i)
+            .copied()
+            .unwrap_or((Vector::zeros(), Matrix::zeros()));
+        ParticleData {
+            vel: if wall {
+                s.wall_vel.get(i).copied().unwrap_or(vel)
+            } else {
+                vel
+            },
+            rho: p.rho[i],
+            p: p.pressure[i],
+            mass: p.mass[i],
+            c: s.sound[i],
+            grad_rho,
+            grad_vel,
+            v0,
+            normal: p.normal[i],
+        }
+    }
+
+    /// The pair data of (i, j), with the kernel gradient of [`pair_gradient`].
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn pair(
+        &self,
+        i: usize,
+        j: usize,
+        x_ij: Vector<T, D>,
+        r2: T,
+        f: T,
+        up: &Vector<T, D>,
+        fluid: (bool, bool),
+    ) -> PairData<T, D> {
+        PairData {
+            x_ij,
+            r2,
+            f,
+            z_ij: x_ij.dot(up),
+            grad: pair_gradient(self.corr, i, j, fluid.0, fluid.1, x_ij * (-f)),
+        }
+    }
+}
+
+/// ∇̃_iW_ij of the pair (i, j) ([`PairData::grad`]) from the plain gradient `grad` = ∇_iW_ij
+/// and the per-particle kernel corrections `corr` ([`KernelCorrection`](crate::KernelCorrection)):
+/// `grad` itself when `corr` is empty (no correction), ½(L_i + L_j) ∇_iW_ij for two fluid
+/// particles, and the fluid particle's L for a fluid–wall pair. Exactly antisymmetric:
+/// swapping i and j with −`grad` negates the result, so the symmetric loop still conserves
+/// momentum.
+#[inline(always)]
+pub(crate) fn pair_gradient<T: Real, const D: usize>(
+    corr: &[Matrix<T, D>],
+    i: usize,
+    j: usize,
+    fluid_i: bool,
+    fluid_j: bool,
+    grad: Vector<T, D>,
+) -> Vector<T, D> {
+    if corr.is_empty() {
+        return grad;
+    }
+    match (fluid_i, fluid_j) {
+        (true, true) => (corr[i] * grad + corr[j] * grad) * T::lit(0.5),
+        (true, false) => corr[i] * grad,
+        (false, true) => corr[j] * grad,
+        (false, false) => grad,
+    }
+}
+
+/// Per-block buffers of the symmetric pair loop: contributions to particles after the block
+/// (a window of them, and the rare ones beyond it) and the block's largest |μ_ij|.
+#[derive(Clone, Debug)]
+pub(crate) struct BlockScratch<T: Real, const D: usize> {
+    acc: Vec<Vector<T, D>>,
+    drho: Vec<T>,
+    dmass: Vec<T>,
+    overflow: Vec<(u32, Vector<T, D>, T, T)>,
+    mu: T,
+}
+
+impl<T: Real, const D: usize> Default for BlockScratch<T, D> {
+    fn default() -> Self {
+        Self {
+            acc: Vec::new(),
+            drho: Vec::new(),
+            dmass: Vec::new(),
+            overflow: Vec::new(),
+            mu: T::zero(),
+        }
+    }
+}
+
+/// The rates of the symmetric pair loop into `s.acc`, `s.drho`, `s.dmass` (gravity not yet
+/// added); returns the largest |μ_ij| for the time step.
+///
+/// Every pair is evaluated once, from its lower index, and both particles receive their share
+/// (Newton's third law by construction). Particles are split into contiguous blocks; a block
+/// owns its slice of the rate arrays and spills contributions to later particles into its own
+/// window buffer, merged afterwards, so threads never write to the same memory.
+///
+/// The kinds: fluid–fluid pairs take the scheme's fluid term both ways; a buffer particle acts
+/// on the fluid as a fluid neighbour (its own state is imposed by its open boundary); a
+/// fluid–wall pair takes the scheme's wall term for the fluid and, when `walls_evolve` (DBC),
+/// the wall's density rate. A wall particle still owns its pairs with later fluid particles
+/// even when wall densities do not evolve (mDBC), since they give the fluid its wall term.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn force_rates<T, const D: usize, K, S, N>(
+    nb: &N,
+    kernel: &ScaledKernel<K, T, D>,
+    scheme: &S,
+    s: &mut ParticleState<T, D>,
+    up: Vector<T, D>,
+    walls_evolve: bool,
+    blocks: &mut Vec<BlockScratch<T, D>>,
+) -> T
+where
+    T: Real,
+    K: Kernel,
+    S: FluidScheme<T, D>,
+    N: NeighborVisitor<T, D>,
+{
+    let n = s.len();
+    let (view, (acc_out, drho_out, dmass_out)) = split(s, scheme.transport());
+    let (pos, kind) = (&view.p.pos, &view.p.kind);
+    let threads = rayon::current_num_threads().max(1);
+    let nblocks = (4 * threads).min(n / 512).max(1);
+    let block_len = n.div_ceil(nblocks).max(1);
+    let window = 2 * block_len;
+    if blocks.len() < nblocks {
+        blocks.resize_with(nblocks, BlockScratch::default);
+    }
+    let zero = Vector::<T, D>::zeros();
+    acc_out
+        .par_chunks_mut(block_len)
+        .zip(drho_out.par_chunks_mut(block_len))
+        .zip(dmass_out.par_chunks_mut(block_len))
+        .zip(blocks.par_iter_mut())
+        .enumerate()
+        .for_each(|(b, (((acc, drho), dmass), scratch))| {
+            let start = b * block_len;
+            let end = start + acc.len();
+            let spill_len = window.min(n - end);
+            acc.fill(zero);
+            drho.fill(T::zero());
+            dmass.fill(T::zero());
+            scratch.acc.clear();
+            scratch.acc.resize(spill_len, zero);
+            scratch.drho.clear();
+            scratch.drho.resize(spill_len, T::zero());
+            scratch.dmass.clear();
+            if S::EVOLVES_MASS {
+                scratch.dmass.resize(spill_len, T::zero());
+            }
+            scratch.overflow.clear();
+            scratch.mu = T::zero();
+            for i in start..end {
+                let fluid_i = kind[i] == ParticleKind::Fluid;
+                let pi = view.get(i);
+                let (mut a_i, mut d_i, mut m_i, mut mu) = (zero, T::zero(), T::zero(), scratch.mu);
+                nb.for_each_neighbor_after(&pos[i], i, |j, x_ij, r2| {
+                    let fluid_j = kind[j] == ParticleKind::Fluid;
+                    if !fluid_i && !fluid_j {
+                        return;
+                    }
+                    let f = kernel.f(r2.sqrt());
+                    let pair = view.pair(i, j, x_ij, r2, f, &up, (fluid_i, fluid_j));
+                    let pj = view.get(j);
+                    let back = || pair.reversed();
+                    use ParticleKind::{Boundary, Buffer, Fluid};
+                    let (ri, rj) = match (kind[i], kind[j]) {
+                        (Fluid, Fluid) => scheme.fluid_pair_both(&pi, &pj, &pair),
+                        (Fluid, Buffer) => (
+                            scheme.fluid_pair_both(&pi, &pj, &pair).0,
+                            PairRates::default(),
+                        ),
+                        (Buffer, Fluid) => (
+                            PairRates::default(),
+                            scheme.fluid_pair_both(&pi, &pj, &pair).1,
+                        ),
+                        (Fluid, _) => {
+                            let ri = scheme.wall_pair(&pi, &pj, &pair);
+                            let dj = if walls_evolve {
+                                scheme.wall_density_rate(&pj, &pi, &back())
+                            } else {
+                                T::zero()
+                            };
+                            (
+                                ri,
+                                PairRates {
+                                    drho: dj,
+                                    ..PairRates::default()
+                                },
+                            )
+                        }
+                        (Boundary, _) => {
+                            let rj = scheme.wall_pair(&pj, &pi, &back());
+                            let di = if walls_evolve {
+                                scheme.wall_density_rate(&pi, &pj, &pair)
+                            } else {
+                                T::zero()
+                            };
+                            (
+                                PairRates {
+                                    drho: di,
+                                    mu: rj.mu,
+                                    ..PairRates::default()
+                                },
+                                rj,
+                            )
+                        }
+                        (Buffer, _) => return,
+                    };
+                    a_i += ri.acc;
+                    d_i += ri.drho;
+                    mu = mu.max(ri.mu);
+                    if S::EVOLVES_MASS {
+                        m_i += ri.dmass;
+                    }
+                    if j < end {
+                        acc[j - start] += rj.acc;
+                        drho[j - start] += rj.drho;
+                        if S::EVOLVES_MASS {
+                            dmass[j - start] += rj.dmass;
+                        }
+                    } else if j - end < spill_len {
+                        scratch.acc[j - end] += rj.acc;
+                        scratch.drho[j - end] += rj.drho;
+                        if S::EVOLVES_MASS {
+                            scratch.dmass[j - end] += rj.dmass;
+                        }
+                    } else {
+                        scratch.overflow.push((j as u32, rj.acc, rj.drho, rj.dmass));
+                    }
+                });
+                acc[i - start] += a_i;
+                drho[i - start] += d_i;
+                dmass[i - start] += m_i;
+                scratch.mu = mu;
+            }
+        });
+    let mut mu_max = T::zero();
+    for (b, scratch) in blocks.iter().take(nblocks).enumerate() {
+        let end = ((b + 1) * block_len).min(n);
+        for (k, (a, d)) in scratch.acc.iter().zip(&scratch.drho).enumerate() {
+            acc_out[end + k] += *a;
+            drho_out[end + k] += *d;
+        }
+        for (k, m) in scratch.dmass.iter().enumerate() {
+            dmass_out[end + k] += *m;
+        }
+        for &(j, a, d, m) in &scratch.overflow {
+            acc_out[j as usize] += a;
+            drho_out[j as usize] += d;
+            dmass_out[j as usize] += m;
+        }
+        mu_max = mu_max.max(scratch.mu);
+    }
+    mu_max
+}
+
+/// Density (and mass) rates alone, at the current positions and velocities, into `s.drho` and
+/// `s.dmass`: a one-sided loop over each particle's neighbours (the kick–drift–kick integrator
+/// drifts ρ with the half-step velocity). Fluid particles take the scheme's fluid term from
+/// fluid and buffer neighbours and its wall term from walls; walls, when `walls_evolve` (DBC),
+/// their density rate from the fluid.
+pub(crate) fn density_rates<T, const D: usize, K, S, N>(
+    nb: &N,
+    kernel: &ScaledKernel<K, T, D>,
+    scheme: &S,
+    s: &mut ParticleState<T, D>,
+    up: Vector<T, D>,
+    walls_evolve: bool,
+) where
+    T: Real,
+    K: Kernel,
+    S: FluidScheme<T, D>,
+    N: NeighborVisitor<T, D>,
+{
+    let (view, (_, drho_out, dmass_out)) = split(s, scheme.transport());
+    let (pos, kind) = (&view.p.pos, &view.p.kind);
+    drho_out
+        .par_iter_mut()
+        .zip(dmass_out.par_iter_mut())
+        .enumerate()
+        .with_min_len(128)
+        .for_each(|(i, (drho, dmass))| {
+            let pi = view.get(i);
+            let (mut d, mut dm) = (T::zero(), T::zero());
+            let fluid_i = kind[i] == ParticleKind::Fluid;
+            if fluid_i || (walls_evolve && kind[i] == ParticleKind::Boundary) {
+                nb.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
+                    let fluid_j = kind[j] == ParticleKind::Fluid;
+                    let f = kernel.f(r2.sqrt());
+                    let pair = view.pair(i, j, x_ij, r2, f, &up, (fluid_i, fluid_j));
+                    let pj = view.get(j);
+                    use ParticleKind::{Boundary, Buffer, Fluid};
+                    let r = match (kind[i], kind[j]) {
+                        (Fluid, Fluid | Buffer) => scheme.fluid_pair(&pi, &pj, &pair),
+                        (Fluid, Boundary) => scheme.wall_pair(&pi, &pj, &pair),
+                        (Boundary, Fluid) => PairRates {
+                            drho: scheme.wall_density_rate(&pi, &pj, &pair),
+                            ..PairRates::default()
+                        },
+                        _ => PairRates::default(),
+                    };
+                    d += r.drho;
+                    if S::EVOLVES_MASS {
+                        dm += r.dmass;
+                    }
+                });
+            }
+            *drho = d;
+            *dmass = dm;
+        });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    type V2 = Vector<f64, 2>;
+
+    /// The pair gradient is exactly antisymmetric (i ↔ j with −∇W negates it), which is what
+    /// lets the symmetric pair loop conserve momentum with the correction on; without
+    /// corrections it is the plain gradient, bit for bit.
+    #[test]
+    fn pair_gradient_is_antisymmetric_and_plain_without_corrections() {
+        let corr = [
+            Matrix::<f64, 2>::new(1.7, 0.2, -0.1, 0.9),
+            Matrix::<f64, 2>::new(1.1, -0.3, 0.05, 2.2),
+        ];
+        let g = V2::new(0.37, -1.3);
+        for (fi, fj) in [(true, true), (true, false), (false, true)] {
+            let ij = pair_gradient(&corr, 0, 1, fi, fj, g);
+            let ji = pair_gradient(&corr, 1, 0, fj, fi, -g);
+            assert_eq!(ij, -ji, "fluid {fi}, {fj}");
+            assert_ne!(ij, g, "the correction acts");
+        }
+        // a fluid–wall pair uses the fluid particle's L
+        assert_eq!(pair_gradient(&corr, 0, 1, true, false, g), corr[0] * g);
+        assert_eq!(pair_gradient(&[], 0, 1, true, true, g), g);
+    }
+}

@@ -1,0 +1,294 @@
+//! The support pass: the sums over each fluid particle's support that the models ask for
+//! ([`SupportSums`]), computed in one neighbour pass per evaluation, and what is derived from
+//! them: the kernel correction L_i, the renormalised ∇ρ and ∇v, and the shifting velocity of
+//! the shifted transport.
+
+use crate::KernelCorrection;
+use rayon::iter::Either;
+use rayon::prelude::*;
+use sph_core::{Matrix, ParticleKind, Particles, Real, Vector};
+use sph_kernels::{Kernel, ScaledKernel};
+use sph_neighbors::NeighborVisitor;
+use sph_operators::{RenormalizationConfig, SupportRequest, SupportSums};
+use sph_schemes::Gradients;
+
+/// What the models of a run ask of the support pass.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct SupportModels<T> {
+    /// The kernel correction of the pair terms (lecture, "kernel corrections").
+    pub correction: KernelCorrection,
+    /// The renormalised gradients of the scheme ([`FluidScheme::gradients`](sph_schemes::FluidScheme::gradients)).
+    pub gradients: Gradients,
+    /// The shifted transport velocity's δv_i = −A h U ∇C_i: `Some(A h U)`.
+    pub shift_scale: Option<T>,
+}
+
+impl<T> SupportModels<T> {
+    fn request(&self) -> SupportRequest {
+        SupportRequest {
+            shepard: self.correction == KernelCorrection::Shepard || self.shift_scale.is_some(),
+            moment: self.correction == KernelCorrection::Mls,
+            density_gradient: self.gradients.density,
+            velocity_gradient: self.gradients.velocity,
+        }
+    }
+}
+
+/// The sums of `request` over the support of fluid particle i: all neighbours (fluid, buffer,
+/// wall), volumes m_j/ρ_j; the self term V_i W(0) in the Shepard sum.
+#[inline(always)]
+pub(crate) fn support_sums<T: Real, const D: usize, K: Kernel, N: NeighborVisitor<T, D>>(
+    nb: &N,
+    k: &ScaledKernel<K, T, D>,
+    p: &Particles<T, D>,
+    i: usize,
+    request: SupportRequest,
+) -> SupportSums<T, D> {
+    let (pos, vel, rho, mass, kind) = (&p.pos, &p.vel, &p.rho, &p.mass, &p.kind);
+    let mut sums = SupportSums::new(request, mass[i] / rho[i] * k.w(T::zero()));
+    nb.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
+        let r = r2.sqrt();
+        let grad = x_ij * (-k.f(r));
+        sums.add(
+            mass[j] / rho[j],
+            k.w(r),
+            &grad,
+            &x_ij,
+            kind[j] == ParticleKind::Boundary,
+            rho[j] - rho[i],
+            &(vel[j] - vel[i]),
+        );
+    });
+    sums
+}
+
+/// An optional per-particle output: the array's entries, or nothing for an empty array.
+fn optional<X: Send>(v: &mut [X], n: usize) -> impl IndexedParallelIterator<Item = Option<&mut X>> {
+    if v.is_empty() {
+        Either::Left(rayon::iter::repeat_n((), n).map(|()| None))
+    } else {
+        Either::Right(v.par_iter_mut().map(Some))
+    }
+}
+
+/// Fill the per-particle fields `models` ask for: `corr` (L_i; the identity for non-fluid
+/// particles), `grads` (⟨∇ρ⟩^L, ⟨∇v⟩^L; zero for non-fluid) and `shift_dv` (−A h U ∇C_i, zero
+/// at a truncated support and for non-fluid). Arrays of fields nobody asks for stay as they
+/// are (empty); nothing runs when no field is asked for.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn support_pass<T: Real, const D: usize, K: Kernel, N: NeighborVisitor<T, D>>(
+    nb: &N,
+    k: &ScaledKernel<K, T, D>,
+    p: &Particles<T, D>,
+    models: &SupportModels<T>,
+    corr: &mut Vec<Matrix<T, D>>,
+    grads: &mut Vec<(Vector<T, D>, Matrix<T, D>)>,
+    shift_dv: &mut Vec<Vector<T, D>>,
+) {
+    let request = models.request();
+    if !request.any() {
+        return;
+    }
+    let n = p.len();
+    let correction = models.correction;
+    let want_grads = models.gradients.density || models.gradients.velocity;
+    if correction != KernelCorrection::None {
+        corr.resize(n, Matrix::identity());
+    }
+    if want_grads {
+        grads.resize(n, (Vector::zeros(), Matrix::zeros()));
+    }
+    if models.shift_scale.is_some() {
+        shift_dv.resize(n, Vector::zeros());
+    }
+    let scale = models.shift_scale.unwrap_or_else(T::zero);
+    let cfg = RenormalizationConfig::default();
+    let kind = &p.kind;
+    optional(corr, n)
+        .zip(optional(grads, n))
+        .zip(optional(shift_dv, n))
+        .enumerate()
+        .with_min_len(256)
+        .for_each(|(i, ((corr, grads), dv))| {
+            let fluid = kind[i] == ParticleKind::Fluid;
+            let sums = fluid.then(|| support_sums(nb, k, p, i, request));
+            if let Some(c) = corr {
+                *c = match (&sums, correction) {
+                    (Some(s), KernelCorrection::Shepard) => s.shepard_correction(),
+                    (Some(s), KernelCorrection::Mls) => s.mls_correction(&cfg),
+                    _ => Matrix::identity(),
+                };
+            }
+            if let Some(g) = grads {
+                *g = sums
+                    .as_ref()
+                    .map_or((Vector::zeros(), Matrix::zeros()), |s| {
+                        s.renormalized_gradients(&cfg)
+                    });
+            }
+            if let Some(dv) = dv {
+                *dv = sums
+                    .as_ref()
+                    .and_then(|s| s.fickian_shift(scale))
+                    .unwrap_or_else(Vector::zeros);
+            }
+        });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sph_kernels::WendlandC2;
+
+    /// L_i of `mode` from the sums (the expressions of [`support_pass`]).
+    fn correction(s: &SupportSums<f64, 2>, mode: KernelCorrection) -> Matrix<f64, 2> {
+        match mode {
+            KernelCorrection::None => Matrix::identity(),
+            KernelCorrection::Shepard => s.shepard_correction(),
+            KernelCorrection::Mls => s.mls_correction(&RenormalizationConfig::default()),
+        }
+    }
+
+    type V2 = Vector<f64, 2>;
+
+    /// A square lattice of spacing `dp` filling y ≤ 0 (a flat free surface at the top row),
+    /// wide and deep enough that the particles checked below see only the surface truncation.
+    fn half_plane(dp: f64) -> Vec<V2> {
+        let mut x = Vec::new();
+        for i in -8..=8 {
+            for j in -8..=0 {
+                x.push(V2::new(i as f64 * dp, j as f64 * dp));
+            }
+        }
+        x
+    }
+
+    /// The support sums of the particle at `xi` over the lattice `pos` with uniform volume `vol`.
+    fn sums_at(
+        k: &ScaledKernel<WendlandC2, f64, 2>,
+        pos: &[V2],
+        xi: V2,
+        vol: f64,
+    ) -> SupportSums<f64, 2> {
+        let request = SupportRequest {
+            shepard: true,
+            moment: true,
+            ..Default::default()
+        };
+        let mut s = SupportSums::new(request, vol * k.w(0.0));
+        for xj in pos {
+            let x_ij = xi - xj;
+            let r = x_ij.norm();
+            if r > 0.0 && r < k.radius() {
+                let zero = V2::zeros();
+                s.add(vol, k.w(r), &(x_ij * (-k.f(r))), &x_ij, false, 0.0, &zero);
+            }
+        }
+        s
+    }
+
+    /// Σ_j V (f_j − f_i) L ∇_iW_ij for a field `f`.
+    fn gradient_sum(
+        k: &ScaledKernel<WendlandC2, f64, 2>,
+        pos: &[V2],
+        xi: V2,
+        vol: f64,
+        l: &Matrix<f64, 2>,
+        f: impl Fn(&V2) -> f64,
+    ) -> V2 {
+        let mut g = V2::zeros();
+        for xj in pos {
+            let x_ij = xi - xj;
+            let r = x_ij.norm();
+            if r > 0.0 && r < k.radius() {
+                g += l * (x_ij * (-k.f(r))) * ((f(xj) - f(&xi)) * vol);
+            }
+        }
+        g
+    }
+
+    /// MLS (lecture, "SPH - Boundary conditions - kernel corrections"): for a linear field
+    /// f = a + b·x, Σ_j V_j (f_j − f_i) ∇_iW_ij = M_i b exactly, M_i the moment matrix, so
+    /// L_i = M_i⁻¹ returns b up to round-off, whatever the support: ~30 terms of size |b| dp F V
+    /// times cond(M) ≲ 10 at a flat surface give errors of order 1e-14 |b|, bounded by 1e-12.
+    /// Uncorrected, the surface row misses the upper half of its support: M_yy ≈ ½, the normal
+    /// gradient is about half the true one (anything beyond 10 % would already show the
+    /// truncation).
+    #[test]
+    fn mls_correction_reproduces_linear_gradients_at_a_free_surface() {
+        let dp = 0.1;
+        let k = ScaledKernel::<WendlandC2, f64, 2>::new(1.3 * dp);
+        let pos = half_plane(dp);
+        let vol = dp * dp;
+        let b = V2::new(2.0, -5.0);
+        let f = |x: &V2| 3.0 + b.dot(x);
+        let surface = V2::zeros();
+        let sums = sums_at(&k, &pos, surface, vol);
+        let l = correction(&sums, KernelCorrection::Mls);
+        let corrected = gradient_sum(&k, &pos, surface, vol, &l, f);
+        assert!(
+            (corrected - b).norm() <= 1e-12 * b.norm(),
+            "MLS-corrected gradient {corrected:?}, exact {b:?}"
+        );
+        let plain = gradient_sum(&k, &pos, surface, vol, &Matrix::identity(), f);
+        let err = (plain - b).norm() / b.norm();
+        eprintln!("surface row: uncorrected linear gradient off by {err:.3} (relative)");
+        assert!(err > 0.1, "uncorrected surface gradient off by only {err}");
+        // one row deeper the support is complete to within the kernel's reach (2h = 2.6 dp):
+        // the correction is then only the lattice quadrature error (≈ 2.6 % for Wendland C2 at
+        // h = 1.3 dp, docs/operators.md), and still exact for the linear field
+        let deep = V2::new(0.0, -4.0 * dp);
+        let l_deep = correction(&sums_at(&k, &pos, deep, vol), KernelCorrection::Mls);
+        assert!((l_deep - Matrix::identity()).norm() < 0.05, "L = {l_deep}");
+        let g_deep = gradient_sum(&k, &pos, deep, vol, &l_deep, f);
+        assert!((g_deep - b).norm() <= 1e-12 * b.norm());
+        // no correction is the identity
+        assert_eq!(
+            correction(&sums, KernelCorrection::None),
+            Matrix::<f64, 2>::identity()
+        );
+    }
+
+    /// Shepard: L_i = I/γ_i with γ_i = Σ_j V_j W_ij, self term included (sum recomputed here
+    /// term by term; the two agree to the round-off of ~30 positive terms, 1e-14 relative).
+    /// At the surface row γ is well below 1 (about half the support is empty); in the bulk it
+    /// is the full lattice sum.
+    #[test]
+    fn shepard_factor_is_the_inverse_shepard_sum() {
+        let dp = 0.1;
+        let k = ScaledKernel::<WendlandC2, f64, 2>::new(1.3 * dp);
+        let pos = half_plane(dp);
+        let vol = dp * dp;
+        for (xi, truncated) in [(V2::zeros(), true), (V2::new(0.1, -0.4), false)] {
+            let gamma: f64 = pos
+                .iter()
+                .map(|xj| (xi - xj).norm())
+                .filter(|&r| r < k.radius())
+                .map(|r| vol * k.w(r))
+                .sum();
+            let l = correction(&sums_at(&k, &pos, xi, vol), KernelCorrection::Shepard);
+            let expect = Matrix::<f64, 2>::identity() / gamma;
+            assert!(
+                (l - expect).norm() <= 1e-14 * expect.norm(),
+                "{l} vs {expect}"
+            );
+            eprintln!("γ = {gamma:.4} at {xi:?}");
+            if truncated {
+                assert!(gamma < 0.9, "surface γ = {gamma}");
+            } else {
+                // complete support: γ is the infinite-lattice sum Σ_k V W(|k| dp), self term
+                // included (1.0105 for Wendland C2 at h = 1.3 dp: the lattice quadrature error
+                // that the summation density's κ removes; without the self term it would be
+                // lower by V W(0) ≈ 0.3)
+                let lattice: f64 = (-4..=4)
+                    .flat_map(|a| (-4..=4).map(move |b| V2::new(a as f64, b as f64) * dp))
+                    .map(|x| vol * k.w(x.norm()))
+                    .sum();
+                assert!(
+                    (gamma - lattice).abs() <= 1e-14,
+                    "bulk γ = {gamma}, lattice {lattice}"
+                );
+            }
+        }
+    }
+}

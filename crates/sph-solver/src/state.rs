@@ -1,0 +1,402 @@
+//! The particle state of a run: every per-particle array the solver keeps across passes, owned
+//! in one place.
+//!
+//! Particles are reordered by cell (for the memory locality of the pair loop), compacted when
+//! open boundaries remove some, and extended when inlets create them. Each of those operations
+//! is written once here and acts on every array: the list of arrays is the struct's field list,
+//! destructured without `..` in [`ParticleState::columns`] and [`ParticleState::push`], so a
+//! field added to the struct and not to those lists does not compile. An array whose length is
+//! neither zero (the model that fills it is off) nor the particle count is an error that names
+//! it, never a silent skip.
+//!
+//! Buffers a pass fills and reads within one step (summation-density output, the shifting
+//! displacements, the pair loop's spill windows) are not state and live in the solver's
+//! scratch: nothing permutes them, and no pass reads them after a re-sort.
+
+use sph_core::{
+    retain_by_mask, Matrix, ParticleKind, Particles, PermuteScratch, Real, SphError, SphResult,
+    Vector,
+};
+
+/// Zone index of particles that are in no open-boundary buffer.
+pub const NO_ZONE: u8 = u8::MAX;
+
+/// Every per-particle array of a run.
+///
+/// The arrays after `particles` and `ids` are the solver's: required ones have one entry per
+/// particle; optional ones (marked so) are empty while no model uses them and one entry per
+/// particle once a pass fills them.
+#[derive(Clone, Debug)]
+pub struct ParticleState<T: Real, const D: usize> {
+    /// The physical fields: position, velocity, density, mass, pressure, kind, wall normal.
+    pub particles: Particles<T, D>,
+    /// Original (scene) index of each particle; particles an inlet creates get new ones.
+    pub ids: Vec<u32>,
+    /// Speed of sound c_i from the equation of state, kept with the pressure.
+    pub sound: Vec<T>,
+    /// Acceleration Dv/Dt of the last force evaluation (gravity included).
+    pub acc: Vec<Vector<T, D>>,
+    /// Density rate Dρ/Dt of the last force or density evaluation.
+    pub drho: Vec<T>,
+    /// Mass rate dm/dt (zero unless the scheme evolves masses).
+    pub dmass: Vec<T>,
+    /// Verlet leapfrog: velocity one step back.
+    pub vel_prev: Vec<Vector<T, D>>,
+    /// Verlet leapfrog: density one step back.
+    pub rho_prev: Vec<T>,
+    /// Verlet leapfrog: mass one step back (optional: schemes that evolve masses).
+    pub mass_prev: Vec<T>,
+    /// Open-boundary zone of each buffer particle, [`NO_ZONE`] for the others (optional: runs
+    /// with open boundaries).
+    pub zone: Vec<u8>,
+    /// Velocity a wall particle carries in the pair terms (optional: no-slip or free-slip
+    /// walls, [`WallVelocity`](crate::WallVelocity)); fluid entries are unused.
+    pub wall_vel: Vec<Vector<T, D>>,
+    /// Renormalised (⟨∇ρ⟩^L, ⟨∇v⟩^L) of fluid particles (optional: schemes whose
+    /// `gradients()` ask for them).
+    pub grads: Vec<(Vector<T, D>, Matrix<T, D>)>,
+    /// Shifting velocity δv of the shifted transport (optional: R-ALE-SPH, `Transport::Shifted`).
+    pub shift_dv: Vec<Vector<T, D>>,
+    /// Kernel correction L_i, the identity for non-fluid particles (optional:
+    /// [`KernelCorrection`](crate::KernelCorrection) other than none).
+    pub corr: Vec<Matrix<T, D>>,
+}
+
+/// What [`ParticleState::permute`] and [`ParticleState::retain`] do to one array.
+trait Column: Send {
+    fn len(&self) -> usize;
+    fn permute(&mut self, order: &[u32], placed: &mut Vec<bool>);
+    fn retain(&mut self, keep: &[bool]);
+    fn reserve_total(&mut self, n: usize);
+}
+
+impl<X: Copy + Send> Column for Vec<X> {
+    fn len(&self) -> usize {
+        Vec::len(self)
+    }
+
+    /// In place, cycle by cycle (new entry k is old entry order[k]), so that no array needs
+    /// a scratch copy of its own type.
+    fn permute(&mut self, order: &[u32], placed: &mut Vec<bool>) {
+        placed.clear();
+        placed.resize(order.len(), false);
+        for start in 0..order.len() {
+            if placed[start] {
+                continue;
+            }
+            let first = self[start];
+            let mut k = start;
+            loop {
+                placed[k] = true;
+                let from = order[k] as usize;
+                if from == start {
+                    self[k] = first;
+                    break;
+                }
+                self[k] = self[from];
+                k = from;
+            }
+        }
+    }
+
+    fn retain(&mut self, keep: &[bool]) {
+        retain_by_mask(self, keep);
+    }
+
+    fn reserve_total(&mut self, n: usize) {
+        self.reserve(n.saturating_sub(Vec::len(self)));
+    }
+}
+
+/// Reusable buffers of [`ParticleState::permute`].
+#[derive(Clone, Debug, Default)]
+pub struct StateScratch<T: Real, const D: usize> {
+    particles: PermuteScratch<T, D>,
+    placed: Vec<bool>,
+}
+
+/// The values a new particle starts with.
+#[derive(Clone, Copy, Debug)]
+pub struct NewParticle<T: Real, const D: usize> {
+    /// Position.
+    pub pos: Vector<T, D>,
+    /// Velocity.
+    pub vel: Vector<T, D>,
+    /// Density.
+    pub rho: T,
+    /// Mass.
+    pub mass: T,
+    /// Kind.
+    pub kind: ParticleKind,
+    /// Id.
+    pub id: u32,
+    /// Speed of sound at its density.
+    pub sound: T,
+    /// Open-boundary zone ([`NO_ZONE`] for none).
+    pub zone: u8,
+}
+
+impl<T: Real, const D: usize> ParticleState<T, D> {
+    /// The state of `particles`, with ids 0..n, required arrays zeroed (the leapfrog history is
+    /// the current state) and optional arrays off.
+    pub fn new(particles: Particles<T, D>) -> Self {
+        let n = particles.len();
+        Self {
+            ids: (0..n as u32).collect(),
+            sound: vec![T::zero(); n],
+            acc: vec![Vector::zeros(); n],
+            drho: vec![T::zero(); n],
+            dmass: vec![T::zero(); n],
+            vel_prev: particles.vel.clone(),
+            rho_prev: particles.rho.clone(),
+            mass_prev: Vec::new(),
+            zone: Vec::new(),
+            wall_vel: Vec::new(),
+            grads: Vec::new(),
+            shift_dv: Vec::new(),
+            corr: Vec::new(),
+            particles,
+        }
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.particles.len()
+    }
+
+    /// Whether there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.particles.is_empty()
+    }
+
+    /// Every array after `particles`, by name, and whether it is optional.
+    fn columns(&mut self) -> [(&'static str, bool, &mut dyn Column); 13] {
+        // No `..`: a new field must be listed here (and in `push`) to compile.
+        let Self {
+            particles: _,
+            ids,
+            sound,
+            acc,
+            drho,
+            dmass,
+            vel_prev,
+            rho_prev,
+            mass_prev,
+            zone,
+            wall_vel,
+            grads,
+            shift_dv,
+            corr,
+        } = self;
+        [
+            ("ids", false, ids),
+            ("sound", false, sound),
+            ("acc", false, acc),
+            ("drho", false, drho),
+            ("dmass", false, dmass),
+            ("vel_prev", false, vel_prev),
+            ("rho_prev", false, rho_prev),
+            ("mass_prev", true, mass_prev),
+            ("zone", true, zone),
+            ("wall_vel", true, wall_vel),
+            ("grads", true, grads),
+            ("shift_dv", true, shift_dv),
+            ("corr", true, corr),
+        ]
+    }
+
+    /// Check that every required array has one entry per particle and every optional one
+    /// none or one per particle; the error names the array.
+    pub fn validate(&mut self) -> SphResult<()> {
+        self.particles.validate()?;
+        let n = self.len();
+        for (field, optional, c) in self.columns() {
+            let len = c.len();
+            if len != n && !(optional && len == 0) {
+                return Err(SphError::LengthMismatch {
+                    field,
+                    found: len,
+                    expected: n,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Reorder every array so that new particle k is old particle `order[k]`.
+    pub fn permute(&mut self, order: &[u32], scratch: &mut StateScratch<T, D>) -> SphResult<()> {
+        self.validate()?;
+        self.particles.permute(order, &mut scratch.particles)?;
+        for (_, _, c) in self.columns() {
+            if c.len() > 0 {
+                c.permute(order, &mut scratch.placed);
+            }
+        }
+        Ok(())
+    }
+
+    /// Keep the particles whose `keep` flag is true, in order, in every array.
+    pub fn retain(&mut self, keep: &[bool]) -> SphResult<()> {
+        self.validate()?;
+        if keep.len() != self.len() {
+            return Err(SphError::LengthMismatch {
+                field: "keep",
+                found: keep.len(),
+                expected: self.len(),
+            });
+        }
+        self.particles.retain_mask(keep);
+        for (_, _, c) in self.columns() {
+            if c.len() > 0 {
+                c.retain(keep);
+            }
+        }
+        Ok(())
+    }
+
+    /// Set aside storage for `extra` more particles in every array in use.
+    pub fn reserve(&mut self, extra: usize) {
+        let n = self.len() + extra;
+        let p = &mut self.particles;
+        for v in [&mut p.rho, &mut p.mass, &mut p.pressure] {
+            v.reserve(n.saturating_sub(v.len()));
+        }
+        for v in [&mut p.pos, &mut p.vel, &mut p.normal] {
+            v.reserve(n.saturating_sub(v.len()));
+        }
+        p.kind.reserve(n.saturating_sub(p.kind.len()));
+        for (_, optional, c) in self.columns() {
+            if !optional || c.len() > 0 {
+                c.reserve_total(n);
+            }
+        }
+    }
+
+    /// Append a particle to every array: its leapfrog history is its own state, its rates
+    /// zero, and the fields of the pre-passes neutral until the next pass fills them.
+    pub fn push(&mut self, q: NewParticle<T, D>) {
+        let Self {
+            particles,
+            ids,
+            sound,
+            acc,
+            drho,
+            dmass,
+            vel_prev,
+            rho_prev,
+            mass_prev,
+            zone,
+            wall_vel,
+            grads,
+            shift_dv,
+            corr,
+        } = self;
+        let on = |len: usize| len > 0;
+        if on(mass_prev.len()) {
+            mass_prev.push(q.mass);
+        }
+        if on(zone.len()) {
+            zone.push(q.zone);
+        }
+        if on(wall_vel.len()) {
+            wall_vel.push(q.vel);
+        }
+        if on(grads.len()) {
+            grads.push((Vector::zeros(), Matrix::zeros()));
+        }
+        if on(shift_dv.len()) {
+            shift_dv.push(Vector::zeros());
+        }
+        if on(corr.len()) {
+            corr.push(Matrix::identity());
+        }
+        particles.push(q.pos, q.vel, q.rho, q.mass, q.kind);
+        ids.push(q.id);
+        sound.push(q.sound);
+        acc.push(Vector::zeros());
+        drho.push(T::zero());
+        dmass.push(T::zero());
+        vel_prev.push(q.vel);
+        rho_prev.push(q.rho);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    type V2 = Vector<f64, 2>;
+
+    fn sample(n: usize) -> ParticleState<f64, 2> {
+        let mut p = Particles::new();
+        for i in 0..n {
+            let x = i as f64;
+            p.push(
+                V2::new(x, 0.0),
+                V2::new(0.0, x),
+                1000.0 + x,
+                1.0,
+                ParticleKind::Fluid,
+            );
+        }
+        let mut s = ParticleState::new(p);
+        for i in 0..n {
+            s.sound[i] = 10.0 + i as f64;
+        }
+        s
+    }
+
+    #[test]
+    fn permute_moves_every_array_in_use() {
+        let mut s = sample(5);
+        s.wall_vel = (0..5).map(|i| V2::new(i as f64, 1.0)).collect();
+        s.corr = (0..5).map(|i| Matrix::identity() * i as f64).collect();
+        let order = [3u32, 0, 4, 1, 2];
+        s.permute(&order, &mut StateScratch::default()).unwrap();
+        for (k, &o) in order.iter().enumerate() {
+            let o = o as usize;
+            assert_eq!(s.ids[k], o as u32);
+            assert_eq!(s.particles.pos[k].x, o as f64);
+            assert_eq!(s.sound[k], 10.0 + o as f64);
+            assert_eq!(s.vel_prev[k].y, o as f64);
+            assert_eq!(s.wall_vel[k].x, o as f64);
+            assert_eq!(s.corr[k][(0, 0)], o as f64);
+        }
+        assert!(s.grads.is_empty(), "arrays that are off stay off");
+    }
+
+    #[test]
+    fn an_array_of_the_wrong_length_is_an_error_not_a_skip() {
+        let mut s = sample(4);
+        s.wall_vel = vec![V2::zeros(); 3];
+        match s.permute(&[1, 0, 3, 2], &mut StateScratch::default()) {
+            Err(SphError::LengthMismatch { field, .. }) => assert_eq!(field, "wall_vel"),
+            other => panic!("expected a length mismatch, got {other:?}"),
+        }
+        let mut s = sample(4);
+        assert!(s.permute(&[0, 1], &mut StateScratch::default()).is_err());
+    }
+
+    #[test]
+    fn retain_and_push_keep_the_arrays_together() {
+        let mut s = sample(4);
+        s.zone = vec![NO_ZONE, 0, NO_ZONE, 1];
+        s.retain(&[true, false, true, true]).unwrap();
+        assert_eq!(s.ids, vec![0, 2, 3]);
+        assert_eq!(s.zone, vec![NO_ZONE, NO_ZONE, 1]);
+        s.push(NewParticle {
+            pos: V2::new(9.0, 9.0),
+            vel: V2::new(1.0, 0.0),
+            rho: 1001.0,
+            mass: 1.0,
+            kind: ParticleKind::Buffer,
+            id: 42,
+            sound: 20.0,
+            zone: 0,
+        });
+        s.validate().unwrap();
+        assert_eq!(s.len(), 4);
+        assert_eq!((s.ids[3], s.zone[3], s.rho_prev[3]), (42, 0, 1001.0));
+        assert!(s.mass_prev.is_empty());
+    }
+}
