@@ -737,10 +737,12 @@ impl<const D: usize> Observer<D> {
 
 /// Run any [`Simulation`] of `scene` to `t_end`: observables, VTK frames, progress and
 /// `summary.json` (always written, with `status: failed` and the error if the run diverged).
-pub fn run_simulation<const D: usize, Sim: Simulation<D>>(
+/// The simulation is a trait object: the run loop is compiled once per dimension rather than
+/// once per solver type, for one virtual call per step.
+pub fn run_simulation<const D: usize>(
     scene: &Scene,
     mut opts: RunOptions<'_>,
-    sim: &mut Sim,
+    sim: &mut dyn Simulation<D>,
 ) -> SphResult<Summary> {
     let out = opts.out_dir.clone();
     let io = |e: sph_io::IoError| SphError::Other(e.to_string());

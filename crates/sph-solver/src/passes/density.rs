@@ -46,7 +46,7 @@ pub(crate) fn summation_density<T: Real, const D: usize, K: Kernel, N: NeighborV
     let (pos, mass, rho, kind) = (&p.pos, &p.mass, &p.rho, &p.kind);
     out.clear();
     out.resize(p.len(), T::zero());
-    each_particle(out, |i, out| {
+    each_particle(out.par_iter_mut(), |i, out| {
         if kind[i] != ParticleKind::Fluid {
             *out = rho[i];
             return;

@@ -26,32 +26,17 @@ const NEIGHBOUR_TASK: usize = 256;
 /// Particles per rayon task of the per-particle updates without neighbours.
 pub(crate) const UPDATE_TASK: usize = 1024;
 
-/// The per-particle neighbour loop of every pre-pass: `f(i, &mut out[i])` for each particle
-/// in parallel; `f` visits the neighbours of i itself (through the visitor), so a pass reads
+/// The per-particle loop of every neighbour pass: `f(i, out_i)` for each particle i in
+/// parallel, where `outs` yields particle i's outputs (one array's entry, a zip of several, or
+/// optional ones); `f` visits the neighbours of i itself through the visitor, so a pass reads
 /// like its formula.
 #[inline]
-pub(crate) fn each_particle<X, F>(out: &mut [X], f: F)
+pub(crate) fn each_particle<I, F>(outs: I, f: F)
 where
-    X: Send,
-    F: Fn(usize, &mut X) + Sync + Send,
+    I: IndexedParallelIterator,
+    F: Fn(usize, I::Item) + Sync + Send,
 {
-    out.par_iter_mut()
-        .enumerate()
+    outs.enumerate()
         .with_min_len(NEIGHBOUR_TASK)
         .for_each(|(i, o)| f(i, o));
-}
-
-/// [`each_particle`] over two output arrays at once.
-#[inline]
-pub(crate) fn each_particle_zip<A, B, F>(a: &mut [A], b: &mut [B], f: F)
-where
-    A: Send,
-    B: Send,
-    F: Fn(usize, &mut A, &mut B) + Sync + Send,
-{
-    a.par_iter_mut()
-        .zip(b.par_iter_mut())
-        .enumerate()
-        .with_min_len(NEIGHBOUR_TASK)
-        .for_each(|(i, (a, b))| f(i, a, b));
 }

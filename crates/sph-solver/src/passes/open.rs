@@ -5,6 +5,7 @@
 use super::each_particle;
 use super::walls::fluid_moments_at;
 use crate::state::{NewParticle, ParticleState, NO_ZONE};
+use rayon::prelude::*;
 use sph_boundary::{GhostFit, OpenBoundary, OpenEvent, OpenKind, OpenPressure, OpenVelocity};
 use sph_core::{ParticleKind, Particles, Real, SphResult, Vector};
 use sph_kernels::{Kernel, ScaledKernel};
@@ -74,7 +75,7 @@ impl<T: Real, const D: usize> OpenFlow<T, D> {
         let (pos, vel, rho, kind) = (&q.pos, &q.vel, &q.rho, &q.kind);
         self.values.clear();
         self.values.resize(q.len(), (Vector::zeros(), T::zero()));
-        each_particle(&mut self.values, |i, out| {
+        each_particle(self.values.par_iter_mut(), |i, out| {
             *out = (vel[i], rho[i]);
             if kind[i] != ParticleKind::Buffer {
                 return;

@@ -4,6 +4,7 @@
 //! is gathered by [`PairView`], and what a pair of kinds contributes is decided in one match
 //! per loop.
 
+use super::each_particle;
 use crate::state::ParticleState;
 use rayon::prelude::*;
 use sph_core::{Matrix, ParticleKind, Particles, Real, Vector};
@@ -359,40 +360,36 @@ pub(crate) fn density_rates<T, const D: usize, K, S, N>(
 {
     let (view, (_, drho_out, dmass_out)) = split(s, scheme.transport());
     let (pos, kind) = (&view.p.pos, &view.p.kind);
-    drho_out
-        .par_iter_mut()
-        .zip(dmass_out.par_iter_mut())
-        .enumerate()
-        .with_min_len(128)
-        .for_each(|(i, (drho, dmass))| {
-            let pi = view.get(i);
-            let (mut d, mut dm) = (T::zero(), T::zero());
-            let fluid_i = kind[i] == ParticleKind::Fluid;
-            if fluid_i || (walls_evolve && kind[i] == ParticleKind::Boundary) {
-                nb.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
-                    let fluid_j = kind[j] == ParticleKind::Fluid;
-                    let f = kernel.f(r2.sqrt());
-                    let pair = view.pair(i, j, x_ij, r2, f, &up, (fluid_i, fluid_j));
-                    let pj = view.get(j);
-                    use ParticleKind::{Boundary, Buffer, Fluid};
-                    let r = match (kind[i], kind[j]) {
-                        (Fluid, Fluid | Buffer) => scheme.fluid_pair(&pi, &pj, &pair),
-                        (Fluid, Boundary) => scheme.wall_pair(&pi, &pj, &pair),
-                        (Boundary, Fluid) => PairRates {
-                            drho: scheme.wall_density_rate(&pi, &pj, &pair),
-                            ..PairRates::default()
-                        },
-                        _ => PairRates::default(),
-                    };
-                    d += r.drho;
-                    if S::EVOLVES_MASS {
-                        dm += r.dmass;
-                    }
-                });
-            }
-            *drho = d;
-            *dmass = dm;
-        });
+    let outs = drho_out.par_iter_mut().zip(dmass_out.par_iter_mut());
+    each_particle(outs, |i, (drho, dmass)| {
+        let pi = view.get(i);
+        let (mut d, mut dm) = (T::zero(), T::zero());
+        let fluid_i = kind[i] == ParticleKind::Fluid;
+        if fluid_i || (walls_evolve && kind[i] == ParticleKind::Boundary) {
+            nb.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
+                let fluid_j = kind[j] == ParticleKind::Fluid;
+                let f = kernel.f(r2.sqrt());
+                let pair = view.pair(i, j, x_ij, r2, f, &up, (fluid_i, fluid_j));
+                let pj = view.get(j);
+                use ParticleKind::{Boundary, Buffer, Fluid};
+                let r = match (kind[i], kind[j]) {
+                    (Fluid, Fluid | Buffer) => scheme.fluid_pair(&pi, &pj, &pair),
+                    (Fluid, Boundary) => scheme.wall_pair(&pi, &pj, &pair),
+                    (Boundary, Fluid) => PairRates {
+                        drho: scheme.wall_density_rate(&pi, &pj, &pair),
+                        ..PairRates::default()
+                    },
+                    _ => PairRates::default(),
+                };
+                d += r.drho;
+                if S::EVOLVES_MASS {
+                    dm += r.dmass;
+                }
+            });
+        }
+        *drho = d;
+        *dmass = dm;
+    });
 }
 
 #[cfg(test)]

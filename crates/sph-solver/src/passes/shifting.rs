@@ -36,7 +36,7 @@ pub(crate) fn shift_particles<T: Real, const D: usize, K: Kernel, N: NeighborVis
     let q: &Particles<T, D> = p;
     buf.clear();
     buf.resize(q.len(), (zero, zero, T::zero()));
-    each_particle(buf, |i, out| {
+    each_particle(buf.par_iter_mut(), |i, out| {
         if q.kind[i] != ParticleKind::Fluid {
             return;
         }

@@ -3,6 +3,7 @@
 //! them: the kernel correction L_i, the renormalised ∇ρ and ∇v, and the shifting velocity of
 //! the shifted transport.
 
+use super::each_particle;
 use crate::KernelCorrection;
 use rayon::iter::Either;
 use rayon::prelude::*;
@@ -104,35 +105,33 @@ pub(crate) fn support_pass<T: Real, const D: usize, K: Kernel, N: NeighborVisito
     let scale = models.shift_scale.unwrap_or_else(T::zero);
     let cfg = RenormalizationConfig::default();
     let kind = &p.kind;
-    optional(corr, n)
+    let outs = optional(corr, n)
         .zip(optional(grads, n))
-        .zip(optional(shift_dv, n))
-        .enumerate()
-        .with_min_len(256)
-        .for_each(|(i, ((corr, grads), dv))| {
-            let fluid = kind[i] == ParticleKind::Fluid;
-            let sums = fluid.then(|| support_sums(nb, k, p, i, request));
-            if let Some(c) = corr {
-                *c = match (&sums, correction) {
-                    (Some(s), KernelCorrection::Shepard) => s.shepard_correction(),
-                    (Some(s), KernelCorrection::Mls) => s.mls_correction(&cfg),
-                    _ => Matrix::identity(),
-                };
-            }
-            if let Some(g) = grads {
-                *g = sums
-                    .as_ref()
-                    .map_or((Vector::zeros(), Matrix::zeros()), |s| {
-                        s.renormalized_gradients(&cfg)
-                    });
-            }
-            if let Some(dv) = dv {
-                *dv = sums
-                    .as_ref()
-                    .and_then(|s| s.fickian_shift(scale))
-                    .unwrap_or_else(Vector::zeros);
-            }
-        });
+        .zip(optional(shift_dv, n));
+    each_particle(outs, |i, ((corr, grads), dv)| {
+        let fluid = kind[i] == ParticleKind::Fluid;
+        let sums = fluid.then(|| support_sums(nb, k, p, i, request));
+        if let Some(c) = corr {
+            *c = match (&sums, correction) {
+                (Some(s), KernelCorrection::Shepard) => s.shepard_correction(),
+                (Some(s), KernelCorrection::Mls) => s.mls_correction(&cfg),
+                _ => Matrix::identity(),
+            };
+        }
+        if let Some(g) = grads {
+            *g = sums
+                .as_ref()
+                .map_or((Vector::zeros(), Matrix::zeros()), |s| {
+                    s.renormalized_gradients(&cfg)
+                });
+        }
+        if let Some(dv) = dv {
+            *dv = sums
+                .as_ref()
+                .and_then(|s| s.fickian_shift(scale))
+                .unwrap_or_else(Vector::zeros);
+        }
+    });
 }
 
 #[cfg(test)]

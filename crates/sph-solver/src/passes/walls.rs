@@ -1,8 +1,9 @@
 //! Wall states: the velocity wall particles carry in the pair terms (no-slip, free-slip) and
 //! the mDBC ghost-node density and velocity.
 
-use super::{each_particle, each_particle_zip};
+use super::each_particle;
 use crate::WallVelocity;
+use rayon::prelude::*;
 use sph_boundary::{AnyBoundary, BoundaryModel, GhostMoments};
 use sph_core::{ParticleKind, Particles, Real, Vector};
 use sph_kernels::{Kernel, ScaledKernel};
@@ -44,7 +45,7 @@ pub(crate) fn dbc_wall_velocities<T: Real, const D: usize, K: Kernel, N: Neighbo
     out: &mut [Vector<T, D>],
 ) {
     let (pos, vel, kind, normal) = (&p.pos, &p.vel, &p.kind, &p.normal);
-    each_particle(out, |i, out| {
+    each_particle(out.par_iter_mut(), |i, out| {
         if kind[i] != ParticleKind::Boundary {
             return;
         }
@@ -115,21 +116,24 @@ pub(crate) fn ghost_nodes<T: Real, const D: usize, K: Kernel, N: NeighborVisitor
     let (pos, vel, kind, normal, rho) = (&p.pos, &p.vel, &p.kind, &p.normal, &p.rho);
     rho_out.clear();
     rho_out.resize(p.len(), T::zero());
-    each_particle_zip(rho_out, vel_out, |i, rho_out, vel_out| {
-        *rho_out = rho[i];
-        *vel_out = vel[i];
-        if kind[i] != ParticleKind::Boundary {
-            return;
-        }
-        *rho_out = rho0;
-        if normal[i].norm_squared() == T::zero() {
-            return;
-        }
-        let x_g = pos[i] + normal[i] * T::lit(2.0);
-        let g = fluid_moments_at(nb, k, &x_g, p);
-        if let Some((rho_w, v_g)) = g.extrapolate(&(pos[i] - x_g), threshold) {
-            *rho_out = boundary.correct_wall_density(rho_w, rho0);
-            *vel_out = seen_wall_velocity(mode, &vel[i], &v_g, &normal[i]);
-        }
-    });
+    each_particle(
+        rho_out.par_iter_mut().zip(vel_out.par_iter_mut()),
+        |i, (rho_out, vel_out)| {
+            *rho_out = rho[i];
+            *vel_out = vel[i];
+            if kind[i] != ParticleKind::Boundary {
+                return;
+            }
+            *rho_out = rho0;
+            if normal[i].norm_squared() == T::zero() {
+                return;
+            }
+            let x_g = pos[i] + normal[i] * T::lit(2.0);
+            let g = fluid_moments_at(nb, k, &x_g, p);
+            if let Some((rho_w, v_g)) = g.extrapolate(&(pos[i] - x_g), threshold) {
+                *rho_out = boundary.correct_wall_density(rho_w, rho0);
+                *vel_out = seen_wall_velocity(mode, &vel[i], &v_g, &normal[i]);
+            }
+        },
+    );
 }
