@@ -36,6 +36,12 @@ pub trait NeighborVisitor<T: Real, const D: usize>: Send + Sync {
     /// Call `f(j, x − x_j, r²)` for every particle j of the last rebuild within the search
     /// radius of an arbitrary point `x` (a probe such as an mDBC ghost node).
     fn for_each_near_point<F: FnMut(usize, Vector<T, D>, T)>(&self, x: &Vector<T, D>, f: F);
+    /// The number of particles of the last rebuild, where the method knows it (a consumer that
+    /// is handed a visitor and positions separately, such as `sph_operators::Operators`, checks
+    /// that they match). `None` by default.
+    fn particle_count(&self) -> Option<usize> {
+        None
+    }
 }
 
 impl<T: Real, const D: usize> NeighborVisitor<T, D> for CellLinkedList<T, D> {
@@ -72,6 +78,9 @@ impl<T: Real, const D: usize> NeighborVisitor<T, D> for CellLinkedList<T, D> {
     #[inline(always)]
     fn for_each_near_point<F: FnMut(usize, Vector<T, D>, T)>(&self, x: &Vector<T, D>, f: F) {
         CellLinkedList::for_each_neighbor(self, x, usize::MAX, f)
+    }
+    fn particle_count(&self) -> Option<usize> {
+        Some(self.len())
     }
 }
 
@@ -155,5 +164,8 @@ impl<T: Real, const D: usize, S: NeighborSearch<T, D>> NeighborVisitor<T, D>
                 f(j, d, rr);
             }
         }
+    }
+    fn particle_count(&self) -> Option<usize> {
+        Some(self.pos.len())
     }
 }

@@ -289,6 +289,9 @@ fn probe_queries_match_reference() {
         let mut via = Vec::new();
         lv.for_each_near_point(&probe, |j, _, _| via.push(j));
         assert_eq!(via, expect);
+        // both know how many particles they were rebuilt for
+        assert_eq!(lv.particle_count(), Some(pos.len()));
+        assert_eq!(NeighborVisitor::particle_count(&cll), Some(pos.len()));
     }
 }
 
