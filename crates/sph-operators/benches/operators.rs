@@ -1,17 +1,19 @@
 //! One benchmark per operator at 10⁵ particles, 2D and 3D (lattice perturbed by 10 % of dx,
-//! Wendland C2, h = 1.3 dx, CSR neighbour list built once outside the timing).
+//! Wendland C2, h = 1.3 dx, CSR neighbour list (`ListVisitor` over the cell list) built once
+//! outside the timing).
 //!
 //! `cargo bench -p sph-operators --bench operators`
 #![allow(missing_docs)] // criterion's macros generate undocumented items
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use sph_core::ParticleKind;
 use sph_core::{Matrix, Vector};
 use sph_kernels::{ScaledKernel, WendlandC2};
-use sph_neighbors::{CellLinkedList, NeighborList, NeighborSearch, Periodicity};
-use sph_operators::pair::{Hydrostatic, MlsFit};
+use sph_neighbors::{CellLinkedList, ListVisitor, NeighborVisitor, Periodicity};
+use sph_operators::pair::Hydrostatic;
 use sph_operators::{
-    DensityDiffusion, ListNeighborhood, MlsConfig, Operators, QForm, Renormalization,
-    RenormalizationConfig, ShiftParams, Uniform,
+    DensityDiffusion, FickianShift, MlsFit, Operators, QForm, Renormalization,
+    RenormalizationConfig, Shift, Uniform,
 };
 use std::time::Duration;
 
@@ -40,14 +42,10 @@ fn bench_dim<const D: usize>(c: &mut Criterion) {
     let pos = cloud::<D>(100_000, dx);
     let np = pos.len();
     let kernel = ScaledKernel::<WendlandC2, f64, D>::new(h);
-    let mut list = NeighborList::new();
-    CellLinkedList::new(kernel.radius(), Periodicity::none())
-        .search(&pos, &mut list)
-        .unwrap();
-    let ops = Operators::new(
-        kernel,
-        ListNeighborhood::new(&list, &pos, Periodicity::none()),
-    );
+    // the CSR list of the cell-list search, built once
+    let mut list = ListVisitor::new(CellLinkedList::new(kernel.radius(), Periodicity::none()));
+    list.rebuild(&pos).unwrap();
+    let ops = Operators::new(kernel, &list, &pos);
     let vol = Uniform(dx.powi(D as i32));
     let f: Vec<f64> = pos.iter().map(|x| x.norm_squared()).collect();
     let rho: Vec<f64> = pos.iter().map(|x| 1000.0 + x[0]).collect();
@@ -59,11 +57,12 @@ fn bench_dim<const D: usize>(c: &mut Criterion) {
     ops.renormalization(vol, &RenormalizationConfig::default(), &mut ren)
         .unwrap();
     let l: Vec<Matrix<f64, D>> = ren.iter().map(|r| r.matrix).collect();
-    let mut fits = vec![MlsFit::<f64, D>::default(); np];
-    let mut surf = vec![false; np];
-    let mut gvec = Vector::<f64, D>::zeros();
-    gvec[D - 1] = -9.81;
-    let hydro = Hydrostatic::new(1000.0, 20.0, 7.0, gvec);
+    let mut fits: Vec<Option<MlsFit<f64, D>>> = vec![None; np];
+    let mut shifts = vec![Shift::<f64, D>::default(); np];
+    let kind = vec![ParticleKind::Fluid; np];
+    let mut up = Vector::<f64, D>::zeros();
+    up[D - 1] = 1.0;
+    let hydro = Hydrostatic::new(1000.0, 9.81, 20.0);
 
     let mut g = c.benchmark_group(format!("operators-{D}d-1e5"));
     g.sample_size(10)
@@ -112,10 +111,7 @@ fn bench_dim<const D: usize>(c: &mut Criterion) {
         })
     });
     g.bench_function("mls_interpolate", |b| {
-        b.iter(|| {
-            ops.mls_interpolate(vol, &f, &MlsConfig::default(), &mut fits)
-                .unwrap()
-        })
+        b.iter(|| ops.mls_interpolate(vol, &f, &vel, 1e-3, &mut fits).unwrap())
     });
     g.bench_function("diffusion_molteni", |b| {
         b.iter(|| {
@@ -126,7 +122,7 @@ fn bench_dim<const D: usize>(c: &mut Criterion) {
     g.bench_function("diffusion_fourtakas", |b| {
         b.iter(|| {
             ops.density_diffusion(
-                DensityDiffusion::Fourtakas(hydro),
+                DensityDiffusion::Fourtakas { hydro, up },
                 0.1,
                 20.0,
                 vol,
@@ -136,10 +132,17 @@ fn bench_dim<const D: usize>(c: &mut Criterion) {
             .unwrap()
         })
     });
-    g.bench_function("particle_shift", |b| {
+    g.bench_function("fickian_shift", |b| {
         b.iter(|| {
-            ops.particle_shift(vol, &vel, &ShiftParams::lind(D), &mut v, &mut surf)
-                .unwrap()
+            ops.fickian_shift(
+                &FickianShift::new(2.0, 1e-4),
+                vol,
+                &kind,
+                &rho,
+                &vel,
+                &mut shifts,
+            )
+            .unwrap()
         })
     });
     g.finish();

@@ -12,8 +12,8 @@ use sph_core::{Matrix, Vector};
 use sph_kernels::{
     CubicSpline, Gaussian, Kernel, QuinticSpline, ScaledKernel, WendlandC2, WendlandC4,
 };
-use sph_neighbors::{CellLinkedList, NeighborList, NeighborSearch, Periodicity};
-use sph_operators::{ListNeighborhood, Operators, Renormalization, RenormalizationConfig, Uniform};
+use sph_neighbors::{CellLinkedList, ListVisitor, NeighborVisitor, Periodicity};
+use sph_operators::{Operators, Renormalization, RenormalizationConfig, Uniform};
 use std::f64::consts::PI;
 
 const OPS: [&str; 6] = [
@@ -90,11 +90,9 @@ fn errors<K: Kernel, const D: usize>(n: usize, jitter: f64, wide: bool) -> [f64;
         })
         .collect();
     let kernel = ScaledKernel::<K, f64, D>::new(h);
-    let mut list = NeighborList::new();
-    CellLinkedList::new(kernel.radius(), per)
-        .search(&pos, &mut list)
-        .unwrap();
-    let ops = Operators::new(kernel, ListNeighborhood::new(&list, &pos, per));
+    let mut list = ListVisitor::new(CellLinkedList::new(kernel.radius(), per));
+    list.rebuild(&pos).unwrap();
+    let ops = Operators::new(kernel, &list, &pos);
     let vol = Uniform(dx.powi(D as i32));
     let np = pos.len();
     let (mut f, mut g, mut lap) = (

@@ -1,11 +1,13 @@
 //! Kernel corrections: renormalisation matrices and first-order MLS interpolation.
 
 use crate::linalg::{min_symmetric_eigenvalue, try_inverse_conditioned};
-use crate::pair::{self, MlsAccumulator, MlsConfig, MlsFit};
-use crate::{check_len, check_scalars, Neighborhood, Operators, ProbeNeighborhood, Scalars};
+use crate::mls::{MlsFit, MlsMoments};
+use crate::pair;
+use crate::{check_len, check_scalars, Operators, Scalars};
 use rayon::prelude::*;
 use sph_core::{Matrix, Real, SphResult, Vector};
 use sph_kernels::{Kernel, ScaledKernel};
+use sph_neighbors::NeighborVisitor;
 
 /// Thresholds for accepting a renormalisation matrix.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -68,7 +70,7 @@ impl<T: Real, const D: usize> Renormalization<T, D> {
     }
 }
 
-impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, D, N> {
+impl<K: Kernel, T: Real, const D: usize, N: NeighborVisitor<T, D>> Operators<'_, K, T, D, N> {
     /// Moment matrices M_i = Σ_j V_j ∇_iW_ij ⊗ (x_j − x_i) ([`pair::renormalization_moment`]).
     pub fn renormalization_moments<S: Scalars<T>>(
         &self,
@@ -79,7 +81,7 @@ impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, 
         let k = *self.kernel();
         self.each("out", out, |i, o| {
             let mut m = Matrix::zeros();
-            self.neighborhood().for_each_neighbor(i, |j, x_ij, r2| {
+            self.for_each_neighbor(i, |j, x_ij, r2| {
                 let g = k.grad(&x_ij, r2.sqrt());
                 m += pair::renormalization_moment(&g, &x_ij, vol.get(j));
             });
@@ -100,7 +102,7 @@ impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, 
         let k = *self.kernel();
         self.each("out", out, |i, o| {
             let mut m = Matrix::zeros();
-            self.neighborhood().for_each_neighbor(i, |j, x_ij, r2| {
+            self.for_each_neighbor(i, |j, x_ij, r2| {
                 let g = k.grad(&x_ij, r2.sqrt());
                 m += pair::renormalization_moment(&g, &x_ij, vol.get(j));
             });
@@ -108,61 +110,86 @@ impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, 
         })
     }
 
-    /// First-order MLS interpolation of `f` at every particle ([`MlsAccumulator`], self term
-    /// included): exact for linear fields wherever the moment matrix is regular, including
-    /// truncated supports at boundaries; Shepard fallback otherwise ([`pair::MlsStatus`]).
+    /// First-order MLS fit ([`MlsMoments`]) of a scalar field `f` and a vector field `v` at
+    /// every particle, self term included: exact for linear fields wherever the system is
+    /// regular (|det| ≥ `threshold`), including truncated supports at boundaries; Shepard
+    /// values otherwise ([`MlsStatus`](crate::MlsStatus)). `None` only where the particle has no
+    /// weight at all (zero volume and no neighbour).
     pub fn mls_interpolate<S: Scalars<T>>(
         &self,
         vol: S,
         f: &[T],
-        cfg: &MlsConfig<T>,
-        out: &mut [MlsFit<T, D>],
+        v: &[Vector<T, D>],
+        threshold: T,
+        out: &mut [Option<MlsFit<T, D>>],
     ) -> SphResult<()> {
         check_scalars("vol", &vol, self.len())?;
         check_len("f", f.len(), self.len())?;
+        check_len("v", v.len(), self.len())?;
         let k = *self.kernel();
         let w0 = k.w(T::zero());
+        let zero = Vector::<T, D>::zeros();
         self.each("out", out, |i, o| {
-            let mut acc = MlsAccumulator::new();
-            acc.add(&Vector::zeros(), w0 * vol.get(i), f[i]);
-            self.neighborhood().for_each_neighbor(i, |j, x_ij, r2| {
-                // d = x_j − x_i = −x_ij
-                acc.add(&(-x_ij), k.w(r2.sqrt()) * vol.get(j), f[j]);
+            let mut acc = MlsMoments::default();
+            let vi = vol.get(i);
+            acc.add(vi, vi * f[i], &v[i], w0, &zero, &zero);
+            self.for_each_neighbor(i, |j, x_ij, r2| {
+                // x_j − x_i = −x_ij; ∇_iW_ij = −x_ij F
+                let r = r2.sqrt();
+                let vj = vol.get(j);
+                acc.add(vj, vj * f[j], &v[j], k.w(r), &(x_ij * (-k.f(r))), &(-x_ij));
             });
-            *o = acc.solve(cfg);
+            *o = acc.fit(threshold);
         })
     }
 }
 
-/// First-order MLS interpolation of `f` (given at the particles) at arbitrary `probes`, e.g.
-/// the ghost nodes of mDBC (English et al. 2021), in parallel over probes.
-pub fn mls_at_probes<K, T, const D: usize, P, S>(
+/// First-order MLS fit ([`MlsMoments`]) of `f` and `v` (given at the particles) at arbitrary
+/// `probes`, e.g. the ghost nodes of mDBC (English et al. 2021), in parallel over probes, with
+/// the neighbours of each probe from [`NeighborVisitor::for_each_near_point`]. `None` for a
+/// probe with no particle within reach.
+#[allow(clippy::too_many_arguments)]
+pub fn mls_at_probes<K, T, const D: usize, N, S>(
     kernel: &ScaledKernel<K, T, D>,
-    nbrs: &P,
+    nbrs: &N,
     vol: S,
     f: &[T],
+    v: &[Vector<T, D>],
     probes: &[Vector<T, D>],
-    cfg: &MlsConfig<T>,
-    out: &mut [MlsFit<T, D>],
+    threshold: T,
+    out: &mut [Option<MlsFit<T, D>>],
 ) -> SphResult<()>
 where
     K: Kernel,
     T: Real,
-    P: ProbeNeighborhood<T, D>,
+    N: NeighborVisitor<T, D>,
     S: Scalars<T>,
 {
+    if let Some(n) = nbrs.particle_count() {
+        check_len("f", f.len(), n)?;
+    }
     check_scalars("vol", &vol, f.len())?;
+    check_len("v", v.len(), f.len())?;
     check_len("out", out.len(), probes.len())?;
     out.par_iter_mut()
         .zip(probes.par_iter())
         .with_min_len(crate::operators::MIN_LEN)
         .for_each(|(o, x)| {
-            let mut acc = MlsAccumulator::new();
-            nbrs.for_each_near(x, |j, d_xj, r2| {
-                // d_xj = x − x_j, the accumulator wants x_j − x
-                acc.add(&(-d_xj), kernel.w(r2.sqrt()) * vol.get(j), f[j]);
+            let mut acc = MlsMoments::default();
+            nbrs.for_each_near_point(x, |j, d_xj, r2| {
+                // d_xj = x − x_j: ∇_xW = −d_xj F, and the moments want x_j − x = −d_xj
+                let r = r2.sqrt();
+                let vj = vol.get(j);
+                acc.add(
+                    vj,
+                    vj * f[j],
+                    &v[j],
+                    kernel.w(r),
+                    &(d_xj * (-kernel.f(r))),
+                    &(-d_xj),
+                );
             });
-            *o = acc.solve(cfg);
+            *o = acc.fit(threshold);
         });
     Ok(())
 }

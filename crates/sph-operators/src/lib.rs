@@ -7,19 +7,35 @@
 //!
 //! # Structure
 //! - [`pair`]: the per-pair terms as small `#[inline]` functions (q-form coefficient, Morris
-//!   weight, ψ_ij of the density-diffusion variants, MLS accumulator, …). A solver with its own
-//!   fused pair loop calls these instead of repeating formulas.
-//! - [`Operators`]: the same terms summed over a neighbourhood, one rayon-parallel pass over the
-//!   particles per call, writing into caller-provided output slices (no allocation per call).
-//! - [`Neighborhood`]: how an operator visits the neighbours j ≠ i of particle i. Implemented for
-//!   the CSR [`NeighborList`](sph_neighbors::NeighborList) ([`ListNeighborhood`]) and for the
-//!   allocation-free [`CellLinkedList`](sph_neighbors::CellLinkedList) visitor
-//!   ([`CellNeighborhood`], which also answers probe queries at arbitrary points, as MLS
-//!   interpolation at mDBC ghost nodes needs).
+//!   weight, ψ_ij of the density-diffusion variants, the renormalisation moment, …). A solver
+//!   with its own fused pair loop calls these instead of repeating formulas.
 //! - [`support`]: the sums over one particle's support that several corrections share (Shepard
-//!   sum, ∇C, moment matrices, raw ∇ρ and ∇v), accumulated once per neighbour pass.
+//!   sum, ∇C, moment matrices, raw ∇ρ and ∇v), accumulated once per neighbour pass, and what is
+//!   derived from them: the kernel corrections L_i, the renormalised gradients and the Fickian
+//!   shift with its Taylor correction.
+//! - [`MlsMoments`]: the first-order MLS fit of a scalar and a vector field around a point
+//!   (at particles, probes, mDBC ghost nodes and open-boundary mirror nodes).
+//! - [`Operators`]: the same terms summed over the neighbours, one rayon-parallel pass over the
+//!   particles per call, writing into caller-provided output slices (no allocation per call).
+//!   Neighbours come from any [`NeighborVisitor`](sph_neighbors::NeighborVisitor): the
+//!   [`CellLinkedList`](sph_neighbors::CellLinkedList) visits them in place, and
+//!   [`ListVisitor`](sph_neighbors::ListVisitor) turns any
+//!   [`NeighborSearch`](sph_neighbors::NeighborSearch) (octree, brute force, a GPU grid) into
+//!   one; probes ([`mls_at_probes`]) use its point queries.
 //! - [`Scalars`]: a per-particle scalar input given as a slice, a constant ([`Uniform`]) or
 //!   m_j/ρ_j ([`MassDensity`]), so volumes and viscosities need no temporary array.
+//!
+//! # Who uses what
+//! The solver (`sph-solver`) accumulates [`SupportSums`] for its kernel corrections (Shepard,
+//! MLS: [`Renormalization::from_moment`] of [`pair::renormalization_moment`]), the renormalised
+//! gradients of Antuono's δ-SPH and MUSCL, and Fickian shifting
+//! ([`SupportSums::fickian_shift_corrected`], the per-particle step of
+//! [`Operators::fickian_shift`]); its mDBC ghost nodes and open-boundary mirror nodes use
+//! [`MlsMoments`] (as `sph_boundary::GhostMoments`). Through `sph-schemes` its pair loop uses
+//! the ψ_ij of [`pair::psi_molteni`], [`pair::psi_fourtakas`] and [`pair::psi_antuono`], and
+//! the Morris and q-form pair terms. The [`Operators`] sums are built from the same functions;
+//! they serve tests, the convergence study (`docs/operators.md`) and users who want a whole
+//! field at once.
 //!
 //! # Conventions
 //! x_ij = x_i − x_j (minimum image), r = |x_ij|, W_ij = W(r, h), and
@@ -30,8 +46,8 @@
 //! ```
 //! use sph_core::Vector;
 //! use sph_kernels::{ScaledKernel, WendlandC2};
-//! use sph_neighbors::{CellLinkedList, NeighborList, NeighborSearch, Periodicity};
-//! use sph_operators::{ListNeighborhood, Operators, Uniform};
+//! use sph_neighbors::{CellLinkedList, NeighborVisitor, Periodicity};
+//! use sph_operators::{Operators, Uniform};
 //!
 //! // 20 x 20 lattice, dx = 0.05, h = 1.3 dx
 //! let dx = 0.05_f64;
@@ -39,9 +55,9 @@
 //!     .map(|k| Vector::<f64, 2>::new((k % 20) as f64 * dx, (k / 20) as f64 * dx))
 //!     .collect();
 //! let kernel = ScaledKernel::<WendlandC2, f64, 2>::new(1.3 * dx);
-//! let mut list = NeighborList::new();
-//! CellLinkedList::new(kernel.radius(), Periodicity::none()).search(&pos, &mut list).unwrap();
-//! let ops = Operators::new(kernel, ListNeighborhood::new(&list, &pos, Periodicity::none()));
+//! let mut cells = CellLinkedList::new(kernel.radius(), Periodicity::none());
+//! cells.rebuild(&pos).unwrap();
+//! let ops = Operators::new(kernel, &cells, &pos);
 //!
 //! // symmetric gradient of f = 3 + 2x − y at an interior particle: exact up to the lattice
 //! // quadrature error of Wendland C2 at h/dx = 1.3 (≈ 2.6 %, see docs/operators.md)
@@ -55,7 +71,7 @@
 mod corrections;
 mod diffusion;
 mod linalg;
-mod neighborhood;
+mod mls;
 mod operators;
 pub mod pair;
 mod shifting;
@@ -64,11 +80,11 @@ pub mod support;
 pub use corrections::{mls_at_probes, Renormalization, RenormalizationConfig};
 pub use diffusion::DensityDiffusion;
 pub use linalg::{min_symmetric_eigenvalue, try_inverse_conditioned};
-pub use neighborhood::{CellNeighborhood, ListNeighborhood, Neighborhood, ProbeNeighborhood};
+pub use mls::{MlsFit, MlsMoments, MlsStatus};
 pub use operators::{Operators, QForm};
-pub use pair::{Hydrostatic, MlsConfig, MlsFit, MlsStatus};
-pub use shifting::{FreeSurfaceDetector, ShiftCoefficient, ShiftParams, SurfaceTreatment};
-pub use support::{SupportRequest, SupportSums};
+pub use pair::Hydrostatic;
+pub use shifting::{max_fluid_speed, FickianShift, SHIFT_REQUEST};
+pub use support::{Shift, SupportRequest, SupportSums, TRUNCATED_SUPPORT};
 
 use sph_core::{Real, SphError, SphResult, Vector};
 use std::ops::{Add, AddAssign, Mul, Sub};

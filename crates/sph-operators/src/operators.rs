@@ -1,9 +1,10 @@
 //! The operator sums: one rayon-parallel pass over the particles per call.
 
-use crate::{check_len, check_scalars, pair, FieldValue, Neighborhood, Scalars};
+use crate::{check_len, check_scalars, pair, FieldValue, Scalars};
 use rayon::prelude::*;
 use sph_core::{Matrix, Real, SphResult, Vector};
 use sph_kernels::{Kernel, ScaledKernel};
+use sph_neighbors::NeighborVisitor;
 
 /// Minimum number of particles per rayon task.
 pub(crate) const MIN_LEN: usize = 256;
@@ -31,23 +32,66 @@ impl<T: Real> QForm<T> {
     }
 }
 
-/// The SPH operators for kernel `K`, float `T` and dimension `D` over a neighbourhood `N`.
+/// The SPH operators for kernel `K`, float `T` and dimension `D` over the neighbours that a
+/// [`NeighborVisitor`] `N` finds around the positions it was rebuilt for.
 ///
-/// Holds only the kernel (with its cached h) and the neighbourhood view; every method reads
+/// Holds only the kernel (with its cached h), the visitor and the positions; every method reads
 /// input slices, writes a caller-provided output slice (one entry per particle) in one parallel
 /// pass and allocates nothing. Length mismatches are reported as
 /// [`SphError::LengthMismatch`](sph_core::SphError::LengthMismatch) before any work.
-#[derive(Clone, Copy, Debug)]
-pub struct Operators<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> {
+///
+/// Any [`NeighborVisitor`] serves: the [`CellLinkedList`](sph_neighbors::CellLinkedList) visits
+/// neighbours in place, and [`ListVisitor`](sph_neighbors::ListVisitor) turns any
+/// [`NeighborSearch`](sph_neighbors::NeighborSearch) (octree, brute force, a precomputed CSR
+/// list) into one. The calls are generic, so the closures are inlined.
+pub struct Operators<'a, K: Kernel, T: Real, const D: usize, N: NeighborVisitor<T, D>> {
     kernel: ScaledKernel<K, T, D>,
-    nbrs: N,
+    nbrs: &'a N,
+    pos: &'a [Vector<T, D>],
 }
 
-impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, D, N> {
-    /// Operators with kernel `kernel` over `nbrs`. The neighbourhood's search radius must be at
-    /// least the kernel support radius κh.
-    pub fn new(kernel: ScaledKernel<K, T, D>, nbrs: N) -> Self {
-        Self { kernel, nbrs }
+impl<K: Kernel, T: Real, const D: usize, N: NeighborVisitor<T, D>> Clone
+    for Operators<'_, K, T, D, N>
+{
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<K: Kernel, T: Real, const D: usize, N: NeighborVisitor<T, D>> Copy
+    for Operators<'_, K, T, D, N>
+{
+}
+
+impl<K: Kernel, T: Real, const D: usize, N: NeighborVisitor<T, D>> std::fmt::Debug
+    for Operators<'_, K, T, D, N>
+{
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Operators")
+            .field("kernel", &K::NAME)
+            .field("h", &self.kernel.h())
+            .field("neighbors", &self.nbrs.name())
+            .field("particles", &self.pos.len())
+            .finish()
+    }
+}
+
+impl<'a, K: Kernel, T: Real, const D: usize, N: NeighborVisitor<T, D>> Operators<'a, K, T, D, N> {
+    /// Operators with kernel `kernel` over the visitor `nbrs`, last rebuilt
+    /// ([`NeighborVisitor::rebuild`]) for the positions `pos`. The visitor's search radius must
+    /// be at least the kernel support radius κh (a larger one only costs time: W and ∇W vanish
+    /// beyond κh). Panics if the visitor knows its particle count and it differs from
+    /// `pos.len()` (a programming error: it was rebuilt for other positions).
+    pub fn new(kernel: ScaledKernel<K, T, D>, nbrs: &'a N, pos: &'a [Vector<T, D>]) -> Self {
+        if let Some(n) = nbrs.particle_count() {
+            assert_eq!(
+                n,
+                pos.len(),
+                "the neighbour visitor was rebuilt for {n} particles but {} positions were given",
+                pos.len()
+            );
+        }
+        Self { kernel, nbrs, pos }
     }
 
     /// The kernel.
@@ -55,19 +99,30 @@ impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, 
         &self.kernel
     }
 
-    /// The neighbourhood.
-    pub fn neighborhood(&self) -> &N {
-        &self.nbrs
+    /// The neighbour visitor.
+    pub fn neighbors(&self) -> &'a N {
+        self.nbrs
+    }
+
+    /// The positions.
+    pub fn positions(&self) -> &'a [Vector<T, D>] {
+        self.pos
     }
 
     /// Number of particles.
     pub fn len(&self) -> usize {
-        self.nbrs.len()
+        self.pos.len()
     }
 
     /// Whether there is no particle.
     pub fn is_empty(&self) -> bool {
-        self.nbrs.is_empty()
+        self.pos.is_empty()
+    }
+
+    /// Call `f(j, x_ij, |x_ij|²)` for every neighbour j ≠ i of particle `i`.
+    #[inline(always)]
+    pub(crate) fn for_each_neighbor<F: FnMut(usize, Vector<T, D>, T)>(&self, i: usize, f: F) {
+        self.nbrs.for_each_neighbor(&self.pos[i], i, f);
     }
 
     /// Run `body(i, &mut out[i])` for every particle in parallel, after a length check.
@@ -104,7 +159,7 @@ impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, 
         let w0 = k.w(T::zero());
         self.each("out", out, |i, o| {
             let mut acc = f[i] * (w0 * vol.get(i));
-            self.nbrs.for_each_neighbor(i, |j, _, r2| {
+            self.for_each_neighbor(i, |j, _, r2| {
                 acc += f[j] * (k.w(r2.sqrt()) * vol.get(j));
             });
             *o = acc;
@@ -128,7 +183,7 @@ impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, 
             let wi = w0 * vol.get(i);
             let mut acc = f[i] * wi;
             let mut gamma = wi;
-            self.nbrs.for_each_neighbor(i, |j, _, r2| {
+            self.for_each_neighbor(i, |j, _, r2| {
                 let w = k.w(r2.sqrt()) * vol.get(j);
                 acc += f[j] * w;
                 gamma += w;
@@ -145,7 +200,7 @@ impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, 
         let w0 = k.w(T::zero());
         self.each("out", out, |i, o| {
             let mut g = w0 * vol.get(i);
-            self.nbrs.for_each_neighbor(i, |j, _, r2| {
+            self.for_each_neighbor(i, |j, _, r2| {
                 g += k.w(r2.sqrt()) * vol.get(j);
             });
             *o = g;
@@ -165,7 +220,7 @@ impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, 
         let w0 = k.w(T::zero());
         self.each("out", out, |i, o| {
             let mut s = w0;
-            self.nbrs.for_each_neighbor(i, |_, _, r2| {
+            self.for_each_neighbor(i, |_, _, r2| {
                 s += k.w(r2.sqrt());
             });
             *o = T::one() / s;
@@ -186,7 +241,7 @@ impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, 
         let k = &self.kernel;
         self.each("out", out, |i, o| {
             let mut acc = Vector::zeros();
-            self.nbrs.for_each_neighbor(i, |j, x_ij, r2| {
+            self.for_each_neighbor(i, |j, x_ij, r2| {
                 acc += x_ij * (-k.f(r2.sqrt()) * f[j] * vol.get(j));
             });
             *o = acc;
@@ -208,7 +263,7 @@ impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, 
         self.each("out", out, |i, o| {
             let fi = f[i];
             let mut acc = Vector::zeros();
-            self.nbrs.for_each_neighbor(i, |j, x_ij, r2| {
+            self.for_each_neighbor(i, |j, x_ij, r2| {
                 acc += x_ij * (-k.f(r2.sqrt()) * (f[j] - fi) * vol.get(j));
             });
             *o = acc;
@@ -247,7 +302,7 @@ impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, 
         let k = &self.kernel;
         self.each("out", out, |i, o| {
             let mut acc = T::zero();
-            self.nbrs.for_each_neighbor(i, |j, x_ij, r2| {
+            self.for_each_neighbor(i, |j, x_ij, r2| {
                 acc -= v[j].dot(&x_ij) * k.f(r2.sqrt()) * vol.get(j);
             });
             *o = acc;
@@ -269,7 +324,7 @@ impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, 
         self.each("out", out, |i, o| {
             let vi = v[i];
             let mut acc = T::zero();
-            self.nbrs.for_each_neighbor(i, |j, x_ij, r2| {
+            self.for_each_neighbor(i, |j, x_ij, r2| {
                 acc -= (v[j] - vi).dot(&x_ij) * k.f(r2.sqrt()) * vol.get(j);
             });
             *o = acc;
@@ -294,7 +349,7 @@ impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, 
             let vi = v[i];
             let li = l[i];
             let mut acc = T::zero();
-            self.nbrs.for_each_neighbor(i, |j, x_ij, r2| {
+            self.for_each_neighbor(i, |j, x_ij, r2| {
                 let g = li * (x_ij * (-k.f(r2.sqrt())));
                 acc += (v[j] - vi).dot(&g) * vol.get(j);
             });
@@ -322,7 +377,7 @@ impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, 
         self.each("out", out, |i, o| {
             let (fi, ri) = (f[i], rho[i]);
             let mut acc = Vector::zeros();
-            self.nbrs.for_each_neighbor(i, |j, x_ij, r2| {
+            self.for_each_neighbor(i, |j, x_ij, r2| {
                 let c = q.coefficient(fi, f[j], ri, rho[j]);
                 acc += x_ij * (-k.f(r2.sqrt()) * c * mass.get(j));
             });
@@ -349,7 +404,7 @@ impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, 
         self.each("out", out, |i, o| {
             let fi = f[i];
             let mut acc = V::zero();
-            self.nbrs.for_each_neighbor(i, |j, _, r2| {
+            self.for_each_neighbor(i, |j, _, r2| {
                 let w = pair::morris_weight(r2, k.f(r2.sqrt()), eps_h2);
                 acc += pair::laplacian_term(fi, f[j], w, vol.get(j));
             });
@@ -380,7 +435,7 @@ impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, 
         self.each("out", out, |i, o| {
             let (ri, mi, vi) = (rho[i], mu.get(i), vel[i]);
             let mut acc = Vector::zeros();
-            self.nbrs.for_each_neighbor(i, |j, _, r2| {
+            self.for_each_neighbor(i, |j, _, r2| {
                 let w = pair::morris_weight(r2, k.f(r2.sqrt()), eps_h2);
                 acc += pair::viscous_morris_term(
                     mi,

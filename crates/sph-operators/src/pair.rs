@@ -6,7 +6,6 @@
 //! V_j = m_j/ρ_j. The [`Operators`](crate::Operators) sums are built from exactly these
 //! functions.
 
-use crate::linalg::try_inverse_conditioned;
 use sph_core::{Matrix, Real, Vector};
 
 /// Morris weight from the kernel's F: F(r) r²/(r² + εh²) ≥ 0.
@@ -120,60 +119,49 @@ pub fn psi_antuono<T: Real, const D: usize>(
     (rho_j - rho_i) + (grad_rho_i + grad_rho_j).dot(x_ij) * T::lit(0.5)
 }
 
-/// The hydrostatic reference of Fourtakas et al. 2019 (Comput. Fluids 190, "Local uniform
-/// stencil (LUST) boundary condition…", density-diffusion correction of Sect. 2.3; the
-/// DualSPHysics `DDT2`).
+/// The hydrostatic density difference of Fourtakas, Domínguez, Vacondio & Rogers 2019
+/// (Comput. Fluids 190, "Local uniform stencil (LUST) boundary condition…", Sect. 2.3; the
+/// DualSPHysics `DDT2`), linearised.
 ///
-/// For the Tait equation p = B[(ρ/ρ0)^γ − 1], B = c0²ρ0/γ, and hydrostatic pressure
-/// p_j − p_i = ρ0 g·(x_j − x_i) (g the signed gravity vector, e.g. (0, −9.81)),
-/// ρ_ji^H = ρ0 [(1 + ρ0 g·(x_j − x_i)/B)^{1/γ} − 1].
-/// In the usual vertical notation, g·(x_j − x_i) = |g| (z_i − z_j): a particle j below i has
-/// ρ_ji^H > 0. It is the exact Tait density difference when p_i = 0, and agrees with the
-/// linearised profile ρ_j − ρ_i = ρ0² g·x_ji/(γB) to first order in ρ0 g·x_ji/B everywhere.
+/// The paper writes ρ^H_ji = ρ0[(1 + ρ0 g z_ji/B)^{1/γ} − 1] with B = c0²ρ0/γ (the Tait
+/// density difference between j and i in a column at hydrostatic rest; g the signed vertical
+/// gravity, z_ji = z_j − z_i). Its first-order form, kept here, is
+/// ρ^H_ji = ρ0 |g| z_ij / c0² = k z_ij, with z_ij = z_i − z_j the height of i above j (j lower ⇒
+/// denser). It is exactly odd in z_ij, so the pair terms cancel and global mass is conserved to
+/// round-off; it costs no `powf` per pair; and in a Tait column it leaves a residual of the
+/// same order, O((ρ0 g z/B)²), as the paper's form ([`psi_fourtakas`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Hydrostatic<T: Real, const D: usize> {
-    /// Reference density ρ0.
-    pub rho0: T,
-    /// ρ0 g / B (vector, 1/m).
-    pub g_over_b: Vector<T, D>,
-    /// 1/γ.
-    pub inv_gamma: T,
+pub struct Hydrostatic<T: Real> {
+    /// k = ρ0 |g| / c0² (1/m).
+    pub k: T,
 }
 
-impl<T: Real, const D: usize> Hydrostatic<T, D> {
-    /// From ρ0, the numerical speed of sound c0, the Tait exponent γ and gravity g.
-    pub fn new(rho0: T, c0: T, gamma: T, gravity: Vector<T, D>) -> Self {
-        let b = c0 * c0 * rho0 / gamma;
+impl<T: Real> Hydrostatic<T> {
+    /// From ρ0, the magnitude |g| of gravity and the numerical speed of sound c0.
+    pub fn new(rho0: T, g: T, c0: T) -> Self {
         Self {
-            rho0,
-            g_over_b: gravity * (rho0 / b),
-            inv_gamma: T::one() / gamma,
+            k: rho0 * g / (c0 * c0),
         }
     }
 
-    /// ρ_ji^H for x_ij = x_i − x_j. The base 1 + ρ0 g·x_ji/B is clamped at 0 (reached only for
-    /// separations larger than the height c0²/(γ|g|) of a column the model can represent).
+    /// ρ^H_ji for a pair with i at height `z_ij` = z_i − z_j above j.
     #[inline(always)]
-    pub fn rho_ji(&self, x_ij: &Vector<T, D>) -> T {
-        let base = (T::one() - self.g_over_b.dot(x_ij)).max(T::zero());
-        self.rho0 * (base.powf(self.inv_gamma) - T::one())
+    pub fn rho_ji(&self, z_ij: T) -> T {
+        self.k * z_ij
     }
 }
 
-/// ψ_ij of Fourtakas et al. 2019: (ρ_j − ρ_i) − ρ_ji^H, the Molteni term with the hydrostatic
-/// part removed, so a fluid at hydrostatic rest sees (almost) no diffusion.
+/// ψ_ij of Fourtakas et al. 2019: (ρ_j − ρ_i) − ρ^H_ji with the linearised hydrostatic
+/// difference ρ^H_ji = k z_ij of [`Hydrostatic`] (z_ij = z_i − z_j), the Molteni term with the
+/// hydrostatic part removed, so a fluid at hydrostatic rest sees (almost) no diffusion.
 ///
-/// Unlike [`psi_molteni`] it is antisymmetric only to first order: ψ_ij + ψ_ji =
-/// −ρ0[(1 + a)^{1/γ} + (1 − a)^{1/γ} − 2] ≈ ρ0 (1/γ)(1 − 1/γ) a², a = ρ0 g·x_ji/B, so the global
-/// sum of the diffusion terms is zero up to this O(a²) term (a ≈ 10⁻³ for usual c0).
+/// ψ_ji = −ψ_ij exactly. In a Tait column (ρ = ρ0 (1 + P)^{1/γ}, P = ρ0|g|(H − z)/B) the mean
+/// value theorem gives ψ_ij = ρ0 (a/γ)[(1 + ξ)^{1/γ−1} − 1] with a = ρ0|g|z_ij/B and ξ between
+/// P_i and P_j, so |ψ_ij| ≤ (1 − 1/γ) max(P_i, P_j) ρ0 |a|/γ: second order, where Molteni's
+/// ψ is first order.
 #[inline(always)]
-pub fn psi_fourtakas<T: Real, const D: usize>(
-    rho_i: T,
-    rho_j: T,
-    x_ij: &Vector<T, D>,
-    hydro: &Hydrostatic<T, D>,
-) -> T {
-    (rho_j - rho_i) - hydro.rho_ji(x_ij)
+pub fn psi_fourtakas<T: Real>(rho_i: T, rho_j: T, z_ij: T, hydro: &Hydrostatic<T>) -> T {
+    (rho_j - rho_i) - hydro.rho_ji(z_ij)
 }
 
 /// Pair term of the δ-SPH density diffusion in the lecture's form (section "diffusive terms,
@@ -200,128 +188,6 @@ pub fn renormalization_moment<T: Real, const D: usize>(
     vol_j: T,
 ) -> Matrix<T, D> {
     grad_ij * x_ij.transpose() * (-vol_j)
-}
-
-/// Configuration of a first-order MLS fit.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MlsConfig<T: Real> {
-    /// Largest accepted Frobenius condition number of the (centred) moment matrix before the fit
-    /// falls back to the Shepard interpolation (zeroth order).
-    pub max_condition: T,
-}
-
-impl<T: Real> Default for MlsConfig<T> {
-    fn default() -> Self {
-        Self {
-            max_condition: T::lit(1.0e4),
-        }
-    }
-}
-
-/// Which fit an MLS evaluation produced.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum MlsStatus {
-    /// First order: exact for linear fields.
-    Linear,
-    /// The moment matrix was singular or ill-conditioned (too few or collinear neighbours):
-    /// Shepard interpolation Σ f_j W_j V_j / Σ W_j V_j, gradient set to zero.
-    Shepard,
-    /// No neighbour with W > 0: value and gradient are zero.
-    #[default]
-    Empty,
-}
-
-/// Result of a first-order MLS fit f(x′) ≈ value + gradient·(x′ − x) at a point x.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MlsFit<T: Real, const D: usize> {
-    /// Interpolated value at x.
-    pub value: T,
-    /// Fitted gradient.
-    pub gradient: Vector<T, D>,
-    /// Which fit was used.
-    pub status: MlsStatus,
-}
-
-impl<T: Real, const D: usize> Default for MlsFit<T, D> {
-    fn default() -> Self {
-        Self {
-            value: T::zero(),
-            gradient: Vector::zeros(),
-            status: MlsStatus::Empty,
-        }
-    }
-}
-
-/// Accumulator of a first-order moving-least-squares fit (Dilts 1999; used by mDBC, English et
-/// al. 2021, Comp. Part. Mech. 9, to extrapolate density to ghost nodes).
-///
-/// Minimises Σ_j w_j (f_j − a − b·d_j)², d_j = x_j − x, w_j = W(|d_j|) V_j. Solved in D × D
-/// form by eliminating a: with S0 = Σ w, S1 = Σ w d, S2 = Σ w d dᵀ, F0 = Σ w f, F1 = Σ w f d,
-/// b = (S2 − S1 S1ᵀ/S0)⁻¹ (F1 − S1 F0/S0) and a = (F0 − S1·b)/S0. Exact for linear fields
-/// whenever the centred moment matrix is invertible, also for truncated supports.
-#[derive(Clone, Copy, Debug)]
-pub struct MlsAccumulator<T: Real, const D: usize> {
-    s0: T,
-    s1: Vector<T, D>,
-    s2: Matrix<T, D>,
-    f0: T,
-    f1: Vector<T, D>,
-}
-
-impl<T: Real, const D: usize> Default for MlsAccumulator<T, D> {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl<T: Real, const D: usize> MlsAccumulator<T, D> {
-    /// An empty accumulator.
-    #[inline(always)]
-    pub fn new() -> Self {
-        Self {
-            s0: T::zero(),
-            s1: Vector::zeros(),
-            s2: Matrix::zeros(),
-            f0: T::zero(),
-            f1: Vector::zeros(),
-        }
-    }
-
-    /// Add neighbour j: `d = x_j − x`, weight `w = W(|d|) V_j`, value `f = f_j`.
-    #[inline(always)]
-    pub fn add(&mut self, d: &Vector<T, D>, w: T, f: T) {
-        let wd = d * w;
-        self.s0 += w;
-        self.s1 += wd;
-        self.s2 += wd * d.transpose();
-        self.f0 += w * f;
-        self.f1 += wd * f;
-    }
-
-    /// Solve the fit; falls back as documented in [`MlsStatus`].
-    #[inline]
-    pub fn solve(&self, cfg: &MlsConfig<T>) -> MlsFit<T, D> {
-        if self.s0 <= T::zero() || !self.s0.is_finite() {
-            return MlsFit::default();
-        }
-        let inv_s0 = T::one() / self.s0;
-        let c = self.s2 - self.s1 * self.s1.transpose() * inv_s0;
-        match try_inverse_conditioned(&c, cfg.max_condition) {
-            Some(ci) => {
-                let b = ci * (self.f1 - self.s1 * (self.f0 * inv_s0));
-                MlsFit {
-                    value: (self.f0 - self.s1.dot(&b)) * inv_s0,
-                    gradient: b,
-                    status: MlsStatus::Linear,
-                }
-            }
-            None => MlsFit {
-                value: self.f0 * inv_s0,
-                gradient: Vector::zeros(),
-                status: MlsStatus::Shepard,
-            },
-        }
-    }
 }
 
 #[cfg(test)]
@@ -352,19 +218,27 @@ mod tests {
     }
 
     #[test]
-    fn fourtakas_sign_and_surface_exactness() {
-        // water column, gravity down (−y); i at the free surface (p_i = 0, ρ_i = ρ0), j 0.1 m deeper
-        let (rho0, c0, gamma) = (1000.0_f64, 30.0, 7.0);
-        let g = Vector::<f64, 2>::new(0.0, -9.81);
-        let hydro = Hydrostatic::new(rho0, c0, gamma, g);
+    fn fourtakas_sign_and_antisymmetry() {
+        // water column, gravity down; i 0.1 m above j, both on the Tait hydrostatic profile
+        let (rho0, c0, gamma, g) = (1000.0_f64, 30.0, 7.0, 9.81);
+        let hydro = Hydrostatic::new(rho0, g, c0);
         let b = c0 * c0 * rho0 / gamma;
         let depth = 0.1;
-        let rho_j = rho0 * (1.0 + rho0 * 9.81 * depth / b).powf(1.0 / gamma);
-        let x_ij = Vector::<f64, 2>::new(0.0, depth); // x_i above x_j
-        assert!(hydro.rho_ji(&x_ij) > 0.0);
-        let psi = psi_fourtakas(rho0, rho_j, &x_ij, &hydro);
-        assert!(psi.abs() < 1e-12 * rho0, "{psi}");
-        // Molteni does not vanish there
-        assert!(psi_molteni(rho0, rho_j) > 1e-3);
+        let rho_j = rho0 * (1.0 + rho0 * g * depth / b).powf(1.0 / gamma);
+        assert!(hydro.rho_ji(depth) > 0.0, "j below i is denser");
+        let psi = psi_fourtakas(rho0, rho_j, depth, &hydro);
+        let mo = psi_molteni(rho0, rho_j);
+        // second order: |ψ| ≤ (1 − 1/γ) P_j ρ0 a/γ with P_j = a = ρ0 g depth / B
+        let a = rho0 * g * depth / b;
+        assert!(
+            psi.abs() <= (1.0 - 1.0 / gamma) * a * rho0 * a / gamma,
+            "{psi}"
+        );
+        assert!(psi.abs() < 0.01 * mo, "{psi} vs Molteni {mo}");
+        assert_eq!(
+            psi_fourtakas(rho_j, rho0, -depth, &hydro),
+            -psi,
+            "exactly odd"
+        );
     }
 }

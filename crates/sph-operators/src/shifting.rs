@@ -1,105 +1,66 @@
-//! Fickian particle shifting with a free-surface treatment.
+//! Fickian particle shifting as the solver runs it (`physics.shifting`): the displacement
+//! −A h U Δt ∇C_i, no shift for a truncated support, and the first-order Taylor correction of
+//! velocity and density to the new position, all from one particle's [`SupportSums`].
 
-use crate::linalg::min_symmetric_eigenvalue;
-use crate::operators::MIN_LEN;
-use crate::{check_len, check_scalars, pair, Neighborhood, Operators, Scalars};
+use crate::support::{Shift, SupportRequest, SupportSums};
+use crate::{check_len, check_scalars, Operators, RenormalizationConfig, Scalars};
 use rayon::prelude::*;
-use sph_core::{Matrix, Real, SphResult, Vector};
+use sph_core::{ParticleKind, Real, SphResult, Vector};
 use sph_kernels::Kernel;
+use sph_neighbors::NeighborVisitor;
 
-/// The diffusion coefficient D of δx_i = −D ∇C_i.
+/// Parameters of [`Operators::fickian_shift`]: δx_i = −A h U Δt ∇C_i (Skillen et al. 2013,
+/// Comput. Methods Appl. Mech. Eng. 265, with the largest fluid speed U for |v_i|, as Sun et
+/// al. 2017 do, so that slow regions are regularised too).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum ShiftCoefficient<T> {
-    /// Constant D = c h² (Lind et al. 2012, J. Comput. Phys. 231, who use a constant D of order
-    /// h²/2; the shift is then independent of the velocity and the time step).
-    Constant(T),
-    /// D = A h |v_i| Δt (Skillen et al. 2013, Comput. Methods Appl. Mech. Eng. 265; A ≈ 1–6,
-    /// 2 is common): the shift scales with the distance a particle travels per step.
-    Velocity {
-        /// Dimensionless A.
-        a: T,
-        /// Time step Δt.
-        dt: T,
-    },
+pub struct FickianShift<T: Real> {
+    /// Dimensionless A (`physics.shifting`; 1–6, 2 is common).
+    pub a: T,
+    /// Time step Δt.
+    pub dt: T,
+    /// The renormalisation of the gradients of the Taylor correction.
+    pub renormalization: RenormalizationConfig<T>,
 }
 
-/// How free-surface particles are detected (lecture, "particle shifting techniques"; a shift
-/// along the surface normal would pull particles out of the fluid, where ∇C is not zero even
-/// for a perfectly regular distribution).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum FreeSurfaceDetector<T> {
-    /// No detection: every particle is shifted (fully immersed or periodic flows).
-    None,
-    /// Surface where the divergence of position ∇·r_i = Σ_j (x_j − x_i)·∇_iW_ij V_j, ≈ D in
-    /// the bulk, is below `threshold` (Lee et al. 2008; Lind et al. 2012 use 1.5 in 2D, 2.2 in
-    /// 3D: [`FreeSurfaceDetector::divergence_default`]).
-    DivergencePosition {
-        /// Threshold on ∇·r.
-        threshold: T,
-    },
-    /// Surface where the smallest eigenvalue of the renormalisation moment matrix (≈ 1 in the
-    /// bulk) is below `threshold` (Marrone et al. 2010, J. Comput. Phys. 229: 0.2 for the
-    /// surface itself, 0.75 to include the layer below it).
-    Eigenvalue {
-        /// Threshold on λ_min.
-        threshold: T,
-    },
-}
-
-impl<T: Real> FreeSurfaceDetector<T> {
-    /// Divergence-of-position detection with the thresholds of Lind et al. 2012: 1.5 in 2D, 2.2
-    /// in 3D (0.75 in 1D).
-    pub fn divergence_default(dim: usize) -> Self {
-        let threshold = match dim {
-            1 => 0.75,
-            2 => 1.5,
-            _ => 2.2,
-        };
-        Self::DivergencePosition {
-            threshold: T::lit(threshold),
-        }
-    }
-}
-
-/// What happens to a particle detected at the free surface.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SurfaceTreatment {
-    /// Not shifted at all.
-    Skip,
-    /// Only the tangential part is kept: δx ← (I − n⊗n) δx with the outward normal
-    /// n = −∇C/|∇C| (Lind et al. 2012).
-    SuppressNormal,
-}
-
-/// Parameters of [`Operators::particle_shift`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ShiftParams<T> {
-    /// The diffusion coefficient.
-    pub coefficient: ShiftCoefficient<T>,
-    /// Free-surface detection.
-    pub detector: FreeSurfaceDetector<T>,
-    /// Treatment of detected particles.
-    pub treatment: SurfaceTreatment,
-    /// If set, |δx_i| is capped at this fraction of h (0.1–0.2 is usual, for robustness in
-    /// strongly disordered regions).
-    pub max_shift: Option<T>,
-}
-
-impl<T: Real> ShiftParams<T> {
-    /// Lind et al. 2012 in dimension `dim`: D = h²/2, divergence-of-position detection with
-    /// the default threshold, normal component suppressed at the surface, |δx| ≤ 0.2 h.
-    pub fn lind(dim: usize) -> Self {
+impl<T: Real> FickianShift<T> {
+    /// Coefficient A and time step Δt, default renormalisation.
+    pub fn new(a: T, dt: T) -> Self {
         Self {
-            coefficient: ShiftCoefficient::Constant(T::lit(0.5)),
-            detector: FreeSurfaceDetector::divergence_default(dim),
-            treatment: SurfaceTreatment::SuppressNormal,
-            max_shift: Some(T::lit(0.2)),
+            a,
+            dt,
+            renormalization: RenormalizationConfig::default(),
         }
+    }
+
+    /// The scale A h U Δt of δx = −scale ∇C ([`SupportSums::fickian_shift`]) for smoothing
+    /// length `h` and largest fluid speed `u_max`.
+    #[inline]
+    pub fn scale(&self, h: T, u_max: T) -> T {
+        self.a * h * u_max * self.dt
     }
 }
 
-impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, D, N> {
-    /// Concentration gradient ∇C_i = Σ_j V_j ∇_iW_ij (lecture, "particle shifting techniques").
+/// The largest speed |v_i| of the fluid particles (zero without fluid): U of [`FickianShift`].
+pub fn max_fluid_speed<T: Real, const D: usize>(vel: &[Vector<T, D>], kind: &[ParticleKind]) -> T {
+    vel.par_iter()
+        .zip(kind.par_iter())
+        .filter(|(_, k)| **k == ParticleKind::Fluid)
+        .map(|(v, _)| v.norm())
+        .reduce(T::zero, T::max)
+}
+
+/// The support sums Fickian shifting needs: γ and ∇C, and the non-wall moment matrix with the
+/// raw ∇ρ and ∇v of the Taylor correction.
+pub const SHIFT_REQUEST: SupportRequest = SupportRequest {
+    shepard: true,
+    moment: false,
+    density_gradient: true,
+    velocity_gradient: true,
+};
+
+impl<K: Kernel, T: Real, const D: usize, N: NeighborVisitor<T, D>> Operators<'_, K, T, D, N> {
+    /// Concentration gradient ∇C_i = Σ_j V_j ∇_iW_ij (lecture, "particle shifting techniques"),
+    /// over all neighbours: [`SupportSums::grad_c`].
     pub fn concentration_gradient<S: Scalars<T>>(
         &self,
         vol: S,
@@ -107,90 +68,81 @@ impl<K: Kernel, T: Real, const D: usize, N: Neighborhood<T, D>> Operators<K, T, 
     ) -> SphResult<()> {
         check_scalars("vol", &vol, self.len())?;
         let k = *self.kernel();
+        let request = SupportRequest {
+            shepard: true,
+            ..Default::default()
+        };
+        let zero = Vector::zeros();
         self.each("out", out, |i, o| {
-            let mut g = Vector::zeros();
-            self.neighborhood().for_each_neighbor(i, |j, x_ij, r2| {
-                g += x_ij * (-k.f(r2.sqrt()) * vol.get(j));
+            let mut s = SupportSums::new(request, T::zero());
+            self.for_each_neighbor(i, |j, x_ij, r2| {
+                let r = r2.sqrt();
+                s.add(
+                    vol.get(j),
+                    k.w(r),
+                    &(x_ij * (-k.f(r))),
+                    &x_ij,
+                    false,
+                    T::zero(),
+                    &zero,
+                );
             });
-            *o = g;
+            *o = s.grad_c;
         })
     }
 
-    /// Fickian particle shift δx_i = −D ∇C_i (Lind et al. 2012), with D from
-    /// [`ShiftParams::coefficient`], free-surface particles detected by
-    /// [`ShiftParams::detector`] and treated by [`ShiftParams::treatment`]. Writes δx to `out`
-    /// and the detection result to `surface`; `vel` is read only for
-    /// [`ShiftCoefficient::Velocity`]. One pass: ∇C, ∇·r and (if needed) the moment matrix
-    /// are accumulated together.
-    pub fn particle_shift<S: Scalars<T>>(
+    /// Fickian particle shifting of the fluid particles, as the solver's `physics.shifting`:
+    /// δx_i = −A h U Δt ∇C_i with U the largest fluid speed ([`max_fluid_speed`]) and
+    /// ∇C_i = Σ_j V_j ∇_iW_ij over every neighbour (walls fill the support); no shift where the
+    /// Shepard sum γ_i = Σ_j V_j W_ij (self term included) is below
+    /// [`TRUNCATED_SUPPORT`](crate::support::TRUNCATED_SUPPORT) (free surface, splash); then
+    /// the first-order Taylor correction to the new position, δv_i = ⟨∇v⟩^L_i δx_i and
+    /// δρ_i = ⟨∇ρ⟩^L_i·δx_i, with gradients renormalised over the non-wall neighbours
+    /// ([`SupportSums::renormalized_gradients`]; Xu et al. 2009, Lind et al. 2012), so that
+    /// shifting moves a particle without dragging its velocity and density along.
+    ///
+    /// Writes one [`Shift`] per particle (zero for non-fluid and truncated particles); the
+    /// caller adds δx to the positions (wrapping periodic ones), δv and δρ to the fields.
+    pub fn fickian_shift<S: Scalars<T>>(
         &self,
+        params: &FickianShift<T>,
         vol: S,
+        kind: &[ParticleKind],
+        rho: &[T],
         vel: &[Vector<T, D>],
-        params: &ShiftParams<T>,
-        out: &mut [Vector<T, D>],
-        surface: &mut [bool],
+        out: &mut [Shift<T, D>],
     ) -> SphResult<()> {
         let n = self.len();
         check_scalars("vol", &vol, n)?;
+        check_len("kind", kind.len(), n)?;
+        check_len("rho", rho.len(), n)?;
         check_len("vel", vel.len(), n)?;
-        check_len("out", out.len(), n)?;
-        check_len("surface", surface.len(), n)?;
         let k = *self.kernel();
-        let h = k.h();
-        let nbrs = self.neighborhood();
-        let want_m = matches!(params.detector, FreeSurfaceDetector::Eigenvalue { .. });
-        out.par_iter_mut()
-            .zip(surface.par_iter_mut())
-            .enumerate()
-            .with_min_len(MIN_LEN)
-            .for_each(|(i, (dx, is_surface))| {
-                let mut grad_c = Vector::<T, D>::zeros();
-                let mut div_r = T::zero();
-                let mut m = Matrix::<T, D>::zeros();
-                nbrs.for_each_neighbor(i, |j, x_ij, r2| {
-                    let f = k.f(r2.sqrt());
-                    let vj = vol.get(j);
-                    let g = x_ij * (-f);
-                    grad_c += g * vj;
-                    div_r += r2 * f * vj;
-                    if want_m {
-                        m += pair::renormalization_moment(&g, &x_ij, vj);
-                    }
-                });
-                let surf = match params.detector {
-                    FreeSurfaceDetector::None => false,
-                    FreeSurfaceDetector::DivergencePosition { threshold } => div_r < threshold,
-                    FreeSurfaceDetector::Eigenvalue { threshold } => {
-                        min_symmetric_eigenvalue(&m) < threshold
-                    }
-                };
-                *is_surface = surf;
-                let d = match params.coefficient {
-                    ShiftCoefficient::Constant(c) => c * h * h,
-                    ShiftCoefficient::Velocity { a, dt } => a * h * vel[i].norm() * dt,
-                };
-                let mut shift = grad_c * (-d);
-                if surf {
-                    match params.treatment {
-                        SurfaceTreatment::Skip => shift = Vector::zeros(),
-                        SurfaceTreatment::SuppressNormal => {
-                            let gn = grad_c.norm();
-                            if gn > T::zero() {
-                                let nrm = grad_c * (-T::one() / gn);
-                                shift -= nrm * nrm.dot(&shift);
-                            }
-                        }
-                    }
-                }
-                if let Some(cap) = params.max_shift {
-                    let limit = cap * h;
-                    let len = shift.norm();
-                    if len > limit {
-                        shift *= limit / len;
-                    }
-                }
-                *dx = shift;
+        let w0 = k.w(T::zero());
+        let scale = params.scale(k.h(), max_fluid_speed(vel, kind));
+        let cfg = params.renormalization;
+        self.each("out", out, |i, o| {
+            *o = Shift::default();
+            if kind[i] != ParticleKind::Fluid {
+                return;
+            }
+            let mut sums = SupportSums::new(SHIFT_REQUEST, vol.get(i) * w0);
+            let (ri, vi) = (rho[i], vel[i]);
+            self.for_each_neighbor(i, |j, x_ij, r2| {
+                let r = r2.sqrt();
+                sums.add(
+                    vol.get(j),
+                    k.w(r),
+                    &(x_ij * (-k.f(r))),
+                    &x_ij,
+                    kind[j] == ParticleKind::Boundary,
+                    rho[j] - ri,
+                    &(vel[j] - vi),
+                );
             });
-        Ok(())
+            if let Some(s) = sums.fickian_shift_corrected(scale, &cfg) {
+                *o = s;
+            }
+        })
     }
 }

@@ -54,6 +54,28 @@ impl SupportRequest {
 /// leaves such particles where they are, so that the surface is not pulled apart.
 pub const TRUNCATED_SUPPORT: f64 = 0.95;
 
+/// One particle's Fickian shift with its Taylor correction ([`SupportSums::fickian_shift_corrected`]):
+/// x_i += δx, v_i += δv, ρ_i += δρ.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shift<T: Real, const D: usize> {
+    /// δx_i.
+    pub dx: Vector<T, D>,
+    /// δv_i = ⟨∇v⟩^L_i δx_i.
+    pub dv: Vector<T, D>,
+    /// δρ_i = ⟨∇ρ⟩^L_i·δx_i.
+    pub drho: T,
+}
+
+impl<T: Real, const D: usize> Default for Shift<T, D> {
+    fn default() -> Self {
+        Self {
+            dx: Vector::zeros(),
+            dv: Vector::zeros(),
+            drho: T::zero(),
+        }
+    }
+}
+
 /// The support sums of one particle i (volumes V_j = m_j/ρ_j, ∇_iW_ij = −x_ij F(r)):
 ///
 /// - γ_i = V_i W(0) + Σ_j V_j W_ij and ∇C_i = Σ_j V_j ∇_iW_ij (all neighbours);
@@ -161,6 +183,26 @@ impl<T: Real, const D: usize> SupportSums<T, D> {
     #[inline(always)]
     pub fn fickian_shift(&self, scale: T) -> Option<Vector<T, D>> {
         (!self.truncated()).then(|| self.grad_c * (-scale))
+    }
+
+    /// The Fickian shift δx = −`scale` ∇C_i ([`fickian_shift`](Self::fickian_shift)) with the
+    /// first-order Taylor correction of the fields to the new position, φ(x + δx) ≈ φ + δx·∇φ
+    /// with the [`renormalized_gradients`](Self::renormalized_gradients) (Xu et al. 2009; Lind
+    /// et al. 2012): δv = ⟨∇v⟩^L δx, δρ = ⟨∇ρ⟩^L·δx. Needs the Shepard and both gradient sums;
+    /// `None` for a truncated support.
+    #[inline(always)]
+    pub fn fickian_shift_corrected(
+        &self,
+        scale: T,
+        cfg: &RenormalizationConfig<T>,
+    ) -> Option<Shift<T, D>> {
+        let dx = self.fickian_shift(scale)?;
+        let (grad_rho, grad_vel) = self.renormalized_gradients(cfg);
+        Some(Shift {
+            dx,
+            dv: grad_vel * dx,
+            drho: grad_rho.dot(&dx),
+        })
     }
 }
 

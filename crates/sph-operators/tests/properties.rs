@@ -7,11 +7,11 @@ use common::{dispatch, h_over_dx, test_n, Cloud, KernelTest, KERNELS};
 use proptest::prelude::*;
 use sph_core::{Matrix, Vector};
 use sph_kernels::{Kernel, ScaledKernel};
-use sph_neighbors::{CellLinkedList, Periodicity};
+use sph_neighbors::{CellLinkedList, NeighborVisitor, Periodicity};
 use sph_operators::pair::{self, Hydrostatic};
 use sph_operators::{
-    mls_at_probes, CellNeighborhood, DensityDiffusion, MlsConfig, MlsStatus, QForm,
-    Renormalization, RenormalizationConfig, Uniform,
+    mls_at_probes, DensityDiffusion, MlsStatus, QForm, Renormalization, RenormalizationConfig,
+    Uniform,
 };
 
 const EPS: f64 = f64::EPSILON;
@@ -253,7 +253,7 @@ impl KernelTest for QMomentum {
             // exact arithmetic, each carries a few ε of relative error.
             let mut abs = 0.0;
             for i in 0..np {
-                for &j in cloud.list.neighbors(i) {
+                for &j in cloud.list().neighbors(i) {
                     let j = j as usize;
                     let d = cloud.periodicity.displacement(&cloud.pos[i], &cloud.pos[j]);
                     let g = ScaledKernel::<K, f64, D>::new(h).grad(&d, d.norm());
@@ -311,14 +311,14 @@ impl KernelTest for DiffusionConservation {
         let l: Vec<Matrix<f64, D>> = ren.iter().map(|r| r.matrix).collect();
         ops.gradient_renormalized(vol.as_slice(), &l, &rho, &mut grad)
             .unwrap();
-        let (c0, gamma) = (20.0, 7.0);
-        let mut gvec = Vector::<f64, D>::zeros();
-        gvec[D - 1] = -9.81;
-        let hydro = Hydrostatic::new(1000.0, c0, gamma, gvec);
+        let c0 = 20.0;
+        let mut up = Vector::<f64, D>::zeros();
+        up[D - 1] = 1.0;
+        let hydro = Hydrostatic::new(1000.0, 9.81, c0);
         let variants = [
             DensityDiffusion::Molteni,
             DensityDiffusion::Antuono { grad_rho: &grad },
-            DensityDiffusion::Fourtakas(hydro),
+            DensityDiffusion::Fourtakas { hydro, up },
         ];
         for (v, variant) in variants.into_iter().enumerate() {
             let mut d = vec![0.0; np];
@@ -326,29 +326,10 @@ impl KernelTest for DiffusionConservation {
                 .unwrap();
             let total: f64 = (0..np).map(|i| vol[i] * d[i]).sum();
             let abs: f64 = (0..np).map(|i| (vol[i] * d[i]).abs()).sum();
-            // Σ_i V_i 𝒟_i = Σ_{ij} 2 ψ_ij F_ij V_i V_j with ψ_ji = −ψ_ij: zero up to round-off
-            // (each pair term has relative error of a few ε; bound 64 ε Σ|V_i D_i| · √N_nb).
-            let mut tol = 64.0 * EPS * abs * 8.0;
-            if v == 2 {
-                // Fourtakas: ψ_ij + ψ_ji = −ρ0[(1+a)^{1/γ} + (1−a)^{1/γ} − 2] ≈ ρ0 (1/γ)(1−1/γ) a²,
-                // a = ρ0|g|Δz/B ≤ ρ0|g| κh / B; summed over pairs with weight δhc0·2F V_i V_j.
-                let b = c0 * c0 * 1000.0 / gamma;
-                let amax = 1000.0 * 9.81 * K::SUPPORT * h / b;
-                let asym = 1000.0 / gamma * (1.0 - 1.0 / gamma) * amax * amax;
-                let mut pairs = 0.0;
-                let k = ScaledKernel::<K, f64, D>::new(h);
-                for i in 0..np {
-                    for &j in cloud.list.neighbors(i) {
-                        let j = j as usize;
-                        let r = cloud
-                            .periodicity
-                            .displacement(&cloud.pos[i], &cloud.pos[j])
-                            .norm();
-                        pairs += 0.1 * h * c0 * k.f(r) * vol[i] * vol[j];
-                    }
-                }
-                tol += pairs * asym; // Σ_{i<j} 2 F V V · asym = Σ_{ordered} F V V · asym
-            }
+            // Σ_i V_i 𝒟_i = Σ_{ij} 2 ψ_ij F_ij V_i V_j with ψ_ji = −ψ_ij (exactly, for all three
+            // variants): zero up to round-off (each pair term has relative error of a few ε;
+            // bound 64 ε Σ|V_i D_i| · √N_nb).
+            let tol = 64.0 * EPS * abs * 8.0;
             assert!(
                 total.abs() <= tol,
                 "variant {v}: Σ V D = {total:e} > {tol:e}"
@@ -395,7 +376,7 @@ impl KernelTest for DiffusionSign {
             "diffusion must lower a density maximum, got {}",
             d[peak]
         );
-        for &j in cloud.list.neighbors(peak) {
+        for &j in cloud.list().neighbors(peak) {
             assert!(d[j as usize] >= 0.0);
         }
         // and it equals δ h c0 times the Morris Laplacian with ε = 0
@@ -417,14 +398,16 @@ fn density_diffusion_is_diffusive() {
     }
 }
 
-/// In a hydrostatic column the Fourtakas ψ_ij removes the hydrostatic density difference:
-/// with ρ(z) from the Tait equation and p = ρ0|g|(H − z), per pair
-/// |ψ^F_ij| ≈ ρ0 (a/γ)(1 − 1/γ) p_i/B ≤ (1 − 1/γ) P_max |ψ^Mo_ij| (first order in a and p/B),
-/// P_max = ρ0|g|H/B; zero exactly where i is at the surface (p_i = 0).
+/// In a hydrostatic column the Fourtakas ψ_ij removes the hydrostatic density difference to
+/// first order: with ρ(z) = ρ0 (1 + P(z))^{1/γ} from the Tait equation, P = ρ0|g|(H − z)/B, the
+/// mean value theorem gives ψ^Mo_ij = ρ0 (a/γ)(1 + ξ)^{−β} and ψ^F_ij = ρ0 (a/γ)[(1 + ξ)^{−β} − 1]
+/// with a = ρ0|g|z_ij/B, β = 1 − 1/γ and ξ between P_i and P_j; Bernoulli's inequality
+/// 1 − (1 + ξ)^{−β} ≤ βξ then bounds |ψ^F_ij| ≤ β P_max (1 + P_max)^β |ψ^Mo_ij|.
 #[test]
 fn fourtakas_vanishes_in_hydrostatic_column() {
     let (rho0, c0, gamma, g) = (1000.0_f64, 20.0, 7.0, 9.81);
     let b = c0 * c0 * rho0 / gamma;
+    let beta = 1.0 - 1.0 / gamma;
     let dx = 0.02;
     let height = 20.0 * dx;
     let hk = 1.3 * dx;
@@ -434,46 +417,29 @@ fn fourtakas_vanishes_in_hydrostatic_column() {
         .iter()
         .map(|x| rho0 * (1.0 + rho0 * g * (height - x.y) / b).powf(1.0 / gamma))
         .collect();
-    let hydro = Hydrostatic::new(rho0, c0, gamma, Vector::<f64, 2>::from([0.0, -g]));
+    let hydro = Hydrostatic::new(rho0, g, c0);
     let pmax = rho0 * g * height / b;
+    let bound = beta * pmax * (1.0 + pmax).powf(beta);
     let mut worst: f64 = 0.0;
     for i in 0..cloud.pos.len() {
-        for &j in cloud.list.neighbors(i) {
+        for &j in cloud.list().neighbors(i) {
             let j = j as usize;
-            let x_ij = cloud.pos[i] - cloud.pos[j];
+            let z_ij = cloud.pos[i].y - cloud.pos[j].y;
             let mo = pair::psi_molteni(rho[i], rho[j]);
-            let fo = pair::psi_fourtakas(rho[i], rho[j], &x_ij, &hydro);
-            // second-order terms: a²-terms are ~ a |ψ^Mo|; allow 10 % on top of the first-order bound
+            let fo = pair::psi_fourtakas(rho[i], rho[j], z_ij, &hydro);
+            // round-off: ρ_j − ρ_i of two powf values of size ρ0, a few ulps of ρ0
             assert!(
-                fo.abs() <= 1.1 * (1.0 - 1.0 / gamma) * pmax * mo.abs() + 1e-12 * rho0,
+                fo.abs() <= bound * mo.abs() + 1e-12 * rho0,
                 "pair {i},{j}: {fo:e} vs {mo:e}"
             );
-            worst = worst.max(fo.abs() / mo.abs().max(1e-300));
+            if z_ij != 0.0 {
+                worst = worst.max(fo.abs() / mo.abs());
+            }
         }
     }
-    assert!(
-        worst > 0.0 && worst <= 1.1 * (1.0 - 1.0 / gamma) * pmax,
-        "{worst}"
-    );
-    // exact where i is at the surface: particles of the top row see ψ ≈ 0 to round-off for the
-    // pairs with j below them
-    let top = cloud.pos.iter().map(|x| x.y).fold(f64::MIN, f64::max);
-    let hydro_top = Hydrostatic::new(rho0, c0, gamma, Vector::<f64, 2>::from([0.0, -g]));
-    for i in (0..cloud.pos.len()).filter(|&i| cloud.pos[i].y == top) {
-        // ρ referenced to the top row as the free surface: p_i = 0
-        let surf = |y: f64| rho0 * (1.0 + rho0 * g * (top - y) / b).powf(1.0 / gamma);
-        for &j in cloud.list.neighbors(i) {
-            let j = j as usize;
-            let x_ij = cloud.pos[i] - cloud.pos[j];
-            let fo = pair::psi_fourtakas(
-                surf(cloud.pos[i].y),
-                surf(cloud.pos[j].y),
-                &x_ij,
-                &hydro_top,
-            );
-            assert!(fo.abs() <= 1e-12 * rho0, "surface pair {i},{j}: {fo:e}");
-        }
-    }
+    // the bound is nearly reached by the deepest pairs (ξ ≈ P_max there): a ψ^F that removed
+    // less (or more) of the hydrostatic difference would break one side
+    assert!(worst > 0.8 * bound && worst <= bound, "{worst} vs {bound}");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -598,49 +564,110 @@ impl KernelTest for MlsBoundary {
         let b = Vector::<f64, D>::from_fn(|a, _| self.b[a]);
         let lin = |x: &Vector<f64, D>| self.a + b.dot(x);
         let f: Vec<f64> = cloud.pos.iter().map(lin).collect();
+        // and a linear vector field v = c + G x (G_ab = ∂v_a/∂x_b)
+        let c = Vector::<f64, D>::from_fn(|a, _| self.b[(a + 1) % D] - self.a);
+        let gm =
+            Matrix::<f64, D>::from_fn(|a, b| self.b[(a + 2 * b) % 3] * (a as f64 - b as f64 + 0.5));
+        let linv = |x: &Vector<f64, D>| c + gm * x;
+        let v: Vec<Vector<f64, D>> = cloud.pos.iter().map(linv).collect();
         let vol = Uniform(cloud.vol());
-        let cfg = MlsConfig::default();
-        let mut fit = vec![Default::default(); f.len()];
-        ops.mls_interpolate(vol, &f, &cfg, &mut fit).unwrap();
-        // Round-off: the centred normal equations have condition ≲ 10³ (max_condition 10⁴)
-        // on |f| ≲ |a| + |b| L: bound 10⁴ · 16 ε (|a| + |b| L).
+        let threshold = 1e-3;
+        let mut fit = vec![None; f.len()];
+        ops.mls_interpolate(vol, &f, &v, threshold, &mut fit)
+            .unwrap();
+        // Round-off: the fit solves a (D+1)² system of O(1) entries, condition ≲ 10³ down to
+        // its determinant threshold, for |f| ≲ |a| + |b| L: bound 10³ · 16 ε (|a| + |b| L)
+        // (and the same with |c| + |G| L for v).
         let scale = self.a.abs() + b.norm() * n as f64 * dx;
-        let tol = 1e4 * 16.0 * EPS * scale;
+        let tol = 1e3 * 16.0 * EPS * scale;
+        let vscale = c.norm() + gm.norm() * n as f64 * dx;
+        let vtol = 1e3 * 16.0 * EPS * vscale;
+        // Where two or more faces truncate the support (edges and corners of the block) a
+        // disordered support may leave |det| below the threshold: the Shepard fallback is
+        // allowed there, and flagged. Elsewhere the fit must be first order.
+        let l = n as f64 * dx;
+        let faces_near = |x: &Vector<f64, D>| {
+            (0..D)
+                .filter(|&a| x[a] < 2.0 * dx || x[a] > l - 2.0 * dx)
+                .count()
+        };
         for i in 0..f.len() {
-            assert_eq!(fit[i].status, MlsStatus::Linear);
+            let fit = fit[i].unwrap();
+            if fit.status == MlsStatus::Shepard && faces_near(&cloud.pos[i]) >= 2 {
+                continue;
+            }
+            assert_eq!(
+                fit.status,
+                MlsStatus::Linear,
+                "particle {i}: {:?}",
+                cloud.pos[i]
+            );
             assert!(
-                (fit[i].value - f[i]).abs() <= tol,
+                (fit.rho - f[i]).abs() <= tol,
                 "particle {i}: {} vs {}",
-                fit[i].value,
+                fit.rho,
                 f[i]
             );
-            assert!((fit[i].gradient - b).norm() <= tol / dx);
+            assert!((fit.grad_rho - b).norm() <= tol / dx);
+            assert!(
+                (fit.vel - v[i]).norm() <= vtol,
+                "particle {i}: {:?}",
+                fit.vel
+            );
+            assert!((fit.grad_vel - gm).norm() <= vtol / dx);
         }
-        // ghost nodes outside the block (mDBC: mirrored wall particles, support truncated)
+        // mDBC ghost nodes: the mirror images x_g of wall particles x_w at 0.5, 1.5 and 2.5 dx
+        // below the bottom face, inside the fluid, whose supports the face truncates; found
+        // through the cell list's point queries. The fit at x_g, extrapolated to x_w, is exact.
         let mut cells = CellLinkedList::new(K::SUPPORT * h, Periodicity::none());
-        cells.build(&cloud.pos).unwrap();
-        let nb = CellNeighborhood::new(&cells, &cloud.pos);
-        let probes: Vec<Vector<f64, D>> = (0..n)
+        cells.rebuild(&cloud.pos).unwrap();
+        let walls: Vec<Vector<f64, D>> = (0..n)
             .flat_map(|k| {
-                // within reach of two particle rows (radius ≥ 2.6 dx, rows at 0.5 and 1.5 dx ± 0.3 dx)
-                [0.1, 0.3, 0.5].map(move |depth| {
+                [0.5, 1.5, 2.5].map(move |depth| {
                     let mut x = Vector::<f64, D>::repeat(0.5 * n as f64 * dx);
                     x[0] = (k as f64 + 0.5) * dx;
-                    x[D - 1] = -depth * dx; // below the bottom face
+                    x[D - 1] = -depth * dx;
                     x
                 })
             })
             .collect();
-        let mut pf = vec![Default::default(); probes.len()];
-        mls_at_probes(ops.kernel(), &nb, vol, &f, &probes, &cfg, &mut pf).unwrap();
-        for (x, fit) in probes.iter().zip(&pf) {
-            assert_eq!(fit.status, MlsStatus::Linear);
+        let probes: Vec<Vector<f64, D>> = walls
+            .iter()
+            .map(|x_w| {
+                let mut x_g = *x_w;
+                x_g[D - 1] = -x_w[D - 1];
+                x_g
+            })
+            .collect();
+        let mut pf = vec![None; probes.len()];
+        mls_at_probes(
+            ops.kernel(),
+            &cells,
+            vol,
+            &f,
+            &v,
+            &probes,
+            threshold,
+            &mut pf,
+        )
+        .unwrap();
+        for ((x_g, x_w), fit) in probes.iter().zip(&walls).zip(&pf) {
+            let fit = fit.unwrap();
+            // with the bottom face, a side face within 2 dx makes an edge (or corner)
+            if fit.status == MlsStatus::Shepard && faces_near(x_g) >= 2 {
+                continue;
+            }
+            assert_eq!(fit.status, MlsStatus::Linear, "ghost node {x_g:?}");
             assert!(
-                (fit.value - lin(x)).abs() <= tol,
-                "probe {x:?}: {} vs {}",
-                fit.value,
-                lin(x)
+                (fit.rho - lin(x_g)).abs() <= tol,
+                "ghost node {x_g:?}: {} vs {}",
+                fit.rho,
+                lin(x_g)
             );
+            assert!((fit.vel - linv(x_g)).norm() <= vtol, "ghost node {x_g:?}");
+            // extrapolated over |x_w − x_g| ≤ 5 dx with the gradient's error ≤ tol/dx
+            let at_wall = fit.rho + fit.grad_rho.dot(&(x_w - x_g));
+            assert!((at_wall - lin(x_w)).abs() <= 6.0 * tol, "wall {x_w:?}");
         }
         // Shepard (zeroth order) is not exact there: the test can fail
         let mut sh = vec![0.0; f.len()];

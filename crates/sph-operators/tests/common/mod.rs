@@ -5,8 +5,11 @@ use sph_core::Vector;
 use sph_kernels::{
     CubicSpline, Gaussian, Kernel, QuinticSpline, ScaledKernel, WendlandC2, WendlandC4,
 };
-use sph_neighbors::{CellLinkedList, NeighborList, NeighborSearch, Periodicity};
-use sph_operators::{ListNeighborhood, Operators};
+use sph_neighbors::{CellLinkedList, ListVisitor, NeighborList, NeighborVisitor, Periodicity};
+use sph_operators::Operators;
+
+/// The neighbours of a test cloud: the CSR list of the cell-list search.
+pub type Nbrs<const D: usize> = ListVisitor<f64, D, CellLinkedList<f64, D>>;
 
 /// Deterministic splitmix64 generator (no external RNG needed; proptest supplies seeds).
 pub struct Rng(pub u64);
@@ -42,7 +45,7 @@ pub struct Cloud<const D: usize> {
     pub dx: f64,
     pub n: usize,
     pub periodicity: Periodicity<f64, D>,
-    pub list: NeighborList,
+    pub nbrs: Nbrs<D>,
 }
 
 impl<const D: usize> Cloud<D> {
@@ -66,28 +69,33 @@ impl<const D: usize> Cloud<D> {
                 periodicity.wrap(&x)
             })
             .collect();
-        let mut list = NeighborList::new();
-        CellLinkedList::new(radius, periodicity)
-            .search(&pos, &mut list)
-            .unwrap();
+        let mut nbrs = ListVisitor::new(CellLinkedList::new(radius, periodicity));
+        nbrs.rebuild(&pos).unwrap();
         Self {
             pos,
             dx,
             n,
             periodicity,
-            list,
+            nbrs,
         }
+    }
+
+    /// Search the neighbours again, after the positions changed.
+    pub fn rebuild(&mut self) {
+        self.nbrs.rebuild(&self.pos).unwrap();
+    }
+
+    /// The CSR neighbour list.
+    pub fn list(&self) -> &NeighborList {
+        self.nbrs.list()
     }
 
     pub fn vol(&self) -> f64 {
         self.dx.powi(D as i32)
     }
 
-    pub fn ops<K: Kernel>(&self, h: f64) -> Operators<K, f64, D, ListNeighborhood<'_, f64, D>> {
-        Operators::new(
-            ScaledKernel::new(h),
-            ListNeighborhood::new(&self.list, &self.pos, self.periodicity),
-        )
+    pub fn ops<K: Kernel>(&self, h: f64) -> Operators<'_, K, f64, D, Nbrs<D>> {
+        Operators::new(ScaledKernel::new(h), &self.nbrs, &self.pos)
     }
 
     /// Whether particle i is at least `dist` away from every face of the block [0, n dx]^D.
