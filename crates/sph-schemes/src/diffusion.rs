@@ -2,7 +2,7 @@
 
 use crate::{PairData, ParticleData};
 use sph_core::Real;
-use sph_operators::pair;
+use sph_operators::pair::{self, Hydrostatic};
 
 /// The ψ_ij of the density diffusion term δ h c0 · 2 Σ_j ψ_ij F_ij V_j (lecture, "diffusive
 /// terms, δ-SPH"). Every implementation is odd under exchanging i and j (ψ_ji = −ψ_ij), so the
@@ -81,19 +81,17 @@ impl<T: Real> DensityDiffusion<T> for Molteni<T> {
     }
 }
 
-/// Fourtakas, Dominguez, Vacondio & Rogers (2019): the hydrostatic part is removed,
+/// Fourtakas, Domínguez, Vacondio & Rogers (2019): the hydrostatic part is removed,
 /// ψ_ij = (ρ_j − ρ_i) − ρ^H_ji, where ρ^H_ji is the density difference between j and i in a
-/// hydrostatic column (j lower ⇒ denser).
-///
-/// The paper writes ρ^H_ji = ρ0[(1 + ρ0 g z_ij / B)^{1/γ} − 1], B = c0²ρ0/γ. We use its
-/// first-order form ρ^H_ji = ρ0 g z_ij / c0²: it is exactly odd in z_ij, so the pair terms cancel
-/// and global mass is conserved to round-off, it costs no `powf` per pair, and in a Tait column
-/// it leaves a residual of the same order, O((ρ0 g z / B)²), as the paper's form does.
+/// hydrostatic column (j lower ⇒ denser): [`sph_operators::pair::psi_fourtakas`] with the
+/// first-order ρ^H_ji = ρ0 g z_ij / c0² of [`Hydrostatic`] (exactly odd in z_ij, so global mass
+/// is conserved to round-off, and no `powf` per pair; the paper's
+/// ρ0[(1 + ρ0 g z_ij / B)^{1/γ} − 1], B = c0²ρ0/γ, leaves a residual of the same order in a Tait
+/// column).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Fourtakas<T: Real> {
     delta: T,
-    /// ρ0 g / c0²
-    k: T,
+    hydro: Hydrostatic<T>,
 }
 
 impl<T: Real> Fourtakas<T> {
@@ -101,8 +99,13 @@ impl<T: Real> Fourtakas<T> {
     pub fn new(delta: T, rho0: T, g: T, c0: T) -> Self {
         Self {
             delta,
-            k: rho0 * g / (c0 * c0),
+            hydro: Hydrostatic::new(rho0, g, c0),
         }
+    }
+
+    /// The hydrostatic density difference it removes.
+    pub fn hydrostatic(&self) -> &Hydrostatic<T> {
+        &self.hydro
     }
 }
 
@@ -118,7 +121,7 @@ impl<T: Real> DensityDiffusion<T> for Fourtakas<T> {
         j: &ParticleData<T, D>,
         pair: &PairData<T, D>,
     ) -> T {
-        (j.rho - i.rho) - self.k * pair.z_ij
+        pair::psi_fourtakas(i.rho, j.rho, pair.z_ij, &self.hydro)
     }
 }
 
@@ -251,6 +254,37 @@ mod tests {
         assert_eq!(fwd, -bwd);
         // Molteni diffuses the same linear field: the contrast the gradient term removes
         assert!(Molteni::new(0.1).psi(&pi, &pj, &pair).abs() > 0.5);
+    }
+
+    /// Guard: the solver's δ-SPH results must not change with the move of the Fourtakas ψ into
+    /// `sph_operators::pair`. Bit for bit, ψ is still (ρ_j − ρ_i) − (ρ0 g / c0²) z_ij, the
+    /// formula this scheme used before.
+    #[test]
+    fn fourtakas_psi_is_bit_identical_to_the_former_formula() {
+        let mut s = 0x2545_f491_4f6c_dd1d_u64;
+        let mut rnd = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..10_000 {
+            let (rho0, g, c0) = (900.0 + 200.0 * rnd(), 9.81 * rnd(), 10.0 + 90.0 * rnd());
+            let f = Fourtakas::new(0.1, rho0, g, c0);
+            let (pi, pj) = (
+                particle(rho0 * (0.99 + 0.02 * rnd()), V2::zeros()),
+                particle(rho0 * (0.99 + 0.02 * rnd()), V2::zeros()),
+            );
+            let pair = vertical_pair(0.1 * (rnd() - 0.5));
+            let former = (pj.rho - pi.rho) - rho0 * g / (c0 * c0) * pair.z_ij;
+            assert_eq!(f.psi(&pi, &pj, &pair).to_bits(), former.to_bits());
+            // and in f32
+            let f32s = Fourtakas::<f32>::new(0.1, rho0 as f32, g as f32, c0 as f32);
+            let (ri, rj, z) = (pi.rho as f32, pj.rho as f32, pair.z_ij as f32);
+            let former = (rj - ri) - rho0 as f32 * g as f32 / (c0 as f32 * c0 as f32) * z;
+            let got = pair::psi_fourtakas(ri, rj, z, f32s.hydrostatic());
+            assert_eq!(got.to_bits(), former.to_bits());
+        }
     }
 
     #[test]
