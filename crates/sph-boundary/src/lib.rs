@@ -20,7 +20,7 @@
 //! assert_eq!(Dbc.correct_wall_density(990.0, 1000.0), 1000.0);
 //! ```
 
-use sph_core::{Matrix, Real, Vector};
+use sph_core::{Real, Vector};
 
 mod open;
 pub use open::{GhostFit, OpenBoundary, OpenEvent, OpenKind, OpenPressure, OpenVelocity};
@@ -153,144 +153,12 @@ impl BoundaryModel for AnyBoundary {
     }
 }
 
-/// The sums over fluid particles j around a ghost node x_g of the first-order
-/// kernel-corrected fit of mDBC (English et al. 2021, eq. 12; Liu & Liu 2006): for a field f,
-///
-/// ```text
-/// [ Σ V_j W_gj          Σ V_j (x_j − x_g)ᵀ W_gj      ] [ f_g  ]   [ Σ V_j f_j W_gj  ]
-/// [ Σ V_j ∇_gW_gj       Σ V_j ∇_gW_gj ⊗ (x_j − x_g)  ] [ ∇f_g ] = [ Σ V_j f_j ∇_gW_gj ]
-/// ```
-///
-/// with V_j f_j = m_j for the density. The (D+1)² system is solved by its Schur complement on
-/// the D×D block, so nothing is allocated.
-#[derive(Clone, Copy, Debug)]
-pub struct GhostMoments<T: Real, const D: usize> {
-    a: T,
-    b: Vector<T, D>,
-    c: Vector<T, D>,
-    m: Matrix<T, D>,
-    rho_w: T,
-    rho_g: Vector<T, D>,
-    vel_w: Vector<T, D>,
-    vel_g: Matrix<T, D>,
-}
-
-impl<T: Real, const D: usize> Default for GhostMoments<T, D> {
-    fn default() -> Self {
-        Self {
-            a: T::zero(),
-            b: Vector::zeros(),
-            c: Vector::zeros(),
-            m: Matrix::zeros(),
-            rho_w: T::zero(),
-            rho_g: Vector::zeros(),
-            vel_w: Vector::zeros(),
-            vel_g: Matrix::zeros(),
-        }
-    }
-}
-
-impl<T: Real, const D: usize> GhostMoments<T, D> {
-    /// Add fluid particle j: volume `vol` = m_j/ρ_j, mass, velocity, W_gj, ∇_gW_gj and
-    /// x_j − x_g.
-    #[inline(always)]
-    pub fn add(
-        &mut self,
-        vol: T,
-        mass: T,
-        vel: &Vector<T, D>,
-        w: T,
-        grad_w: &Vector<T, D>,
-        x_jg: &Vector<T, D>,
-    ) {
-        self.a += vol * w;
-        self.b += x_jg * (vol * w);
-        self.c += grad_w * vol;
-        self.m += grad_w * x_jg.transpose() * vol;
-        self.rho_w += mass * w;
-        self.rho_g += grad_w * mass;
-        self.vel_w += vel * (vol * w);
-        self.vel_g += grad_w * vel.transpose() * vol;
-    }
-
-    /// The density extrapolated to the point x_g + `x_wg` (the wall particle, x_wg = x_w − x_g),
-    /// ρ_w = ρ_g + ∇ρ_g·x_wg, and the fluid velocity v_g at the ghost node itself (the slip
-    /// conditions mirror it about the wall: no slip v_w = 2 v_wall − v_g). First order where
-    /// |det| of the system is at least `threshold`, else the Shepard values at the ghost node;
-    /// `None` with no fluid around it.
-    pub fn extrapolate(&self, x_wg: &Vector<T, D>, threshold: T) -> Option<(T, Vector<T, D>)> {
-        self.fit(threshold)
-            .map(|f| (f.rho + f.grad_rho.dot(x_wg), f.vel))
-    }
-
-    /// The fit at the ghost node: ρ_g, ∇ρ_g, v_g and ∇v_g (row a: ∇v_a =
-    /// M⁻¹(g_a − c v_a), g_a column a of Σ V ∇W ⊗ v). First order where |det| of the system is
-    /// at least `threshold`, else the Shepard values with zero gradients; `None` with no fluid
-    /// around the node.
-    pub fn fit(&self, threshold: T) -> Option<GhostFit<T, D>> {
-        if !(self.a > T::zero()) {
-            return None;
-        }
-        if let Some(m_inv) = self.m.try_inverse() {
-            // Schur complement: (a − bᵀM⁻¹c) f_g = s − bᵀM⁻¹g, ∇f_g = M⁻¹(g − c f_g)
-            let bm = m_inv.transpose() * self.b;
-            let schur = self.a - bm.dot(&self.c);
-            let det = determinant(&self.m) * schur;
-            if det.abs() >= threshold && schur != T::zero() {
-                let rho = (self.rho_w - bm.dot(&self.rho_g)) / schur;
-                let grad_rho = m_inv * (self.rho_g - self.c * rho);
-                // component a: (a − bᵀM⁻¹c) v_a = s_a − bᵀM⁻¹g_a, g_a column a of Σ V ∇W ⊗ v
-                let vel = (self.vel_w - self.vel_g.transpose() * bm) / schur;
-                let grad_vel = (m_inv * (self.vel_g - self.c * vel.transpose())).transpose();
-                return Some(GhostFit {
-                    rho,
-                    grad_rho,
-                    vel,
-                    grad_vel,
-                });
-            }
-        }
-        Some(GhostFit {
-            rho: self.rho_w / self.a,
-            grad_rho: Vector::zeros(),
-            vel: self.vel_w / self.a,
-            grad_vel: Matrix::zeros(),
-        })
-    }
-}
-
-/// det M by Gaussian elimination with partial pivoting (nalgebra's `determinant` needs
-/// dimension bounds a const-generic D does not carry).
-fn determinant<T: Real, const D: usize>(m: &Matrix<T, D>) -> T {
-    let mut a = *m;
-    let mut det = T::one();
-    for k in 0..D {
-        let p = (k..D)
-            .max_by(|&x, &y| {
-                a[(x, k)]
-                    .abs()
-                    .partial_cmp(&a[(y, k)].abs())
-                    .unwrap_or(std::cmp::Ordering::Equal)
-            })
-            .unwrap_or(k);
-        if a[(p, k)] == T::zero() {
-            return T::zero();
-        }
-        if p != k {
-            a.swap_rows(p, k);
-            det = -det;
-        }
-        det *= a[(k, k)];
-        for r in k + 1..D {
-            let f = a[(r, k)] / a[(k, k)];
-            for c in k..D {
-                let v = a[(k, c)];
-                a[(r, c)] -= f * v;
-            }
-        }
-    }
-    det
-}
+/// The first-order fit of mDBC at a ghost node x_g (English et al. 2021, eq. 12): the sums
+/// over the fluid particles j around it, `add(V_j, m_j, &v_j, W_gj, &∇_gW_gj, &(x_j − x_g))`,
+/// then [`extrapolate`](sph_operators::MlsMoments::extrapolate) (ρ at the wall particle, v at
+/// the ghost node) or [`fit`](sph_operators::MlsMoments::fit) ([`GhostFit`]). It is the
+/// workspace's one first-order MLS fit, [`sph_operators::MlsMoments`], under its mDBC name.
+pub use sph_operators::MlsMoments as GhostMoments;
 
 /// Points of a lattice of spacing `dp` filling the box [min, max]: cell centres
 /// min + (k + ½) dp for every k with the whole cell inside the box.
@@ -437,6 +305,8 @@ mod tests {
 
     #[test]
     fn ghost_fit_reproduces_linear_fields_and_falls_back_to_shepard() {
+        use sph_core::Matrix;
+        use sph_operators::MlsStatus;
         type V2 = Vector<f64, 2>;
         // Wendland C2 in 2D at h = 0.13, fluid on a lattice above y = 0 (spacing 0.1, unit
         // "volume" 0.01), ghost node at y = 0.05 above the wall particle at y = −0.05
@@ -479,6 +349,7 @@ mod tests {
         // and the gradients of the fit: ∇ρ = (3, −7), ∇v = [[0, 2], [−1, 0]] (rows ∇v_a), so
         // that the open boundaries' first-order extrapolation of velocity is exact too
         let fit = g.fit(1e-3).unwrap();
+        assert_eq!(fit.status, MlsStatus::Linear);
         assert!((fit.grad_rho - V2::new(3.0, -7.0)).norm() < 1e-8, "{fit:?}");
         let gv = Matrix::<f64, 2>::new(0.0, 2.0, -1.0, 0.0);
         assert!((fit.grad_vel - gv).norm() < 1e-10, "{:?}", fit.grad_vel);
@@ -494,6 +365,7 @@ mod tests {
             &(d * f(d.norm())),
             &(x - x_g),
         );
+        assert_eq!(one.fit(1e-3).unwrap().status, MlsStatus::Shepard);
         let (r1, v1) = one.extrapolate(&(x_w - x_g), 1e-3).unwrap();
         assert!((r1 - rho(&x)).abs() < 1e-9 && (v1 - vel(&x)).norm() < 1e-12);
         // nothing around the ghost node
@@ -501,8 +373,6 @@ mod tests {
             .extrapolate(&(x_w - x_g), 1e-3)
             .is_none());
         assert_eq!(AnyBoundary::parse("mdbc").unwrap().name(), "mdbc");
-        let m = Matrix::<f64, 3>::new(2.0, 1.0, 0.0, 0.5, -1.0, 3.0, 4.0, 0.0, 1.0);
-        assert!((determinant(&m) - m.determinant()).abs() < 1e-12);
         assert!(!Mdbc::default().evolves_wall_density());
         assert_eq!(AnyBoundary::parse("dbc").unwrap().ghost_nodes(), None);
     }

@@ -250,18 +250,9 @@ impl<T: Real, const D: usize> OpenBoundary<T, D> {
 }
 
 /// The first-order fit of the fluid at a ghost node ([`GhostMoments::fit`](crate::GhostMoments::fit)):
-/// density and velocity there and their gradients (zero for the Shepard fallback).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GhostFit<T: Real, const D: usize> {
-    /// ρ at the ghost node.
-    pub rho: T,
-    /// ∇ρ at the ghost node.
-    pub grad_rho: Vector<T, D>,
-    /// v at the ghost node.
-    pub vel: Vector<T, D>,
-    /// ∇v at the ghost node: row a is ∇v_a, so v(x) ≈ v_g + ∇v (x − x_g).
-    pub grad_vel: sph_core::Matrix<T, D>,
-}
+/// density and velocity there and their gradients (zero for the Shepard fallback, marked by
+/// its `status`). It is [`sph_operators::MlsFit`] under its mDBC name.
+pub use sph_operators::MlsFit as GhostFit;
 
 #[cfg(test)]
 mod tests {
@@ -362,6 +353,7 @@ mod tests {
             grad_rho: V::zeros(),
             vel: V::new(1.0 + 0.5 * 2.8, 0.0),
             grad_vel: sph_core::Matrix::<f64, 2>::new(0.5, 0.0, 0.0, 0.0),
+            status: sph_operators::MlsStatus::Linear,
         };
         let v = o.velocity_at(&V::new(3.2, 0.5), Some(&fit), &V::zeros());
         assert!((v[0] - (1.0 + 0.5 * 3.2)).abs() < 1e-14);
