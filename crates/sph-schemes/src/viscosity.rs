@@ -2,6 +2,7 @@
 
 use crate::wcsph::{PairData, ParticleData};
 use sph_core::{Real, Vector};
+use sph_operators::pair;
 
 /// A viscous contribution to the acceleration of particle i from neighbour j.
 ///
@@ -107,7 +108,9 @@ impl<T: Real, const D: usize> Viscosity<T, D> for ArtificialViscosity<T> {
 }
 
 /// Laminar viscosity of Morris, Fox & Zhu (1997):
-/// Σ_j m_j (μ_i + μ_j)/(ρ_iρ_j) · (x_ij·∇_iW_ij)/(|x_ij|² + ε h²) · v_ij, μ = ρν.
+/// Σ_j m_j (μ_i + μ_j)/(ρ_iρ_j) · (x_ij·∇_iW_ij)/(|x_ij|² + ε h²) · v_ij, μ = ρν, with the
+/// regularised weight of [`sph_operators::pair::morris_weight`] (ε > 0; with ε = 0 the weight
+/// is F itself, finite at r = 0).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LaminarViscosity<T: Real> {
     /// Kinematic viscosity ν (m²/s).
@@ -133,9 +136,10 @@ impl<T: Real, const D: usize> Viscosity<T, D> for LaminarViscosity<T> {
         h: T,
     ) -> (Vector<T, D>, T) {
         let v_ij = i.vel - j.vel;
-        // (μ_i + μ_j)/(ρ_iρ_j) = ν (1/ρ_j + 1/ρ_i); x·∇_iW = −F r²
+        // (μ_i + μ_j)/(ρ_iρ_j) = ν (1/ρ_j + 1/ρ_i); x·∇_iW/(r² + εh²) = −F r²/(r² + εh²), the
+        // negative Morris weight
         let coef = self.nu * (i.rho + j.rho) / (i.rho * j.rho);
-        let x_grad = -pair.f * pair.r2 / (pair.r2 + self.epsilon * h * h);
+        let x_grad = -pair::morris_weight(pair.r2, pair.f, self.epsilon * h * h);
         (v_ij * (coef * x_grad), T::zero())
     }
     fn dt_limit(&self, h: T) -> T {
@@ -176,6 +180,51 @@ impl<T: Real, const D: usize> Viscosity<T, D> for AnyViscosity<T> {
             Self::None => T::lit(f64::INFINITY),
             Self::Artificial(v) => Viscosity::<T, D>::dt_limit(v, h),
             Self::Laminar(v) => Viscosity::<T, D>::dt_limit(v, h),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{PressureGradient, Q1, Q2};
+
+    /// Guard: the solver's results must not change with the pair terms taken from
+    /// `sph_operators::pair`. The Morris viscosity (with the ε = 0.01 every scene uses) and the
+    /// q = 1, 2 pressure coefficients are bit for bit the formulas the schemes used before.
+    #[test]
+    fn morris_and_q_form_terms_are_bit_identical_to_the_former_formulas() {
+        let mut s = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut rnd = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..10_000 {
+            let (h, nu) = (0.01 + 0.1 * rnd(), 1e-6 + 1e-2 * rnd());
+            let visc = LaminarViscosity::new(nu, 0.01);
+            let rho = |r: f64| 1000.0 * (0.98 + 0.04 * r);
+            let v = |a: f64, b: f64| Vector::<f64, 2>::new(a - 0.5, b - 0.5);
+            let i = ParticleData::new(v(rnd(), rnd()), rho(rnd()), 1e3 * rnd(), 1.0, 20.0);
+            let j = ParticleData::new(v(rnd(), rnd()), rho(rnd()), 1e3 * rnd(), 1.0, 20.0);
+            let x_ij = v(rnd(), rnd()) * (2.0 * h);
+            let f = 1e3 * rnd();
+            let pair = PairData::new(x_ij, x_ij.norm_squared(), f, x_ij.y);
+            let (got, _) = Viscosity::<f64, 2>::pair_term(&visc, &i, &j, &pair, h);
+            let coef = nu * (i.rho + j.rho) / (i.rho * j.rho);
+            let x_grad = -pair.f * pair.r2 / (pair.r2 + 0.01 * h * h);
+            let former = (i.vel - j.vel) * (coef * x_grad);
+            assert_eq!(got, former);
+            let (pi, pj) = (i.p, j.p);
+            assert_eq!(
+                Q1.coefficient(pi, i.rho, pj, j.rho).to_bits(),
+                ((pi + pj) / (i.rho * j.rho)).to_bits()
+            );
+            assert_eq!(
+                Q2.coefficient(pi, i.rho, pj, j.rho).to_bits(),
+                (pi / (i.rho * i.rho) + pj / (j.rho * j.rho)).to_bits()
+            );
         }
     }
 }

@@ -137,10 +137,11 @@ pub trait PressureGradient: Copy + Send + Sync + std::fmt::Debug + Default {
     fn coefficient<T: Real>(&self, p_i: T, rho_i: T, p_j: T, rho_j: T) -> T;
 }
 
-/// q = 1: P_ij = (p_i + p_j)/(ρ_i ρ_j).
+/// q = 1: P_ij = (p_i + p_j)/(ρ_i ρ_j) ([`sph_operators::pair::q1_coefficient`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Q1;
-/// q = 2: P_ij = p_i/ρ_i² + p_j/ρ_j² (the variational form of the lecture's WCSPH scheme).
+/// q = 2: P_ij = p_i/ρ_i² + p_j/ρ_j² (the variational form of the lecture's WCSPH scheme;
+/// [`sph_operators::pair::q2_coefficient`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Q2;
 
@@ -150,7 +151,7 @@ impl PressureGradient for Q1 {
     }
     #[inline(always)]
     fn coefficient<T: Real>(&self, p_i: T, rho_i: T, p_j: T, rho_j: T) -> T {
-        (p_i + p_j) / (rho_i * rho_j)
+        sph_operators::pair::q1_coefficient(p_i, p_j, rho_i, rho_j)
     }
 }
 
@@ -160,7 +161,7 @@ impl PressureGradient for Q2 {
     }
     #[inline(always)]
     fn coefficient<T: Real>(&self, p_i: T, rho_i: T, p_j: T, rho_j: T) -> T {
-        p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j)
+        sph_operators::pair::q2_coefficient(p_i, p_j, rho_i, rho_j)
     }
 }
 
