@@ -14,12 +14,12 @@
 //! scheme.
 
 use crate::models::{DensityMode, Integrator, KernelCorrection, WallVelocity};
-use crate::passes::checks::{check_state, max_fluid_speed, At};
+use crate::passes::checks::{check_state, At};
 use crate::passes::density::{lattice_kappa, summation_density, update_pressure};
 use crate::passes::integrate::{self, StepStart, Update};
 use crate::passes::open::OpenFlow;
 use crate::passes::pairs::{self, BlockScratch};
-use crate::passes::shifting::{shift_particles, Shift};
+use crate::passes::shifting::shift_particles;
 use crate::passes::support::{support_pass, SupportModels};
 use crate::passes::timestep::{add_gravity_and_time_step, gravity_at};
 use crate::passes::walls::{dbc_wall_velocities, ghost_nodes};
@@ -28,6 +28,7 @@ use sph_boundary::{AnyBoundary, BoundaryModel, OpenBoundary};
 use sph_core::{Matrix, ParticleKind, Particles, Real, SphError, SphResult, Vector};
 use sph_kernels::{Kernel, ScaledKernel};
 use sph_neighbors::{CellLinkedList, NeighborVisitor, Periodicity};
+use sph_operators::{max_fluid_speed, Shift};
 use sph_schemes::{EquationOfState, FluidScheme, Transport};
 
 /// Solver parameters (plain data, documented defaults in the scene module).
@@ -541,9 +542,9 @@ where
     /// (kernel corrections, renormalised gradients, shifted-transport velocity) and the
     /// no-slip/free-slip velocities of DBC walls (mDBC sets them at its ghost nodes).
     fn pair_fields(&mut self) {
-        let shift_scale = (self.scheme.transport() == Transport::Shifted).then(|| {
-            self.params.shifting * self.kernel.h() * max_fluid_speed(&self.state.particles)
-        });
+        let p = &self.state.particles;
+        let shift_scale = (self.scheme.transport() == Transport::Shifted)
+            .then(|| self.params.shifting * self.kernel.h() * max_fluid_speed(&p.vel, &p.kind));
         let models = SupportModels {
             correction: self.params.kernel_correction,
             gradients: self.scheme.gradients(),
@@ -612,15 +613,14 @@ where
         self.neighbors
             .rebuild(&self.state.particles.pos)
             .map_err(|e| self.at().name(e))?;
-        let scale = a * self.kernel.h() * max_fluid_speed(&self.state.particles) * dt;
         shift_particles(
             &self.neighbors,
             &self.kernel,
             &mut self.state.particles,
-            scale,
+            a,
+            dt,
             &self.params.periodicity,
             &mut self.scratch.shifts,
-        );
-        Ok(())
+        )
     }
 }

@@ -1,17 +1,7 @@
 //! Checks of the state: divergence detection, named errors.
 
 use rayon::prelude::*;
-use sph_core::{ParticleKind, Particles, Real, SphError, SphResult};
-
-/// The largest fluid speed.
-pub(crate) fn max_fluid_speed<T: Real, const D: usize>(p: &Particles<T, D>) -> T {
-    p.vel
-        .par_iter()
-        .zip(p.kind.par_iter())
-        .filter(|(_, k)| **k == ParticleKind::Fluid)
-        .map(|(v, _)| v.norm())
-        .reduce(T::zero, T::max)
-}
+use sph_core::{Particles, Real, SphError, SphResult};
 
 /// Where a run is: step, time and the original ids of its particles, to name them in errors.
 pub(crate) struct At<'a> {

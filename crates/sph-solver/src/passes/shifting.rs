@@ -1,60 +1,54 @@
-//! Fickian particle shifting after a step ([`SolverParams::shifting`](crate::SolverParams)).
+//! Fickian particle shifting after a step ([`SolverParams::shifting`](crate::SolverParams)),
+//! through the operator crate's [`Operators::fickian_shift`] (one implementation of the
+//! physics for the solver and for users of the operators).
 
-use super::support::support_sums;
-use super::{each_particle, UPDATE_TASK};
+use super::UPDATE_TASK;
 use rayon::prelude::*;
-use sph_core::{ParticleKind, Particles, Real, Vector};
+use sph_core::{Particles, Real, SphResult};
 use sph_kernels::{Kernel, ScaledKernel};
 use sph_neighbors::{NeighborVisitor, Periodicity};
-use sph_operators::{RenormalizationConfig, SupportRequest};
+use sph_operators::{FickianShift, MassDensity, Operators, Shift};
 
-/// A shift δx and the first-order corrections δv, δρ of one particle.
-pub(crate) type Shift<T, const D: usize> = (Vector<T, D>, Vector<T, D>, T);
-
-/// Move every fluid particle by δx_i = −`scale` ∇C_i (`scale` = A h U Δt; none at a truncated
-/// support, [`SupportSums::fickian_shift`](sph_operators::SupportSums::fickian_shift)) and carry
-/// its velocity and density to the new position by the Taylor expansion φ(x + δx) ≈ φ + δx·∇φ
-/// with the renormalised gradients of the fluid around it (Xu et al. 2009; Lind et al. 2012),
-/// so that shifting moves the particle without dragging its velocity and density along. The
-/// neighbour structure must describe the current positions; `buf` is scratch.
+/// Move every fluid particle by δx_i = −A h U Δt ∇C_i (none at a truncated support) and carry
+/// its velocity and density to the new position by the first-order Taylor expansion with
+/// renormalised gradients ([`Operators::fickian_shift`]; Xu et al. 2009; Lind et al. 2012).
+/// Positions that leave a periodic box re-enter through the opposite face. The neighbour
+/// structure must describe the current positions; `buf` is scratch.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn shift_particles<T: Real, const D: usize, K: Kernel, N: NeighborVisitor<T, D>>(
     nb: &N,
     k: &ScaledKernel<K, T, D>,
     p: &mut Particles<T, D>,
-    scale: T,
+    a: T,
+    dt: T,
     per: &Periodicity<T, D>,
     buf: &mut Vec<Shift<T, D>>,
-) {
-    let request = SupportRequest {
-        shepard: true,
-        moment: false,
-        density_gradient: true,
-        velocity_gradient: true,
-    };
-    let cfg = RenormalizationConfig::default();
-    let zero = Vector::<T, D>::zeros();
+) -> SphResult<()> {
     let q: &Particles<T, D> = p;
     buf.clear();
-    buf.resize(q.len(), (zero, zero, T::zero()));
-    each_particle(buf.par_iter_mut(), |i, out| {
-        if q.kind[i] != ParticleKind::Fluid {
-            return;
-        }
-        let sums = support_sums(nb, k, q, i, request);
-        if let Some(dx) = sums.fickian_shift(scale) {
-            let (grad_rho, grad_vel) = sums.renormalized_gradients(&cfg);
-            *out = (dx, grad_vel * dx, grad_rho.dot(&dx));
-        }
-    });
+    buf.resize(q.len(), Shift::default());
+    let vol = MassDensity {
+        mass: &q.mass,
+        rho: &q.rho,
+    };
+    Operators::new(*k, nb, &q.pos).fickian_shift(
+        &FickianShift::new(a, dt),
+        vol,
+        &q.kind,
+        &q.rho,
+        &q.vel,
+        buf,
+    )?;
     p.pos
         .par_iter_mut()
         .zip(p.vel.par_iter_mut())
         .zip(p.rho.par_iter_mut())
         .zip(buf.par_iter())
         .with_min_len(4 * UPDATE_TASK)
-        .for_each(|(((x, v), r), (dx, dv, drho))| {
-            *x = per.wrap(&(*x + *dx));
-            *v += *dv;
-            *r += *drho;
+        .for_each(|(((x, v), r), s)| {
+            *x = per.wrap(&(*x + s.dx));
+            *v += s.dv;
+            *r += s.drho;
         });
+    Ok(())
 }
