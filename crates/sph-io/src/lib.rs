@@ -57,10 +57,9 @@
 //! Every error is an [`IoError`] naming the file (and the line or field where it applies);
 //! bad input never panics.
 //!
-//! VTK is written by hand rather than with a crate: the format needed here is small, and this
-//! keeps the crate free of heavy dependencies.
+//! The VTK XML is written directly (the format needed here is small); reading goes through
+//! `quick-xml`, and the inline binary arrays through the `base64` crate.
 
-mod base64;
 pub mod compare;
 mod csv;
 mod error;

@@ -11,7 +11,9 @@
 
 use crate::fsutil::{create_dir, read_text, write_atomic};
 use crate::xml::{escape, tokenize, Token};
-use crate::{base64, IoError, IoResult};
+use crate::{IoError, IoResult};
+use base64::engine::general_purpose::STANDARD as BASE64;
+use base64::Engine as _;
 use sph_core::{ParticleKind, Particles, Real};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -292,7 +294,7 @@ fn data_array(
             for v in values {
                 bytes.extend_from_slice(&v.to_le_bytes());
             }
-            base64::encode(&bytes, s);
+            BASE64.encode_string(&bytes, s);
         }
         Encoding::Ascii => {
             s.push_str(" format=\"ascii\">\n");
@@ -328,7 +330,7 @@ fn int_array(s: &mut String, name: &str, ty: &str, values: &[i64], size: usize, 
             for v in values {
                 bytes.extend_from_slice(&v.to_le_bytes()[..size]);
             }
-            base64::encode(&bytes, s);
+            BASE64.encode_string(&bytes, s);
         }
         Encoding::Ascii => {
             for (k, v) in values.iter().enumerate() {
@@ -455,10 +457,10 @@ impl FrameWriter {
     }
 }
 
-fn attr<'a>(attrs: &'a [(&str, String)], key: &str) -> Option<&'a str> {
+fn attr<'a>(attrs: &'a [(String, String)], key: &str) -> Option<&'a str> {
     attrs
         .iter()
-        .find(|(k, _)| *k == key)
+        .find(|(k, _)| k == key)
         .map(|(_, v)| v.as_str())
 }
 
@@ -475,7 +477,7 @@ pub fn read_pvd(path: impl AsRef<Path>) -> IoResult<Vec<PvdEntry>> {
             name, attrs, line, ..
         } = t
         {
-            match *name {
+            match name.as_str() {
                 "VTKFile" => {
                     if attr(attrs, "type") != Some("Collection") {
                         return Err(IoError::parse(
@@ -555,7 +557,7 @@ fn parse_vtu(doc: &str, path: &Path) -> IoResult<Frame> {
                 line,
             } => {
                 let line = *line;
-                match *name {
+                match name.as_str() {
                     "VTKFile" => {
                         if attr(attrs, "type") != Some("UnstructuredGrid") {
                             return Err(IoError::parse(
@@ -608,10 +610,8 @@ fn parse_vtu(doc: &str, path: &Path) -> IoResult<Frame> {
                             let mut j = i + 1;
                             loop {
                                 match tokens.get(j) {
-                                    Some(Token::Text(r)) => text.push_str(&doc[r.clone()]),
-                                    Some(Token::End {
-                                        name: "DataArray", ..
-                                    }) => break,
+                                    Some(Token::Text(t)) => text.push_str(t),
+                                    Some(Token::End { name, .. }) if name == "DataArray" => break,
                                     Some(Token::Start { line, .. } | Token::End { line, .. }) => {
                                         return Err(IoError::parse(
                                             path,
@@ -719,12 +719,12 @@ fn parse_vtu(doc: &str, path: &Path) -> IoResult<Frame> {
                     }
                     _ => {}
                 }
-                if !*self_closing && *name != "DataArray" {
-                    stack.push(name);
+                if !*self_closing && name != "DataArray" {
+                    stack.push(name.as_str());
                 }
             }
             Token::End { name, line } => match stack.pop() {
-                Some(open) if open == *name => {}
+                Some(open) if open == name.as_str() => {}
                 Some(open) => {
                     return Err(IoError::parse(
                         path,
@@ -766,13 +766,45 @@ fn parse_vtu(doc: &str, path: &Path) -> IoResult<Frame> {
     Ok(frame)
 }
 
+/// Decode base64 text, ignoring whitespace. VTK itself encodes the header and the data of an
+/// inline array as two padded encodings, so a padded group may end a segment mid-stream: each
+/// segment is decoded on its own and the bytes concatenated.
+fn decode_base64(text: &str) -> Result<Vec<u8>, String> {
+    let text = text.trim();
+    let compact: std::borrow::Cow<'_, [u8]> = if text.bytes().any(|c| c.is_ascii_whitespace()) {
+        text.bytes()
+            .filter(|c| !c.is_ascii_whitespace())
+            .collect::<Vec<u8>>()
+            .into()
+    } else {
+        text.as_bytes().into()
+    };
+    if !compact.len().is_multiple_of(4) {
+        return Err(format!(
+            "base64 text has {} characters, not a multiple of 4",
+            compact.len()
+        ));
+    }
+    let mut out = Vec::with_capacity(compact.len() / 4 * 3);
+    let mut segment = 0;
+    for end in (4..=compact.len()).step_by(4) {
+        if compact[end - 1] == b'=' || end == compact.len() {
+            BASE64
+                .decode_vec(&compact[segment..end], &mut out)
+                .map_err(|e| format!("bad base64 (at character {segment} or after): {e}"))?;
+            segment = end;
+        }
+    }
+    Ok(out)
+}
+
 fn to_triples(v: &[f64]) -> Vec<[f64; 3]> {
     v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
 }
 
 fn decode_array(
     ctx: &Ctx<'_>,
-    attrs: &[(&str, String)],
+    attrs: &[(String, String)],
     text: &str,
     line: usize,
 ) -> IoResult<Vec<f64>> {
@@ -796,7 +828,7 @@ fn decode_array(
             })
             .collect(),
         "binary" => {
-            let bytes = base64::decode(text).map_err(err)?;
+            let bytes = decode_base64(text).map_err(err)?;
             let hsize = if ctx.header64 { 8 } else { 4 };
             if bytes.len() < hsize {
                 return Err(err("binary data shorter than its header".into()));
@@ -857,7 +889,7 @@ mod tests {
             bytes.extend_from_slice(&p.to_le_bytes());
         }
         let mut b64 = String::new();
-        base64::encode(&bytes, &mut b64);
+        BASE64.encode_string(&bytes, &mut b64);
         let doc = format!(
             "<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\
              <UnstructuredGrid><Piece NumberOfPoints=\"1\" NumberOfCells=\"0\">\
@@ -870,6 +902,32 @@ mod tests {
         assert_eq!(f.scalar("id"), Some(&[-7.0][..]));
         assert_eq!(f.dimension, 3);
         assert_eq!(f.time, 0.0);
+    }
+
+    #[test]
+    fn base64_rfc4648_vectors_and_concatenated_encodings() {
+        // Test vectors from RFC 4648, section 10.
+        let cases = [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("fooba", "Zm9vYmE="),
+            ("foobar", "Zm9vYmFy"),
+        ];
+        for (plain, coded) in cases {
+            let mut s = String::new();
+            BASE64.encode_string(plain.as_bytes(), &mut s);
+            assert_eq!(s, coded);
+            assert_eq!(decode_base64(coded).unwrap(), plain.as_bytes());
+        }
+        // Two concatenated encodings (as VTK writes header and data) decode as the
+        // concatenation; whitespace anywhere is ignored.
+        assert_eq!(decode_base64("Zg==Zm8=").unwrap(), b"ffo");
+        assert_eq!(decode_base64("\n  Zm9v\n  YmFy\n").unwrap(), b"foobar");
+        assert!(decode_base64("Zm9").is_err());
+        assert!(decode_base64("Zm*v").is_err());
     }
 
     #[test]
