@@ -6,6 +6,7 @@ use super::Kernel;
 use crate::constants::{vector_access, wgsl_real};
 use crate::GpuContext;
 use sph_core::{SphError, SphResult};
+use sph_kernels::{Kernel as _, WendlandC2, WendlandC4};
 use std::fmt::Write;
 
 const SOURCE: &str = include_str!("forces.wgsl");
@@ -34,20 +35,20 @@ impl GpuKernel {
         }
     }
 
-    /// Normalisation α_d (as `sph_kernels`).
+    /// Normalisation α_d: [`sph_kernels::Kernel::norm`] of the same kernel.
     pub fn norm(self, dim: usize) -> f64 {
-        use std::f64::consts::PI;
-        match (self, dim) {
-            (Self::WendlandC2, 2) => 7.0 / (4.0 * PI),
-            (Self::WendlandC2, _) => 21.0 / (16.0 * PI),
-            (Self::WendlandC4, 2) => 9.0 / (4.0 * PI),
-            (Self::WendlandC4, _) => 495.0 / (256.0 * PI),
+        match self {
+            Self::WendlandC2 => WendlandC2::norm(dim),
+            Self::WendlandC4 => WendlandC4::norm(dim),
         }
     }
 
-    /// Support radius over h.
+    /// Support radius over h, κ: [`sph_kernels::Kernel::SUPPORT`] of the same kernel.
     pub fn support(self) -> f64 {
-        2.0
+        match self {
+            Self::WendlandC2 => WendlandC2::SUPPORT,
+            Self::WendlandC4 => WendlandC4::SUPPORT,
+        }
     }
 
     fn shape_dq_over_q(self) -> String {
@@ -138,7 +139,9 @@ impl ForceConfig {
         }
     }
 
-    /// The constants block (R², kernel factor, EOS, models) and `kernel_f`.
+    /// The constants block (R², kernel factor, EOS, models) and `kernel_f`. The kernel's
+    /// constants (κ as `KAPPA`, and α_d inside `F_FACTOR`, R² and the radius) are formatted from
+    /// `sph_kernels`' [`Kernel`](sph_kernels::Kernel) constants here, never typed into WGSL.
     pub fn constants(&self, density_only: bool) -> String {
         let d = self.grid.dim;
         let r = |x: f64| format!("real({})", wgsl_real(x));
@@ -150,6 +153,7 @@ impl ForceConfig {
         let b = self.c0 * self.c0 * self.rho0 / f64::from(self.gamma);
         let g = self.gravity_norm;
         let consts = [
+            ("KAPPA", self.kernel.support()),
             ("R2", r2),
             ("RADIUS", radius),
             ("H", self.h),
@@ -185,7 +189,7 @@ impl ForceConfig {
         let _ = writeln!(s, "const UP: vecd = vecd({});", up.join(", "));
         let _ = writeln!(
             s,
-            "fn shape_dq_over_q(q: real) -> real {{ if (q >= real(2.0)) {{ return real(0.0); }} {} }}",
+            "fn shape_dq_over_q(q: real) -> real {{ if (q >= KAPPA) {{ return real(0.0); }} {} }}",
             self.kernel.shape_dq_over_q()
         );
         let _ = writeln!(
@@ -234,5 +238,55 @@ impl ForceKernels {
             forces: Kernel::new(ctx, "forces", &full, "forces")?,
             density: Kernel::new(ctx, "density_rate", &cfg.source(true), "forces")?,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Precision;
+
+    /// The generated WGSL carries sph_kernels' κ and α_d: R² = (κh)², F_FACTOR = α_d/(h^d h²),
+    /// for both kernels in 2D and 3D.
+    #[test]
+    fn kernel_constants_come_from_sph_kernels() {
+        for (kernel, support, norm2, norm3) in [
+            (
+                GpuKernel::WendlandC2,
+                WendlandC2::SUPPORT,
+                WendlandC2::norm(2),
+                WendlandC2::norm(3),
+            ),
+            (
+                GpuKernel::WendlandC4,
+                WendlandC4::SUPPORT,
+                WendlandC4::norm(2),
+                WendlandC4::norm(3),
+            ),
+        ] {
+            for (dim, norm) in [(2, norm2), (3, norm3)] {
+                let grid = GridConfig::test_config(Precision::F32, dim);
+                let cfg = ForceConfig {
+                    kernel,
+                    ..ForceConfig::test_config(&grid)
+                };
+                let h = cfg.h;
+                let src = cfg.constants(false);
+                let line =
+                    |name: &str, v: f64| format!("const {name}: real = real({});", wgsl_real(v));
+                for (name, v) in [
+                    ("KAPPA", support),
+                    ("R2", support * support * h * h),
+                    ("F_FACTOR", norm / (h.powi(dim as i32) * h * h)),
+                ] {
+                    assert!(
+                        src.contains(&line(name, v)),
+                        "{kernel:?} {dim}D: no `{}` in\n{src}",
+                        line(name, v)
+                    );
+                }
+                assert!(src.contains("if (q >= KAPPA)"), "{src}");
+            }
+        }
     }
 }

@@ -14,45 +14,73 @@ pub mod scan;
 use crate::constants::WORKGROUP_SIZE;
 use crate::{GpuContext, Precision};
 use sph_core::{SphError, SphResult};
+use wgpu::naga;
 
-/// One compute pipeline. Its bind group 0 has one storage buffer per `@binding(k)` declared in
-/// the source, read-only or read-write as declared, so that every entry point of a `.wgsl` file
-/// shares the same layout whichever bindings it uses.
+/// One compute pipeline. Its bind group 0 is derived from the parsed shader module: one entry
+/// per buffer variable the module declares in group 0 (storage read-only or read-write as
+/// declared, or uniform), so that every entry point of a `.wgsl` file shares the same layout
+/// whichever bindings it uses.
 #[derive(Debug)]
 pub struct Kernel {
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
+    bindings: Vec<u32>,
     label: String,
 }
 
+/// The bind group 0 layout entries of `module`: its global buffer variables by binding number.
+/// Errors for resources the kernels do not bind (another group, textures, samplers).
+pub fn bind_layout_entries(
+    module: &naga::Module,
+) -> Result<Vec<wgpu::BindGroupLayoutEntry>, String> {
+    let mut entries = Vec::new();
+    for (_, var) in module.global_variables.iter() {
+        let Some(rb) = &var.binding else { continue };
+        let name = var.name.as_deref().unwrap_or("?");
+        if rb.group != 0 {
+            return Err(format!(
+                "`{name}` is in bind group {}; kernels bind group 0 only",
+                rb.group
+            ));
+        }
+        let ty = match var.space {
+            naga::AddressSpace::Storage { access } => wgpu::BufferBindingType::Storage {
+                read_only: !access.contains(naga::StorageAccess::STORE),
+            },
+            naga::AddressSpace::Uniform => wgpu::BufferBindingType::Uniform,
+            other => return Err(format!("`{name}`: {other:?} bindings are not supported")),
+        };
+        entries.push(wgpu::BindGroupLayoutEntry {
+            binding: rb.binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        });
+    }
+    entries.sort_by_key(|e| e.binding);
+    Ok(entries)
+}
+
 impl Kernel {
-    /// Compile `source` and build the pipeline of entry point `entry`. Shader or pipeline errors
-    /// are returned (naming the kernel), never raised as a device panic.
+    /// Parse `source`, derive the bind group layout from the module and build the pipeline of
+    /// entry point `entry`. Shader or pipeline errors are returned (naming the kernel), never
+    /// raised as a device panic.
     pub fn new(ctx: &GpuContext, label: &str, source: &str, entry: &str) -> SphResult<Self> {
+        let err = |m: String| SphError::Other(format!("GPU kernel `{label}`: {m}"));
+        let module =
+            naga::front::wgsl::parse_str(source).map_err(|e| err(e.emit_to_string(source)))?;
+        let entries = bind_layout_entries(&module).map_err(err)?;
         let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = ctx
             .device
             .create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(label),
-                source: wgpu::ShaderSource::Wgsl(source.into()),
+                source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(module)),
             });
-        let entries: Vec<wgpu::BindGroupLayoutEntry> = source
-            .lines()
-            .filter(|l| l.contains("@binding("))
-            .enumerate()
-            .map(|(k, l)| wgpu::BindGroupLayoutEntry {
-                binding: k as u32,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Storage {
-                        read_only: !l.contains("read_write"),
-                    },
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            })
-            .collect();
         let layout = ctx
             .device
             .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -77,22 +105,32 @@ impl Kernel {
                 cache: None,
             });
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(SphError::Other(format!("GPU kernel `{label}`: {e}")));
+            return Err(err(e.to_string()));
         }
         Ok(Self {
             pipeline,
             layout,
+            bindings: entries.iter().map(|e| e.binding).collect(),
             label: label.to_string(),
         })
     }
 
-    /// A bind group with `buffers` at bindings 0, 1, … (the kernel's declaration order).
+    /// A bind group with `buffers` at the module's bindings in increasing order (0, 1, … for
+    /// every kernel here); one buffer per binding.
     pub fn bind(&self, ctx: &GpuContext, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
+        assert_eq!(
+            buffers.len(),
+            self.bindings.len(),
+            "GPU kernel `{}`: {} buffers for {} bindings",
+            self.label,
+            buffers.len(),
+            self.bindings.len()
+        );
         let entries: Vec<wgpu::BindGroupEntry<'_>> = buffers
             .iter()
-            .enumerate()
-            .map(|(k, b)| wgpu::BindGroupEntry {
-                binding: k as u32,
+            .zip(&self.bindings)
+            .map(|(b, &binding)| wgpu::BindGroupEntry {
+                binding,
                 resource: b.as_entire_binding(),
             })
             .collect();
@@ -273,6 +311,43 @@ mod naga_tests {
                 .validate(&module)
                 .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&src)));
         }
+    }
+
+    /// The layouts derived from the modules: every kernel binds 0, 1, … without gaps (as
+    /// `Kernel::bind` passes its buffers), and the force kernel's access modes are the declared
+    /// ones (p, c, a, dρ/dt and the partial maxima written; the rest read-only).
+    #[test]
+    fn bind_layouts_come_from_the_module() {
+        for (name, src) in all_sources() {
+            let module = naga::front::wgsl::parse_str(&src).unwrap();
+            let entries = bind_layout_entries(&module).unwrap();
+            assert!(!entries.is_empty(), "{name}");
+            for (k, e) in entries.iter().enumerate() {
+                assert_eq!(e.binding, k as u32, "{name}: bindings have a gap");
+            }
+            if name.starts_with("forces (") {
+                let written: Vec<u32> = entries
+                    .iter()
+                    .filter(|e| {
+                        matches!(
+                            e.ty,
+                            wgpu::BindingType::Buffer {
+                                ty: wgpu::BufferBindingType::Storage { read_only: false },
+                                ..
+                            }
+                        )
+                    })
+                    .map(|e| e.binding)
+                    .collect();
+                assert_eq!(entries.len(), 14, "{name}");
+                assert_eq!(written, [3, 4, 11, 12, 13], "{name}");
+            }
+        }
+        // a texture is not a buffer binding: refused with the variable's name
+        let tex = "@group(0) @binding(0) var t: texture_2d<f32>;\n\
+                   @compute @workgroup_size(1) fn main() { _ = textureDimensions(t); }";
+        let module = naga::front::wgsl::parse_str(tex).unwrap();
+        assert!(bind_layout_entries(&module).unwrap_err().contains("`t`"));
     }
 
     /// The validator does reject a broken kernel (the test above can fail).
