@@ -5,8 +5,9 @@
 //! lift (shared refdata README); as several codes do, the simulated front is compared at
 //! T − 0.175, i.e. Z_sim(T − 0.175) against Z_exp(T).
 
+use sph_core::ParticleKind;
 use sph_io::compare::{front_error as front_error_of, MARTIN_MOYCE_SHIFT};
-use sph_io::{read_csv, read_csv_str, RunStatus, Summary};
+use sph_io::{kind_code, read_csv, read_csv_str, read_frame, read_pvd, Frame, RunStatus, Summary};
 use sph_solver::{run_scene, RunOptions, Scene};
 use std::path::PathBuf;
 
@@ -31,8 +32,23 @@ fn front_error(dir: &std::path::Path, summary: &Summary) -> (f64, f64) {
     (e.mean, e.max)
 }
 
+/// Σ m and Σ m/ρ over the fluid particles of a frame.
+fn fluid_mass_and_volume(f: &Frame) -> (f64, f64) {
+    let (m, rho, kind) = (
+        f.scalar("mass").unwrap(),
+        f.scalar("density").unwrap(),
+        f.scalar("kind").unwrap(),
+    );
+    (0..f.len())
+        .filter(|&i| kind[i] == kind_code(ParticleKind::Fluid))
+        .fold((0.0, 0.0), |(mass, vol), i| {
+            (mass + m[i], vol + m[i] / rho[i])
+        })
+}
+
 fn dam_break(name: &str, extra: &[&str]) -> (f64, f64, Summary) {
-    let mut sets: Vec<String> = ["dp=0.05", "t_end=0.8", "output.frame_interval=0"]
+    // one frame at t = 0 and one at t_end, for the mass and volume checks
+    let mut sets: Vec<String> = ["dp=0.05", "t_end=0.8", "output.frame_interval=0.8"]
         .iter()
         .map(|s| s.to_string())
         .collect();
@@ -43,19 +59,44 @@ fn dam_break(name: &str, extra: &[&str]) -> (f64, f64, Summary) {
     assert_eq!(summary.status, RunStatus::Completed, "{:?}", summary.error);
     assert_eq!(summary.fluid_particles, 800);
     assert_eq!(summary.extra_f64("column_height"), Some(2.0));
-    // particle masses never change in WCSPH, δ-SPH and R-SPH: the fluid mass is conserved
-    // exactly. R-ALE-SPH particles exchange mass pairwise (antisymmetric fluxes, impermeable
-    // walls): Σ m changes only by the round-off of those exchanges, a few ulp per step relative
-    // to the total (f64 ε = 2.2e-16, ~1e4 steps).
+    let pvd = read_pvd(dir.join("frames.pvd")).unwrap();
+    let last = pvd.last().unwrap();
+    // the run stops at the first step reaching t_end, and writes its frame there
+    assert!(
+        last.time >= 0.8 - 1e-12 && pvd.len() == 2,
+        "frames at {:?}",
+        pvd.iter().map(|e| e.time).collect::<Vec<_>>()
+    );
+    let (mass, volume) = fluid_mass_and_volume(&read_frame(&last.file).unwrap());
+    // The column a × H = 1 m × 2 m at rest density: the set-up gives each of the N = a H / dp²
+    // = 800 particles the mass ρ0 dp², so Σ m = ρ0 a H = 2000 kg. WCSPH, δ-SPH and R-SPH never
+    // change a particle's mass: Σ m(t_end) is that sum of 800 equal terms, exact to rounding
+    // (800 additions, relative 800 ε = 2e-13). R-ALE-SPH particles exchange mass pairwise
+    // (antisymmetric fluxes, impermeable walls), so Σ m changes only by the round-off of those
+    // exchanges, a few ulp per step relative to the total (f64 ε = 2.2e-16, ~1e4 steps): 1e-11,
+    // which summary.json's mass error (the same sum against t = 0) must also meet.
+    let column_mass = 1000.0 * 1.0 * 2.0;
     let bound = if summary.scheme == "rale-sph" {
         1e-11
     } else {
-        0.0
+        1e-12
     };
     assert!(
-        summary.mass_error.abs() <= bound,
-        "{name}: mass error {}",
+        (mass / column_mass - 1.0).abs() <= bound && summary.mass_error.abs() <= bound,
+        "{name}: fluid mass {mass} kg against ρ0 a H = {column_mass} kg, mass error {}",
         summary.mass_error
+    );
+    // Volume Σ m/ρ: the flow is weakly compressible with c0 = 20 sqrt(g H), so densities stay
+    // within Ma² of ρ0, Ma = U/c0 with the surge speed U ≤ 2 sqrt(g H) (Ritter's dam-break
+    // front): |ρ − ρ0|/ρ0 ≲ (2/20)² = 1 %, and the fluid occupies a H = 2 m² within 1 %. A
+    // continuity equation or density update with a wrong sign or factor drifts ρ, and the
+    // volume, far beyond that.
+    let column_area = 1.0 * 2.0;
+    let dv = volume / column_area - 1.0;
+    eprintln!("{name}: Σ m = {mass} kg, Σ m/ρ = {volume} m² ({dv:+.2e})");
+    assert!(
+        dv.abs() <= 0.01,
+        "{name}: fluid volume {volume} m² at t_end, a H = {column_area} m² ({dv:+.3e})"
     );
     let (mean, max) = front_error(&dir, &summary);
     (mean, max, summary)
