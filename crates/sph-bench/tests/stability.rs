@@ -174,15 +174,22 @@ fn max_density_deviation(dir: &std::path::Path, rho0: f64) -> f64 {
 // Low viscosity
 
 #[test]
-fn low_viscosity_taylor_green_is_bounded_or_reported() {
+fn low_viscosity_taylor_green_completes_without_energy_growth() {
+    // docs/stability.md ("Low viscosity"): at dp = 0.04 with the scene's shifting (A = 10) every
+    // one of these runs completes, for every scheme, with E_kin(t) ≤ E_kin(0) throughout. So a
+    // run that diverges fails the test (its error must still name step and particle), and so
+    // does a scheme that skips: every configuration must have run.
+    let mut completed = 0;
+    let mut expected = 0;
     for &scheme in SCHEMES {
-        'res: for re in [1e4, 1e5, 1e6] {
+        for re in [1e4, 1e5, 1e6] {
             for visc in ["laminar", "artificial"] {
                 if visc == "artificial" && scheme.0.starts_with('r') {
                     // the Riemann schemes take no artificial viscosity (their dissipation is
                     // the Riemann solver's): only the laminar variant applies
                     continue;
                 }
+                expected += 1;
                 let mut s = sets(&[
                     "dp=0.04",
                     "t_end=2.0",
@@ -193,41 +200,41 @@ fn low_viscosity_taylor_green_is_bounded_or_reported() {
                     s.push("physics.viscosity=artificial".into());
                     s.push("physics.alpha=0.05".into());
                 }
-                let Some(scene) = scene_for("low_viscosity", "taylor_green_2d", scheme, &s) else {
-                    break 'res;
-                };
+                let scene = scene_for("low_viscosity", "taylor_green_2d", scheme, &s)
+                    .unwrap_or_else(|| panic!("low_viscosity {}: scheme skipped", scheme.0));
                 let dir = out_dir(&format!("lowvisc_{}_{re}_{visc}", scheme.0));
                 let sum = run_scene(&scene, RunOptions::new(&dir)).unwrap();
                 let cols = finite_columns(&dir, "decay.csv", &["t", "kinetic_energy"]);
-                let ke = &cols[1];
-                let growth = ke.iter().cloned().fold(0.0, f64::max) / ke[0];
-                if sum.status == RunStatus::Completed {
-                    // An unforced periodic flow cannot gain kinetic energy except from the
-                    // compressional energy, Ma²/8 = 0.1 % of E_kin(0) at c0 = 10 U; shifting
-                    // and the time integration are not exactly conservative, hence 5 %. A blow-up
-                    // grows E_kin exponentially, by orders of magnitude.
-                    assert!(
-                        growth <= 1.05,
-                        "{} Re={re} {visc}: E_kin grew ×{growth}",
-                        scheme.0
-                    );
-                    println!(
-                        "STABILITY low_viscosity {} Re={re:e} {visc}: PASS completed, max E/E0 = {growth:.4}, E(t_end)/E0 = {:.4}",
-                        scheme.0,
-                        ke.last().unwrap() / ke[0]
-                    );
-                } else {
+                if sum.status != RunStatus::Completed {
                     assert_reported("low_viscosity", &dir, &sum);
-                    println!(
-                        "STABILITY low_viscosity {} Re={re:e} {visc}: PASS reported divergence at t = {:.3}: {}",
+                    panic!(
+                        "low_viscosity {} Re={re:e} {visc}: diverged at t = {:.3} (docs/stability.md: every run completes): {}",
                         scheme.0,
                         sum.t_reached,
                         sum.error.unwrap_or_default()
                     );
                 }
+                let ke = &cols[1];
+                let growth = ke.iter().cloned().fold(0.0, f64::max) / ke[0];
+                // An unforced periodic flow cannot gain kinetic energy except from the
+                // compressional energy, Ma²/8 = 0.1 % of E_kin(0) at c0 = 10 U; shifting
+                // and the time integration are not exactly conservative, hence 5 %. A blow-up
+                // grows E_kin exponentially, by orders of magnitude.
+                assert!(
+                    growth <= 1.05,
+                    "{} Re={re} {visc}: E_kin grew ×{growth}",
+                    scheme.0
+                );
+                completed += 1;
+                println!(
+                    "STABILITY low_viscosity {} Re={re:e} {visc}: PASS completed, max E/E0 = {growth:.4}, E(t_end)/E0 = {:.4}",
+                    scheme.0,
+                    ke.last().unwrap() / ke[0]
+                );
             }
         }
     }
+    assert_eq!(completed, expected, "every configuration completes");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -631,13 +638,12 @@ fn coincident_particles_give_no_nan() {
             s,
             50
         ));
-        let Some(r) = r else {
-            println!("STABILITY coincident {name}: SKIPPED (no library constructor in this build)");
-            continue;
-        };
-        // run_lib asserts every state finite after each Ok run; an Err must name the particle
+        let r = r.unwrap_or_else(|| panic!("coincident {name}: no library constructor"));
+        // run_lib asserts every state finite after each Ok run. docs/stability.md: every state
+        // stayed finite, for every scheme: the coincident pair separates (its x_ij = 0 terms are
+        // guarded, zero rather than 0/0) and the 50 steps complete, so an error fails the test.
         if let Err(e) = &r {
-            assert!(e.contains("particle"), "{name}: {e}");
+            panic!("coincident {name}: the run stopped: {e}");
         }
         // and with artificial viscosity (μ_ij = h v_ij·x_ij/(r² + 0.01 h²)) for the WCSPH family
         if name != "rsph" {
@@ -654,16 +660,10 @@ fn coincident_particles_give_no_nan() {
                 50,
             );
             if let Err(e) = &r2 {
-                assert!(e.contains("particle"), "{name} artificial: {e}");
+                panic!("coincident {name} artificial: the run stopped: {e}");
             }
         }
-        println!(
-            "STABILITY coincident {name}: PASS 50 steps with a coincident pair: {}",
-            match r {
-                Ok(_) => "finite state".to_string(),
-                Err(e) => format!("reported: {e}"),
-            }
-        );
+        println!("STABILITY coincident {name}: PASS 50 steps with a coincident pair: finite state");
     }
 }
 
@@ -736,10 +736,14 @@ fn long_time_hydrostatic_has_no_drift_or_energy_growth() {
 }
 
 #[test]
-fn every_kernel_from_h_over_dx_1_to_3_runs_or_reports() {
+fn every_kernel_from_h_over_dx_1_to_3_completes() {
+    // docs/stability.md ("h/dx and kernels"): the Taylor–Green vortex at dp = 0.05 to t = 0.2
+    // completes for every scheme, kernel and h/dx ∈ [1, 3] (25/25 per scheme), with no energy
+    // growth and no NaN. A divergence, or a skipped scheme, fails the test.
+    let mut completed = 0;
     for &scheme in SCHEMES {
         let mut line = Vec::new();
-        'kernels: for k in KernelName::ALL {
+        for k in KernelName::ALL {
             for hdx in [1.0, 1.5, 2.0, 2.5, 3.0] {
                 let s = sets(&[
                     "dp=0.05",
@@ -748,33 +752,37 @@ fn every_kernel_from_h_over_dx_1_to_3_runs_or_reports() {
                     &format!("kernel={}", k.as_str()),
                     &format!("physics.h_over_dp={hdx}"),
                 ]);
-                let Some(scene) = scene_for("h_over_dx", "taylor_green_2d", scheme, &s) else {
-                    break 'kernels;
-                };
+                let scene = scene_for("h_over_dx", "taylor_green_2d", scheme, &s)
+                    .unwrap_or_else(|| panic!("h_over_dx {}: scheme skipped", scheme.0));
                 let dir = out_dir(&format!("hdx_{}_{}_{hdx}", scheme.0, k.as_str()));
                 let sum = run_scene(&scene, RunOptions::new(&dir)).unwrap();
                 let c = finite_columns(&dir, "decay.csv", &["t", "kinetic_energy"]);
-                if sum.status == RunStatus::Completed {
-                    let growth = c[1].iter().cloned().fold(0.0, f64::max) / c[1][0];
-                    // the energy bound of the low-viscosity test (no gain beyond the
-                    // compressional energy plus non-conservative shifting/integration)
-                    assert!(
-                        growth <= 1.05,
-                        "{} {} h/dx={hdx}: E_kin ×{growth}",
-                        scheme.0,
-                        k.as_str()
-                    );
-                    line.push(format!("{}@{hdx}:ok", k.as_str()));
-                } else {
+                if sum.status != RunStatus::Completed {
                     assert_reported("h_over_dx", &dir, &sum);
-                    line.push(format!("{}@{hdx}:reported", k.as_str()));
+                    panic!(
+                        "h_over_dx {} {} h/dx={hdx}: diverged at t = {:.3} (docs/stability.md: all complete): {}",
+                        scheme.0,
+                        k.as_str(),
+                        sum.t_reached,
+                        sum.error.unwrap_or_default()
+                    );
                 }
+                let growth = c[1].iter().cloned().fold(0.0, f64::max) / c[1][0];
+                // the energy bound of the low-viscosity test (no gain beyond the
+                // compressional energy plus non-conservative shifting/integration)
+                assert!(
+                    growth <= 1.05,
+                    "{} {} h/dx={hdx}: E_kin ×{growth}",
+                    scheme.0,
+                    k.as_str()
+                );
+                completed += 1;
+                line.push(format!("{}@{hdx}:ok", k.as_str()));
             }
         }
-        if !line.is_empty() {
-            println!("STABILITY h_over_dx {}: PASS {}", scheme.0, line.join(" "));
-        }
+        println!("STABILITY h_over_dx {}: PASS {}", scheme.0, line.join(" "));
     }
+    assert_eq!(completed, SCHEMES.len() * KernelName::ALL.len() * 5);
 }
 
 #[test]
