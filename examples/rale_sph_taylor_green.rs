@@ -16,9 +16,8 @@ use std::f64::consts::PI;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let transport = match std::env::args().nth(1).as_deref() {
         None => Transport::Shifted,
-        Some(name) => Transport::parse(name).ok_or_else(|| {
-            format!("unknown transport `{name}`; expected lagrangian, eulerian or shifted")
-        })?,
+        // the scene word, as `physics.transport` reads it; an unknown one lists the valid words
+        Some(name) => sph::solver::from_word::<Transport>("transport", name)?,
     };
     let (nx, u0, re) = (50usize, 1.0_f64, 100.0_f64);
     let dp = 1.0 / nx as f64;

@@ -34,6 +34,10 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// The most particles the scene may create (default 50 million; the scene key
+        /// `max_particles`). A larger scene stops before anything is allocated.
+        #[arg(long, value_name = "N")]
+        max_particles: Option<u64>,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -54,6 +58,7 @@ fn main() -> ExitCode {
         out: None,
         set: Vec::new(),
         threads: None,
+        max_particles: None,
         quiet: false,
     });
     match command {
@@ -62,8 +67,15 @@ fn main() -> ExitCode {
             out,
             set,
             threads,
+            max_particles,
             quiet,
-        } => run(&scene, out, &set, threads, quiet),
+        } => {
+            let mut set = set;
+            if let Some(n) = max_particles {
+                set.push(format!("max_particles={n}"));
+            }
+            run(&scene, out, &set, threads, quiet)
+        }
         Command::Plot { dir } => plot(&dir),
         Command::Scenes => {
             for (name, _) in BUILTIN_SCENES {

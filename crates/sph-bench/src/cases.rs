@@ -5,7 +5,7 @@ use sph_io::compare::{front_error, ghia_error, MARTIN_MOYCE_SHIFT};
 use sph_io::{read_csv, read_csv_str, Summary};
 use sph_kernels::KernelName;
 use sph_solver::scene::cavity_walls;
-use sph_solver::Scene;
+use sph_solver::{BoundaryName, DiffusionName, Integrator, Scene, SchemeName, ViscosityName};
 use std::f64::consts::PI;
 use std::path::Path;
 
@@ -23,20 +23,19 @@ pub const GHIA_U: &str = include_str!("../../../data/reference/ghia_1982_re100_u
 /// Ghia, Ghia & Shin (1982) Table II: `x,v` on the horizontal centre line, Re = 100.
 pub const GHIA_V: &str = include_str!("../../../data/reference/ghia_1982_re100_v.csv");
 
-/// Every scheme the sweep and the stability tests try, with its density diffusion. A scheme a
-/// build does not have (the scene is rejected before the run) is recorded as `skipped`, so
-/// adding a scheme to the solver needs no change here once its name is in this list.
-pub const SCHEMES: &[(&str, &str)] = &[
-    ("wcsph", "none"),
-    ("delta-sph", "molteni"),
-    ("delta-sph", "fourtakas"),
-    ("delta-sph", "antuono"),
-    ("rsph", "none"),
-    ("rale-sph", "none"),
+/// Every scheme the sweep tries, with its density diffusion. A run the build cannot do (the
+/// scene is rejected before the run) is recorded as `skipped`.
+pub const SCHEMES: &[(SchemeName, DiffusionName)] = &[
+    (SchemeName::Wcsph, DiffusionName::None),
+    (SchemeName::DeltaSph, DiffusionName::Molteni),
+    (SchemeName::DeltaSph, DiffusionName::Fourtakas),
+    (SchemeName::DeltaSph, DiffusionName::Antuono),
+    (SchemeName::Rsph, DiffusionName::None),
+    (SchemeName::RaleSph, DiffusionName::None),
 ];
 
 /// Boundary models of the sweep.
-pub const BOUNDARIES: &[&str] = &["dbc", "mdbc"];
+pub const BOUNDARIES: &[BoundaryName] = &[BoundaryName::Dbc, BoundaryName::Mdbc];
 
 /// A validation case: a built-in scene, how its error is measured and what theory predicts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -173,18 +172,18 @@ impl Case {
 pub struct RunSpec {
     /// The case.
     pub case: Case,
-    /// Scheme name (`wcsph`, `delta-sph`, `rsph`, `rale-sph`, …).
-    pub scheme: String,
+    /// Scheme (`wcsph`, `delta-sph`, `rsph`, `rale-sph`; serialised as the scene word).
+    pub scheme: SchemeName,
     /// Density diffusion (`none` except for `delta-sph`).
-    pub diffusion: String,
-    /// Kernel name.
-    pub kernel: String,
+    pub diffusion: DiffusionName,
+    /// Kernel.
+    pub kernel: KernelName,
     /// h / dp (`physics.h_over_dp`).
     pub h_over_dp: f64,
     /// Initial particle spacing (m).
     pub dp: f64,
     /// Boundary model.
-    pub boundary: String,
+    pub boundary: BoundaryName,
     /// End time, if not the case's default.
     pub t_end: Option<f64>,
 }
@@ -201,10 +200,10 @@ impl RunSpec {
         if let Some(t) = self.t_end {
             v.push(format!("t_end={t}"));
         }
-        v.extend(scheme_overrides(&self.scheme, &self.diffusion, base));
-        if let (Some(t), Ok(k)) = (&base.tank, KernelName::parse(&self.kernel)) {
+        v.extend(scheme_overrides(self.scheme, self.diffusion, base));
+        if let Some(t) = &base.tank {
             // walls across this run's kernel support, for every scheme alike
-            let need = support_layers(k.support(), self.h_over_dp);
+            let need = support_layers(self.kernel.support(), self.h_over_dp);
             v.push(format!("tank.layers={}", t.layers.max(need)));
         }
         v
@@ -218,9 +217,7 @@ impl RunSpec {
             .map_err(|e| e.to_string())?;
         let mut scene =
             Scene::load(self.case.scene(), &self.overrides(&base)).map_err(|e| e.to_string())?;
-        let kappa = KernelName::parse(&self.kernel)
-            .map_err(|e| e.to_string())?
-            .support();
+        let kappa = self.kernel.support();
         let layers = support_layers(kappa, self.h_over_dp);
         if self.case == Case::Poiseuille {
             // plates of `layers` rows below y = 0 and above y = L, and the box around them
@@ -259,7 +256,7 @@ impl RunSpec {
     pub fn model_label(&self) -> String {
         format!(
             "{} {} h/dx={} {}",
-            scheme_label(&self.scheme, &self.diffusion),
+            scheme_label(self.scheme, self.diffusion),
             self.kernel,
             self.h_over_dp,
             self.boundary
@@ -288,11 +285,12 @@ pub fn support_layers(kappa: f64, h_over_dp: f64) -> usize {
 }
 
 /// `wcsph`, `delta-sph/molteni`, …: the scheme with its diffusion where it has one.
-pub fn scheme_label(scheme: &str, diffusion: &str) -> String {
-    if diffusion == "none" {
-        scheme.to_string()
-    } else {
-        format!("{scheme}/{diffusion}")
+pub fn scheme_label(scheme: SchemeName, diffusion: DiffusionName) -> String {
+    match diffusion {
+        DiffusionName::None => scheme.to_string(),
+        DiffusionName::Molteni | DiffusionName::Fourtakas | DiffusionName::Antuono => {
+            format!("{scheme}/{diffusion}")
+        }
     }
 }
 
@@ -301,26 +299,28 @@ pub fn scheme_label(scheme: &str, diffusion: &str) -> String {
 /// dissipation from the Riemann solver (artificial viscosity becomes none), need a
 /// two-stage integrator (Verlet becomes symplectic) and tank walls across the kernel support of
 /// `base`'s kernel and h/dp ([`support_layers`]).
-pub fn scheme_overrides(scheme: &str, diffusion: &str, base: &Scene) -> Vec<String> {
+pub fn scheme_overrides(scheme: SchemeName, diffusion: DiffusionName, base: &Scene) -> Vec<String> {
     let mut v = vec![format!("scheme={scheme}")];
     match scheme {
-        "delta-sph" => v.push(format!("physics.diffusion={diffusion}")),
-        "rsph" | "rale-sph" => {
+        SchemeName::DeltaSph => v.push(format!("physics.diffusion={diffusion}")),
+        SchemeName::Rsph | SchemeName::RaleSph => {
             v.push("physics.diffusion=none".into());
-            if base.physics.viscosity == "artificial" {
-                v.push("physics.viscosity=none".into());
+            match base.physics.viscosity {
+                ViscosityName::Artificial => v.push("physics.viscosity=none".into()),
+                ViscosityName::Laminar | ViscosityName::None => {}
             }
-            if base.time.integrator == "verlet" {
-                v.push("time.integrator=symplectic".into());
+            match base.time.integrator {
+                Integrator::Verlet => v.push("time.integrator=symplectic".into()),
+                Integrator::Symplectic | Integrator::PredictorCorrector => {}
             }
-            if let (Some(t), Ok(k)) = (&base.tank, KernelName::parse(&base.kernel)) {
-                let need = support_layers(k.support(), base.physics.h_over_dp);
+            if let Some(t) = &base.tank {
+                let need = support_layers(base.kernel.support(), base.physics.h_over_dp);
                 if t.layers < need {
                     v.push(format!("tank.layers={need}"));
                 }
             }
         }
-        _ => v.push("physics.diffusion=none".into()),
+        SchemeName::Wcsph => v.push("physics.diffusion=none".into()),
     }
     v
 }
@@ -496,26 +496,25 @@ mod tests {
         assert_eq!(Case::parse("dam_break"), Ok(Case::DamBreak));
         assert_eq!(Case::parse("cavity"), Ok(Case::Cavity));
         assert!(Case::parse("cavty").unwrap_err().contains("cavity"));
+        // an unknown scheme word (`--schemes`) names the option and lists the schemes
+        let e = sph_solver::from_word::<SchemeName>("--schemes", "no-such-scheme")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--schemes") && e.contains("rale-sph"), "{e}");
         let spec = RunSpec {
-            case: Case::TaylorGreen,
-            scheme: "no-such-scheme".into(),
-            diffusion: "none".into(),
-            kernel: "wendland-c2".into(),
+            case: Case::DamBreak,
+            scheme: SchemeName::Rsph,
+            diffusion: DiffusionName::None,
+            kernel: KernelName::WendlandC2,
             h_over_dp: 1.3,
             dp: 0.05,
-            boundary: "dbc".into(),
+            boundary: BoundaryName::Dbc,
             t_end: None,
-        };
-        assert!(spec.scene().unwrap_err().contains("scheme"));
-        let spec = RunSpec {
-            scheme: "rsph".into(),
-            case: Case::DamBreak,
-            ..spec
         };
         // R-SPH on the dam break: artificial viscosity and Verlet are replaced
         let s = spec.scene().unwrap();
-        assert_eq!(s.physics.viscosity, "none");
-        assert_eq!(s.time.integrator, "symplectic");
+        assert_eq!(s.physics.viscosity, ViscosityName::None);
+        assert_eq!(s.time.integrator, Integrator::Symplectic);
         // wall layers cover the Wendland support 2h = 2.6 dp
         assert_eq!(s.tank.unwrap().layers, 3);
     }
@@ -524,12 +523,12 @@ mod tests {
     fn cavity_walls_follow_the_resolution_and_the_kernel_support() {
         let spec = RunSpec {
             case: Case::Cavity,
-            scheme: "wcsph".into(),
-            diffusion: "none".into(),
-            kernel: "wendland-c2".into(),
+            scheme: SchemeName::Wcsph,
+            diffusion: DiffusionName::None,
+            kernel: KernelName::WendlandC2,
             h_over_dp: 2.0,
             dp: 0.05,
-            boundary: "dbc".into(),
+            boundary: BoundaryName::Dbc,
             t_end: None,
         };
         // support 2h = 4 dp: four layers; the lid a support radius clear of the side walls
@@ -538,9 +537,9 @@ mod tests {
         let lid = s.wall.iter().find(|w| w.velocity.is_some()).unwrap();
         assert!((lid.min[0] - 0.2).abs() < 1e-12 && (lid.max[0] - 0.8).abs() < 1e-12);
         assert!((s.domain.as_ref().unwrap().min[1] + 0.2).abs() < 1e-12);
-        assert_eq!(s.physics.diffusion, "none");
+        assert_eq!(s.physics.diffusion, DiffusionName::None);
         assert_eq!(
-            scheme_overrides("wcsph", "none", &s),
+            scheme_overrides(SchemeName::Wcsph, DiffusionName::None, &s),
             ["scheme=wcsph", "physics.diffusion=none"]
         );
     }

@@ -4,6 +4,7 @@ use clap::{Args, Parser, Subcommand};
 use sph_bench::cases::{scheme_label, Case, RunSpec};
 use sph_bench::report::{markdown, orders, plot_case, to_csv};
 use sph_bench::sweep::{run_all, run_one, Grid, Record, Status, RESULT_NAME};
+use sph_solver::{from_word, DiffusionName, SchemeName};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -128,20 +129,38 @@ fn accuracy(a: AccuracyArgs) -> Result<(), String> {
     }
     let custom_schemes = a.schemes.is_some();
     if let Some(s) = &a.schemes {
+        fn word<T: serde::de::DeserializeOwned>(key: &str, w: &str) -> Result<T, String> {
+            from_word(key, w.trim()).map_err(|e| e.to_string())
+        }
         grid.schemes = s
             .iter()
-            .map(|s| match s.split_once('/') {
-                Some((a, b)) => (a.to_string(), b.to_string()),
-                None if s == "delta-sph" => (s.clone(), "fourtakas".into()),
-                None => (s.clone(), "none".into()),
+            .map(|s| {
+                let (scheme, diffusion) = match s.split_once('/') {
+                    Some((a, b)) => (word("--schemes", a)?, Some(word("--schemes", b)?)),
+                    None => (word("--schemes", s)?, None),
+                };
+                // δ-SPH's default diffusion is Fourtakas; the other schemes have none
+                let diffusion = diffusion.unwrap_or(match scheme {
+                    SchemeName::DeltaSph => DiffusionName::Fourtakas,
+                    SchemeName::Wcsph | SchemeName::Rsph | SchemeName::RaleSph => {
+                        DiffusionName::None
+                    }
+                });
+                Ok::<_, String>((scheme, diffusion))
             })
-            .collect();
+            .collect::<Result<_, _>>()?;
     }
     if let Some(k) = &a.kernels {
-        grid.kernels = k.clone();
+        grid.kernels = k
+            .iter()
+            .map(|k| from_word("--kernels", k.trim()).map_err(|e| e.to_string()))
+            .collect::<Result<_, _>>()?;
     }
     if let Some(b) = &a.boundaries {
-        grid.boundaries = b.clone();
+        grid.boundaries = b
+            .iter()
+            .map(|b| from_word("--boundaries", b.trim()).map_err(|e| e.to_string()))
+            .collect::<Result<_, _>>()?;
     }
     if let Some(h) = &a.h_over_dp {
         grid.h_over_dp = h.clone();
@@ -167,7 +186,7 @@ fn accuracy(a: AccuracyArgs) -> Result<(), String> {
                 k + 1,
                 start.elapsed().as_secs_f64(),
                 r.spec.case.name(),
-                scheme_label(&r.spec.scheme, &r.spec.diffusion),
+                scheme_label(r.spec.scheme, r.spec.diffusion),
                 r.spec.kernel,
                 r.spec.h_over_dp,
                 r.spec.dp,
@@ -203,8 +222,8 @@ fn report_cmd(out: &std::path::Path) -> Result<(), String> {
         let key = |r: &Record| {
             (
                 r.spec.case,
-                scheme_label(&r.spec.scheme, &r.spec.diffusion),
-                r.spec.kernel.clone(),
+                scheme_label(r.spec.scheme, r.spec.diffusion),
+                r.spec.kernel,
             )
         };
         key(a)

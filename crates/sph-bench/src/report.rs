@@ -45,12 +45,12 @@ pub fn to_csv(records: &[Record]) -> String {
         let msg = r.message.replace(['"', '\n', '\r'], " ").replace(',', ";");
         let cells = [
             r.spec.case.name().to_string(),
-            r.spec.scheme.clone(),
-            r.spec.diffusion.clone(),
-            r.spec.kernel.clone(),
+            r.spec.scheme.to_string(),
+            r.spec.diffusion.to_string(),
+            r.spec.kernel.to_string(),
             r.spec.h_over_dp.to_string(),
             format!("{:e}", r.spec.dp),
-            r.spec.boundary.clone(),
+            r.spec.boundary.to_string(),
             r.status.as_str().to_string(),
             num(r.error),
             num(r.secondary),
@@ -369,12 +369,12 @@ mod tests {
     fn rec(dp: f64, wall: f64, err: f64) -> Record {
         let spec = RunSpec {
             case: Case::TaylorGreen,
-            scheme: "wcsph".into(),
-            diffusion: "none".into(),
-            kernel: "wendland-c2".into(),
+            scheme: sph_solver::SchemeName::Wcsph,
+            diffusion: sph_solver::DiffusionName::None,
+            kernel: sph_solver::KernelName::WendlandC2,
             h_over_dp: 1.3,
             dp,
-            boundary: "dbc".into(),
+            boundary: sph_solver::BoundaryName::Dbc,
             t_end: None,
         };
         let mut r = Record::empty(spec, Status::Completed, "");

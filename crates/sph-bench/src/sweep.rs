@@ -6,6 +6,7 @@ use crate::memory::peak_rss_bytes;
 use serde::{Deserialize, Serialize};
 use sph_io::RunStatus;
 use sph_solver::{run_scene, RunOptions};
+use sph_solver::{BoundaryName, DiffusionName, KernelName, SchemeName};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -234,13 +235,13 @@ pub struct Grid {
     /// Cases.
     pub cases: Vec<Case>,
     /// (scheme, diffusion) pairs.
-    pub schemes: Vec<(String, String)>,
+    pub schemes: Vec<(SchemeName, DiffusionName)>,
     /// Kernels.
-    pub kernels: Vec<String>,
+    pub kernels: Vec<KernelName>,
     /// h/dx values; empty means each case's scene value.
     pub h_over_dp: Vec<f64>,
     /// Boundary models.
-    pub boundaries: Vec<String>,
+    pub boundaries: Vec<BoundaryName>,
     /// Resolutions per case (dp in m).
     pub dp: Vec<(Case, Vec<f64>)>,
     /// End time per case, where not the scene's.
@@ -252,12 +253,6 @@ fn scene_h_over_dp(case: Case) -> f64 {
     sph_solver::Scene::load(case.scene(), &[]).map_or(1.3, |s| s.physics.h_over_dp)
 }
 
-fn owned(v: &[(&str, &str)]) -> Vec<(String, String)> {
-    v.iter()
-        .map(|(a, b)| (a.to_string(), b.to_string()))
-        .collect()
-}
-
 impl Grid {
     /// A few runs (each well under 10 s on 2 cores), for CI: the scene models at coarse
     /// resolutions, WCSPH and δ-SPH, plus `rale-sph` to exercise the skipped path, and three
@@ -265,14 +260,14 @@ impl Grid {
     pub fn quick() -> Self {
         Self {
             cases: Case::ALL.to_vec(),
-            schemes: owned(&[
-                ("wcsph", "none"),
-                ("delta-sph", "fourtakas"),
-                ("rale-sph", "none"),
-            ]),
-            kernels: vec!["wendland-c2".into()],
+            schemes: vec![
+                (SchemeName::Wcsph, DiffusionName::None),
+                (SchemeName::DeltaSph, DiffusionName::Fourtakas),
+                (SchemeName::RaleSph, DiffusionName::None),
+            ],
+            kernels: vec![KernelName::WendlandC2],
             h_over_dp: vec![],
-            boundaries: vec!["dbc".into()],
+            boundaries: vec![BoundaryName::Dbc],
             dp: vec![
                 (Case::TaylorGreen, vec![0.1, 0.0625, 0.05]),
                 (Case::DamBreak, vec![0.1]),
@@ -295,13 +290,10 @@ impl Grid {
     pub fn standard() -> Self {
         Self {
             cases: Case::ALL.to_vec(),
-            schemes: owned(SCHEMES),
-            kernels: sph_kernels::KernelName::ALL
-                .iter()
-                .map(|k| k.as_str().to_string())
-                .collect(),
+            schemes: SCHEMES.to_vec(),
+            kernels: KernelName::ALL.to_vec(),
             h_over_dp: vec![1.3, 2.0],
-            boundaries: BOUNDARIES.iter().map(|b| b.to_string()).collect(),
+            boundaries: BOUNDARIES.to_vec(),
             dp: vec![
                 (Case::TaylorGreen, vec![0.04, 1.0 / 35.0, 0.02]),
                 (Case::DamBreak, vec![0.1, 1.0 / 15.0, 0.05]),
@@ -342,15 +334,23 @@ impl Grid {
         self.t_end.iter().find(|(c, _)| *c == case).map(|(_, t)| *t)
     }
 
-    fn spec(&self, case: Case, s: &(String, String), k: &str, h: f64, dp: f64, b: &str) -> RunSpec {
+    fn spec(
+        &self,
+        case: Case,
+        s: &(SchemeName, DiffusionName),
+        k: &KernelName,
+        h: f64,
+        dp: f64,
+        b: &BoundaryName,
+    ) -> RunSpec {
         RunSpec {
             case,
-            scheme: s.0.clone(),
-            diffusion: s.1.clone(),
-            kernel: k.to_string(),
+            scheme: s.0,
+            diffusion: s.1,
+            kernel: *k,
             h_over_dp: h,
             dp,
-            boundary: b.to_string(),
+            boundary: *b,
             t_end: self.t_end_of(case),
         }
     }
@@ -387,15 +387,13 @@ impl Grid {
         let mut out: Vec<RunSpec> = Vec::new();
         for &case in &self.cases {
             let scene = sph_solver::Scene::load(case.scene(), &[]).ok();
-            let (k0, h0) = scene
-                .as_ref()
-                .map_or(("wendland-c2".to_string(), 1.3), |s| {
-                    (s.kernel.clone(), s.physics.h_over_dp)
-                });
+            let (k0, h0) = scene.as_ref().map_or((KernelName::WendlandC2, 1.3), |s| {
+                (s.kernel, s.physics.h_over_dp)
+            });
             let s0 = scene
                 .as_ref()
-                .map_or(("wcsph".to_string(), "none".to_string()), |s| {
-                    (s.scheme.clone(), s.physics.diffusion.clone())
+                .map_or((SchemeName::Wcsph, DiffusionName::None), |s| {
+                    (s.scheme, s.physics.diffusion)
                 });
             for (nb, b) in self.boundaries.iter().enumerate() {
                 if nb > 0 {
@@ -450,7 +448,7 @@ pub fn run_all(
 
 /// `wcsph`, `delta-sph/fourtakas`, … of a record.
 pub fn record_scheme(r: &Record) -> String {
-    scheme_label(&r.spec.scheme, &r.spec.diffusion)
+    scheme_label(r.spec.scheme, r.spec.diffusion)
 }
 
 #[cfg(test)]
@@ -461,12 +459,12 @@ mod tests {
     fn a_record_without_measurements_round_trips_through_json() {
         let spec = RunSpec {
             case: Case::Hydrostatic,
-            scheme: "rale-sph".into(),
-            diffusion: "none".into(),
-            kernel: "wendland-c2".into(),
+            scheme: SchemeName::RaleSph,
+            diffusion: DiffusionName::None,
+            kernel: KernelName::WendlandC2,
             h_over_dp: 1.3,
             dp: 0.1,
-            boundary: "dbc".into(),
+            boundary: BoundaryName::Dbc,
             t_end: None,
         };
         let r = Record::empty(spec.clone(), Status::Skipped, "not available");

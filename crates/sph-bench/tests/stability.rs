@@ -40,7 +40,11 @@ fn out_dir(name: &str) -> PathBuf {
 fn scene_for(test: &str, name: &str, scheme: (&str, &str), sets: &[String]) -> Option<Scene> {
     let base = Scene::load(name, sets).unwrap();
     let mut all: Vec<String> = sets.to_vec();
-    all.extend(scheme_overrides(scheme.0, scheme.1, &base));
+    let (s, d) = (
+        sph_solver::from_word("scheme", scheme.0).unwrap(),
+        sph_solver::from_word("physics.diffusion", scheme.1).unwrap(),
+    );
+    all.extend(scheme_overrides(s, d, &base));
     match Scene::load(name, &all) {
         Ok(s) => Some(s),
         Err(e) if e.to_string().contains("scheme") && e.to_string().contains("not available") => {

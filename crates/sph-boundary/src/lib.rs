@@ -113,17 +113,6 @@ pub enum AnyBoundary {
     Mdbc(Mdbc),
 }
 
-impl AnyBoundary {
-    /// Parse a scene name: `dbc`, `mdbc`.
-    pub fn parse(name: &str) -> Option<Self> {
-        match name {
-            "dbc" => Some(Self::Dbc(Dbc)),
-            "mdbc" => Some(Self::Mdbc(Mdbc::default())),
-            _ => None,
-        }
-    }
-}
-
 impl BoundaryModel for AnyBoundary {
     const NAME: &'static str = "any";
     fn name(&self) -> &'static str {
@@ -500,10 +489,10 @@ mod tests {
         assert!(GhostMoments::<f64, 2>::default()
             .extrapolate(&(x_w - x_g), 1e-3)
             .is_none());
-        assert_eq!(AnyBoundary::parse("mdbc").unwrap().name(), "mdbc");
+        assert_eq!(AnyBoundary::Mdbc(Mdbc::default()).name(), "mdbc");
         let m = Matrix::<f64, 3>::new(2.0, 1.0, 0.0, 0.5, -1.0, 3.0, 4.0, 0.0, 1.0);
         assert!((determinant(&m) - m.determinant()).abs() < 1e-12);
         assert!(!Mdbc::default().evolves_wall_density());
-        assert_eq!(AnyBoundary::parse("dbc").unwrap().ghost_nodes(), None);
+        assert_eq!(AnyBoundary::Dbc(Dbc).ghost_nodes(), None);
     }
 }

@@ -4,7 +4,9 @@ use crate::sim::{check_scene, GpuWcsph};
 use crate::{GpuContext, Precision};
 use sph_core::{SphError, SphResult};
 use sph_io::Summary;
-use sph_solver::{build_particles, run_scene_on, run_simulation, DeviceBackend, RunOptions, Scene};
+use sph_solver::{
+    build_particles, run_scene_on, run_simulation, Device, DeviceBackend, RunOptions, Scene,
+};
 use std::sync::{Arc, Mutex};
 
 /// Runs scenes with `device = "gpu"` on a wgpu adapter ([`GpuWcsph`]).
@@ -74,8 +76,8 @@ fn run_dim<const D: usize>(
 }
 
 impl DeviceBackend for GpuBackend {
-    fn device(&self) -> &'static str {
-        "gpu"
+    fn device(&self) -> Device {
+        Device::Gpu
     }
 
     fn run(&self, scene: &Scene, opts: RunOptions<'_>) -> SphResult<Summary> {
@@ -114,8 +116,9 @@ pub fn run_scene(
     backend: &GpuBackend,
     notice: &mut dyn FnMut(&str),
 ) -> SphResult<(Summary, DeviceUsed)> {
-    if scene.device != "gpu" {
-        return Ok((run_scene_on(scene, opts, Some(backend))?, DeviceUsed::Cpu));
+    match scene.device {
+        Device::Cpu => return Ok((run_scene_on(scene, opts, Some(backend))?, DeviceUsed::Cpu)),
+        Device::Gpu => {}
     }
     scene.validate()?;
     check_scene(scene)?;
@@ -131,7 +134,7 @@ pub fn run_scene(
             ));
             let out = opts.out_dir.clone();
             let mut cpu = scene.clone();
-            cpu.device = "cpu".into();
+            cpu.device = Device::Cpu;
             let mut s = run_scene_on(&cpu, opts, None)?;
             s.set_extra("device_requested", "gpu");
             s.set_extra("device_fallback", reason.clone());

@@ -8,7 +8,10 @@ use crate::kernels::integrate::{IntegrateConfig, IntegrateKernels};
 use crate::kernels::{encoder, read_back, real_bytes, reals_from, storage, upload, Kernel};
 use crate::{GpuContext, Precision};
 use sph_core::{ParticleKind, Particles, SphError, SphResult, Vector};
-use sph_solver::{HostState, Scene, Simulation};
+use sph_solver::{
+    BoundaryName, DensityMode, DiffusionName, EosName, HostState, Integrator, KernelCorrection,
+    Scene, SchemeName, Simulation, ViscosityName, WallVelocity,
+};
 use std::sync::Arc;
 
 /// Integrators available on the device.
@@ -26,47 +29,43 @@ pub(crate) fn check_scene(scene: &Scene) -> SphResult<()> {
             format!("{what} is not available on device = \"gpu\"; use device = \"cpu\""),
         ))
     };
-    if !matches!(scene.scheme.as_str(), "wcsph" | "delta-sph") {
-        return unsupported(
-            "scheme",
-            &format!("`{}` (wcsph, delta-sph are)", scene.scheme),
-        );
+    match scene.scheme {
+        SchemeName::Wcsph | SchemeName::DeltaSph => {}
+        s @ (SchemeName::Rsph | SchemeName::RaleSph) => {
+            return unsupported("scheme", &format!("`{s}` (wcsph, delta-sph are)"))
+        }
     }
-    if scene.boundary != "dbc" {
-        return unsupported("boundary", &format!("`{}` (dbc is)", scene.boundary));
+    match scene.boundary {
+        BoundaryName::Dbc => {}
+        b @ BoundaryName::Mdbc => return unsupported("boundary", &format!("`{b}` (dbc is)")),
     }
-    if scene.physics.density != "continuity" {
-        return unsupported(
-            "physics.density",
-            &format!("`{}` (continuity is)", scene.physics.density),
-        );
+    match scene.physics.density {
+        DensityMode::Continuity => {}
+        d @ DensityMode::Summation => {
+            return unsupported("physics.density", &format!("`{d}` (continuity is)"))
+        }
     }
-    if !matches!(scene.time.integrator.as_str(), "verlet" | "symplectic") {
-        return unsupported(
-            "time.integrator",
-            &format!("`{}` (verlet, symplectic are)", scene.time.integrator),
-        );
+    match scene.time.integrator {
+        Integrator::Verlet | Integrator::Symplectic => {}
+        i @ Integrator::PredictorCorrector => {
+            return unsupported(
+                "time.integrator",
+                &format!("`{i}` (verlet, symplectic are)"),
+            )
+        }
     }
-    if !matches!(
-        scene.physics.diffusion.as_str(),
-        "none" | "molteni" | "fourtakas"
-    ) {
-        return unsupported(
-            "physics.diffusion",
-            &format!(
-                "`{}` (none, molteni, fourtakas are)",
-                scene.physics.diffusion
-            ),
-        );
+    match scene.physics.diffusion {
+        DiffusionName::None | DiffusionName::Molteni | DiffusionName::Fourtakas => {}
+        x @ DiffusionName::Antuono => {
+            return unsupported(
+                "physics.diffusion",
+                &format!("`{x}` (none, molteni, fourtakas are)"),
+            )
+        }
     }
-    if !matches!(
-        scene.physics.viscosity.as_str(),
-        "artificial" | "laminar" | "none"
-    ) {
-        return unsupported(
-            "physics.viscosity",
-            &format!("`{}`", scene.physics.viscosity),
-        );
+    // every viscosity runs on the device (a new one must be added here and below)
+    match scene.physics.viscosity {
+        ViscosityName::Artificial | ViscosityName::Laminar | ViscosityName::None => {}
     }
     if scene.dimension != 2 && scene.dimension != 3 {
         return unsupported("dimension", &format!("{}", scene.dimension));
@@ -74,23 +73,23 @@ pub(crate) fn check_scene(scene: &Scene) -> SphResult<()> {
     if scene.periodic_axes().iter().any(|p| *p) {
         return unsupported("domain.periodic", "a periodic axis");
     }
-    if scene.physics.wall_velocity != "wall" {
-        return unsupported(
-            "physics.wall_velocity",
-            &format!("`{}` (wall is)", scene.physics.wall_velocity),
-        );
+    match scene.physics.wall_velocity {
+        WallVelocity::Prescribed => {}
+        w @ (WallVelocity::NoSlip | WallVelocity::FreeSlip) => {
+            return unsupported("physics.wall_velocity", &format!("`{w}` (wall is)"))
+        }
     }
     if scene.physics.shifting != 0.0 {
         return unsupported("physics.shifting", "particle shifting");
     }
-    if scene.physics.kernel_correction != "none" {
-        return unsupported(
-            "physics.kernel_correction",
-            &format!(
-                "`{}` (none is; kernel corrections run on the CPU solver)",
-                scene.physics.kernel_correction
-            ),
-        );
+    match scene.physics.kernel_correction {
+        KernelCorrection::None => {}
+        c @ (KernelCorrection::Shepard | KernelCorrection::Mls) => {
+            return unsupported(
+                "physics.kernel_correction",
+                &format!("`{c}` (none is; kernel corrections run on the CPU solver)"),
+            )
+        }
     }
     if scene.wall.iter().any(|w| w.velocity.is_some()) {
         return unsupported("wall.velocity", "a moving wall");
@@ -98,7 +97,7 @@ pub(crate) fn check_scene(scene: &Scene) -> SphResult<()> {
     if !scene.inlet.is_empty() || !scene.outlet.is_empty() {
         return unsupported("inlet/outlet", "open boundaries");
     }
-    GpuKernel::parse(&scene.kernel)?;
+    GpuKernel::of(scene.kernel)?;
     Ok(())
 }
 
@@ -186,7 +185,7 @@ impl<const D: usize> GpuWcsph<D> {
         }
         let p = &scene.physics;
         let h = scene.h();
-        let kernel = GpuKernel::parse(&scene.kernel)?;
+        let kernel = GpuKernel::of(scene.kernel)?;
         let g = scene.gravity();
         let gnorm = g.iter().map(|x| x * x).sum::<f64>().sqrt();
         let mut gravity = [0.0; 3];
@@ -202,15 +201,21 @@ impl<const D: usize> GpuWcsph<D> {
             lo: [0.0; 3],
             len: [1.0; 3],
         };
-        let viscosity = match p.viscosity.as_str() {
-            "artificial" => GpuViscosity::Artificial,
-            "laminar" => GpuViscosity::Laminar,
-            _ => GpuViscosity::None,
+        let viscosity = match p.viscosity {
+            ViscosityName::Artificial => GpuViscosity::Artificial,
+            ViscosityName::Laminar => GpuViscosity::Laminar,
+            ViscosityName::None => GpuViscosity::None,
         };
-        let diffusion = match p.diffusion.as_str() {
-            "molteni" => 1,
-            "fourtakas" => 2,
-            _ => 0,
+        let diffusion = match p.diffusion {
+            DiffusionName::None => 0,
+            DiffusionName::Molteni => 1,
+            DiffusionName::Fourtakas => 2,
+            DiffusionName::Antuono => {
+                return Err(SphError::invalid(
+                    "physics.diffusion",
+                    "antuono is not available on device = \"gpu\"",
+                ))
+            }
         };
         let fcfg = ForceConfig {
             grid: grid_cfg.clone(),
@@ -218,7 +223,10 @@ impl<const D: usize> GpuWcsph<D> {
             h,
             rho0: p.rho0,
             c0: scene.c0(),
-            gamma: if p.eos == "linear" { 1 } else { p.gamma },
+            gamma: match p.eos {
+                EosName::Linear => 1,
+                EosName::Tait => p.gamma,
+            },
             p0: p.p0,
             viscosity,
             alpha: p.alpha,
@@ -370,10 +378,15 @@ impl<const D: usize> GpuWcsph<D> {
                 &cur, &flags,
             ],
         );
-        let integrator = if scene.time.integrator == "symplectic" {
-            GpuIntegrator::Symplectic
-        } else {
-            GpuIntegrator::Verlet
+        let integrator = match scene.time.integrator {
+            Integrator::Symplectic => GpuIntegrator::Symplectic,
+            Integrator::Verlet => GpuIntegrator::Verlet,
+            Integrator::PredictorCorrector => {
+                return Err(SphError::invalid(
+                    "time.integrator",
+                    "predictor-corrector is not available on device = \"gpu\"",
+                ))
+            }
         };
         Ok(Self {
             scheme_name: if diffusion == 0 { "wcsph" } else { "delta-sph" },

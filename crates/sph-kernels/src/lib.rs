@@ -90,8 +90,14 @@ pub trait Kernel: Copy + Clone + Default + std::fmt::Debug + Send + Sync + 'stat
     }
 }
 
-/// The kernels a scene can name, for run-time selection followed by static dispatch.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+/// The kernels a scene can name, for run-time selection followed by static dispatch. With the
+/// `serde` feature it (de)serialises as the scene word, [`KernelName::as_str`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
 pub enum KernelName {
     /// [`WendlandC2`], `wendland-c2`.
     WendlandC2,

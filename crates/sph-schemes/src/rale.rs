@@ -17,8 +17,14 @@ fn axial_gradient<T: Real, const D: usize>(pair: &PairData<T, D>, n: &Vector<T, 
 }
 
 /// The transport velocity v0 with which particles (the discretisation points) move
-/// (lecture, "R-ALE-SPH variants": dx_i/dt = v0_i).
+/// (lecture, "R-ALE-SPH variants": dx_i/dt = v0_i). With the `serde` feature it (de)serialises as
+/// the scene word (`lagrangian`, `eulerian`, `shifted`; scene key `physics.transport`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
 pub enum Transport {
     /// v0 = v: the particles follow the fluid (every scheme but R-ALE-SPH moves this way).
     #[default]
@@ -33,15 +39,8 @@ pub enum Transport {
 }
 
 impl Transport {
-    /// Parse a scene name: `lagrangian`, `eulerian`, `shifted`.
-    pub fn parse(name: &str) -> Option<Self> {
-        match name {
-            "lagrangian" => Some(Self::Lagrangian),
-            "eulerian" => Some(Self::Eulerian),
-            "shifted" => Some(Self::Shifted),
-            _ => None,
-        }
-    }
+    /// Every transport velocity, in a fixed order.
+    pub const ALL: [Transport; 3] = [Self::Lagrangian, Self::Eulerian, Self::Shifted];
 }
 
 /// The R-ALE-SPH scheme (name `rale-sph`) with Riemann solver `R` (its

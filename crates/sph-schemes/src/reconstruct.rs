@@ -120,8 +120,14 @@ pub fn muscl_normal_velocity<T: Real, const D: usize, L: SlopeLimiter>(
 
 /// A slope limiter chosen at run time (scene key `physics.reconstruction`): one type for every
 /// choice, so a solver is compiled once rather than once per limiter. The match costs one
-/// predictable branch per pair.
+/// predictable branch per pair. With the `serde` feature it (de)serialises as the scene word,
+/// [`Reconstruction::name`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
 pub enum Reconstruction {
     /// Particle values ([`FirstOrder`]).
     #[default]
@@ -133,15 +139,8 @@ pub enum Reconstruction {
 }
 
 impl Reconstruction {
-    /// Parse a scene name: `first-order`, `minmod`, `van-leer`.
-    pub fn parse(name: &str) -> Option<Self> {
-        match name {
-            "first-order" => Some(Self::FirstOrder),
-            "minmod" => Some(Self::Minmod),
-            "van-leer" => Some(Self::VanLeer),
-            _ => None,
-        }
-    }
+    /// Every limiter, in a fixed order.
+    pub const ALL: [Reconstruction; 3] = [Self::FirstOrder, Self::Minmod, Self::VanLeer];
 
     /// The scene name.
     pub fn name(&self) -> &'static str {

@@ -131,19 +131,6 @@ pub enum AnyRiemann<T: Real> {
     Centred,
 }
 
-impl<T: Real> AnyRiemann<T> {
-    /// Parse a scene name: `linearised`, `low-dissipation`, `hllc`, `centred`.
-    pub fn parse(name: &str) -> Option<Self> {
-        match name {
-            "linearised" => Some(Self::Linearised),
-            "low-dissipation" => Some(Self::LowDissipation(LowDissipationRiemann::default())),
-            "hllc" => Some(Self::Hllc),
-            "centred" => Some(Self::Centred),
-            _ => None,
-        }
-    }
-}
-
 impl<T: Real> RiemannSolver<T> for AnyRiemann<T> {
     fn name(&self) -> &'static str {
         match self {

@@ -238,6 +238,4 @@ fn scheme_name_and_transport() {
     assert!(!s.gradients().density);
     let s = s.with_reconstruction(Reconstruction::VanLeer);
     assert!(s.gradients().density && s.gradients().velocity);
-    assert_eq!(Transport::parse("shifted"), Some(Transport::Shifted));
-    assert_eq!(Transport::parse("x"), None);
 }

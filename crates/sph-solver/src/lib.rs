@@ -22,10 +22,16 @@ mod run;
 pub mod scene;
 mod solver;
 
-pub use models::{DensityMode, Integrator, KernelCorrection, WallVelocity};
+pub use models::{
+    from_word, word, BoundaryName, DensityMode, Device, DiffusionName, EosName, InitialField,
+    Integrator, KernelCorrection, RiemannName, SchemeName, ViscosityName, WallVelocity,
+};
 pub use run::{
     build_particles, run_scene, run_scene_on, run_simulation, DeviceBackend, HostState, Progress,
     RunOptions, Simulation,
 };
 pub use scene::{Scene, BUILTIN_SCENES};
 pub use solver::{Solver, SolverParams};
+/// The lower crates' name enums that scenes hold directly (with their `serde` feature).
+pub use sph_kernels::KernelName;
+pub use sph_schemes::{Reconstruction, Transport};

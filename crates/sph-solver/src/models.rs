@@ -1,10 +1,176 @@
-//! The model choices of a run that are not type parameters: integrator, density evaluation,
-//! wall velocity and kernel correction. Each is a serde enum whose variant names are the scene
-//! words (`time.integrator = "symplectic"`), defined once and used by the scene, the solver and
-//! the GPU path alike.
+//! Every model name a scene can hold, as a serde enum whose variant names are the scene words
+//! (`time.integrator = "symplectic"`), defined once and used by the scene, the solver, the GPU
+//! path and the benchmark alike. An unknown word is a deserialisation error that names the key
+//! and lists the valid words (`unknown variant `slip`, expected one of `wall`, `no-slip`,
+//! `free-slip``); downstream code matches the enums exhaustively.
+//!
+//! Names whose types live in lower crates derive their serde impls there (feature `serde`):
+//! [`KernelName`](sph_kernels::KernelName), [`Transport`](sph_schemes::Transport) and
+//! [`Reconstruction`](sph_schemes::Reconstruction). The run-time model types that carry
+//! parameters (`AnyRiemann`, `AnyBoundary`, `AnyViscosity`, `AnyDiffusion`) get a name enum
+//! here ([`RiemannName`], [`BoundaryName`], [`ViscosityName`], [`DiffusionName`]), mapped to the
+//! model in one `match` in the scene driver.
 
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use sph_core::{SphError, SphResult};
+
+/// The scene word of a model name (`symplectic` for [`Integrator::Symplectic`]): its serde
+/// name, so that output (`summary.json`) writes exactly what a scene file reads.
+pub fn word<T: Serialize>(value: &T) -> String {
+    match serde_json::to_value(value) {
+        Ok(serde_json::Value::String(s)) => s,
+        other => format!("{other:?}"),
+    }
+}
+
+/// Parse a scene word outside a scene file (command-line options, the benchmark grid): the
+/// error names `key` and lists the valid words, as a scene file's does.
+pub fn from_word<T: DeserializeOwned>(key: &str, word: &str) -> SphResult<T> {
+    use serde::de::value::{Error, StrDeserializer};
+    T::deserialize(StrDeserializer::<Error>::new(word))
+        .map_err(|e| SphError::invalid(key, e.to_string()))
+}
+
+/// `Display` as the scene word.
+macro_rules! display_as_word {
+    ($($t:ty),*) => {$(
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(&word(self))
+            }
+        }
+    )*};
+}
+
+display_as_word!(
+    SchemeName,
+    BoundaryName,
+    Device,
+    EosName,
+    ViscosityName,
+    DiffusionName,
+    RiemannName,
+    InitialField,
+    Integrator,
+    DensityMode,
+    WallVelocity,
+    KernelCorrection
+);
+
+/// The fluid scheme (scene key `scheme`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SchemeName {
+    /// Weakly compressible SPH (`sph_schemes::Wcsph` without density diffusion).
+    Wcsph,
+    /// δ-SPH: WCSPH with density diffusion (`physics.diffusion`).
+    DeltaSph,
+    /// Riemann SPH (`sph_schemes::RiemannSph`).
+    Rsph,
+    /// Riemann ALE SPH (`sph_schemes::RaleSph`).
+    RaleSph,
+}
+
+impl SchemeName {
+    /// Every scheme, in a fixed order.
+    pub const ALL: [SchemeName; 4] = [Self::Wcsph, Self::DeltaSph, Self::Rsph, Self::RaleSph];
+
+    /// R-SPH and R-ALE-SPH: dissipation from a Riemann solver, walls as mirrored ghost states.
+    pub fn is_riemann(self) -> bool {
+        match self {
+            Self::Wcsph | Self::DeltaSph => false,
+            Self::Rsph | Self::RaleSph => true,
+        }
+    }
+}
+
+/// The wall boundary model (scene key `boundary`), mapped to `sph_boundary::AnyBoundary`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BoundaryName {
+    /// Dynamic boundary conditions (`sph_boundary::Dbc`).
+    Dbc,
+    /// Modified DBC (`sph_boundary::Mdbc`, English et al. 2021): wall states from ghost nodes.
+    Mdbc,
+}
+
+/// Where the run computes (scene key `device`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Device {
+    /// The CPU solver (the default).
+    #[default]
+    Cpu,
+    /// The wgpu path of `sph-gpu` (a build with the `gpu` feature).
+    Gpu,
+}
+
+/// The equation of state (scene key `physics.eos`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EosName {
+    /// Tait: p = B[(ρ/ρ0)^γ − 1] + p0 with γ = `physics.gamma` (the default).
+    #[default]
+    Tait,
+    /// Linear: Tait with γ = 1.
+    Linear,
+}
+
+/// The viscosity model (scene key `physics.viscosity`), mapped to `sph_schemes::AnyViscosity`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ViscosityName {
+    /// Monaghan's artificial viscosity with `physics.alpha`, `physics.beta` (the default).
+    #[default]
+    Artificial,
+    /// Morris' laminar viscosity with `physics.nu`.
+    Laminar,
+    /// None.
+    None,
+}
+
+/// The density diffusion of δ-SPH (scene key `physics.diffusion`), mapped to
+/// `sph_schemes::AnyDiffusion`.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum DiffusionName {
+    /// None (the default; every scheme but `delta-sph`).
+    #[default]
+    None,
+    /// Molteni & Colagrossi (2009).
+    Molteni,
+    /// Fourtakas et al. (2019): the hydrostatic part removed.
+    Fourtakas,
+    /// Antuono et al. (2010): renormalised density gradients.
+    Antuono,
+}
+
+/// The Riemann solver of `rsph` and `rale-sph` (scene key `physics.riemann`), mapped to
+/// `sph_schemes::AnyRiemann`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RiemannName {
+    /// Zhang, Hu & Adams (2017) low-dissipation limiter (the default).
+    #[default]
+    LowDissipation,
+    /// The linearised (acoustic) solver.
+    Linearised,
+    /// HLLC.
+    Hllc,
+    /// The centred average, no dissipation (for tests).
+    Centred,
+}
+
+/// The analytic initial field of `[initial]` (key `initial.field`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InitialField {
+    /// The 2D Taylor–Green vortex.
+    TaylorGreen,
+}
 
 /// Time integrators (lecture, "WCSPH scheme"; DualSPHysics' Verlet).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -19,21 +185,6 @@ pub enum Integrator {
     /// Midpoint predictor–corrector (Monaghan 1989): forces at t^n, predictor to t^{n+½},
     /// forces there, corrector. Two force evaluations per step.
     PredictorCorrector,
-}
-
-impl Integrator {
-    /// Parse a scene name.
-    pub fn parse(name: &str) -> SphResult<Self> {
-        match name {
-            "verlet" => Ok(Self::Verlet),
-            "symplectic" => Ok(Self::Symplectic),
-            "predictor-corrector" => Ok(Self::PredictorCorrector),
-            x => Err(SphError::invalid(
-                "time.integrator",
-                format!("unknown `{x}`"),
-            )),
-        }
-    }
 }
 
 /// How fluid density is obtained.
@@ -104,19 +255,4 @@ pub enum KernelCorrection {
     /// lattice in the continuum limit), the identity where that moment matrix is singular or
     /// ill-conditioned ([`Renormalization::from_moment`](sph_operators::Renormalization::from_moment): isolated or splashing particles).
     Mls,
-}
-
-impl KernelCorrection {
-    /// Parse a scene name: `none`, `shepard`, `mls`.
-    pub fn parse(name: &str) -> SphResult<Self> {
-        match name {
-            "none" => Ok(Self::None),
-            "shepard" => Ok(Self::Shepard),
-            "mls" => Ok(Self::Mls),
-            x => Err(SphError::invalid(
-                "physics.kernel_correction",
-                format!("unknown `{x}`; expected none, shepard or mls"),
-            )),
-        }
-    }
 }

@@ -1,15 +1,19 @@
 //! Running a scene: build particles, choose the monomorphised solver, write output.
 
-use crate::models::{DensityMode, Integrator, KernelCorrection, WallVelocity};
-use crate::scene::{OpenSpec, OpenValueSpec, Scene};
+use crate::models::{
+    word, BoundaryName, Device, DiffusionName, EosName, RiemannName, SchemeName, ViscosityName,
+};
+use crate::scene::{
+    OpenPressureRule, OpenPressureSpec, OpenSpec, OpenVelocityRule, OpenVelocitySpec, Scene,
+};
 use crate::solver::{Solver, SolverParams};
 use sph_boundary::{
-    box_wall_normal, lattice_box, tank_wall_normal, tank_walls, AnyBoundary, BoundaryModel,
-    OpenBoundary, OpenKind, OpenPressure, OpenVelocity,
+    box_wall_normal, lattice_box, tank_wall_normal, tank_walls, AnyBoundary, BoundaryModel, Dbc,
+    Mdbc, OpenBoundary, OpenKind, OpenPressure, OpenVelocity,
 };
 use sph_core::{ParticleKind, Particles, SphError, SphResult, Vector};
 use sph_io::{CsvWriter, Frame, FrameWriter, RunStatus, Summary};
-use sph_kernels::{Kernel, KernelName, KernelVisitor, ScaledKernel, WendlandC2};
+use sph_kernels::{Kernel, KernelVisitor, ScaledKernel, WendlandC2};
 use sph_neighbors::{NeighborVisitor, Periodicity};
 use sph_schemes::{
     Antuono, AnyDiffusion, AnyRiemann, AnyViscosity, ArtificialViscosity, EquationOfState,
@@ -65,8 +69,8 @@ pub fn run_scene(scene: &Scene, opts: RunOptions<'_>) -> SphResult<Summary> {
 /// A device implementation of whole runs (the GPU crate implements it; the solver only defines
 /// the seam, so a CPU-only build compiles no device code).
 pub trait DeviceBackend {
-    /// The device name a scene selects it with (`gpu`).
-    fn device(&self) -> &'static str;
+    /// The device a scene selects it with (`device = "gpu"`).
+    fn device(&self) -> Device;
     /// Run a validated scene whose `device` is [`device`](Self::device). Same contract as
     /// [`run_scene`]: set-up errors before the run, `summary.json` always written once it starts.
     fn run(&self, scene: &Scene, opts: RunOptions<'_>) -> SphResult<Summary>;
@@ -80,24 +84,25 @@ pub fn run_scene_on(
     backend: Option<&dyn DeviceBackend>,
 ) -> SphResult<Summary> {
     scene.validate()?;
-    if scene.device != "cpu" {
-        return match backend {
-            Some(b) if b.device() == scene.device => {
-                create_out_dir(&opts.out_dir)?;
-                b.run(scene, opts)
-            }
-            _ => Err(SphError::invalid(
+    match (scene.device, backend) {
+        (Device::Cpu, _) => {}
+        (Device::Gpu, Some(b)) if b.device() == scene.device => {
+            create_out_dir(&opts.out_dir)?;
+            return b.run(scene, opts);
+        }
+        (Device::Gpu, _) => {
+            return Err(SphError::invalid(
                 "device",
                 format!(
                     "`{}` is not available in this build (build with the `gpu` feature), use \
                      device = \"cpu\"",
                     scene.device
                 ),
-            )),
-        };
+            ))
+        }
     }
     create_out_dir(&opts.out_dir)?;
-    let kernel = KernelName::parse(&scene.kernel)?;
+    let kernel = scene.kernel;
     match scene.dimension {
         2 => kernel.visit(Dispatch::<2> { scene, opts }),
         3 => kernel.visit(Dispatch::<3> { scene, opts }),
@@ -258,17 +263,28 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
 /// The scene's `[[inlet]]` and `[[outlet]]` zones (validated by the scene).
 pub fn open_zones_of<const D: usize>(scene: &Scene) -> SphResult<Vec<OpenBoundary<f64, D>>> {
     let zone = |kind: OpenKind, z: &OpenSpec| -> SphResult<OpenBoundary<f64, D>> {
+        // defaults: an outlet's velocity is zero-gradient (an inlet must name one; validated),
+        // an inlet's pressure extrapolated and an outlet's 0
         let velocity = match &z.velocity {
-            Some(OpenValueSpec::Vector(v)) => OpenVelocity::Fixed(vec_of::<D>(v)),
-            Some(OpenValueSpec::Name(n)) if n == "extrapolated" => OpenVelocity::Extrapolated,
-            _ => OpenVelocity::ZeroGradient,
+            Some(OpenVelocitySpec::Fixed(v)) => OpenVelocity::Fixed(vec_of::<D>(v)),
+            Some(OpenVelocitySpec::Rule(OpenVelocityRule::Extrapolated)) => {
+                OpenVelocity::Extrapolated
+            }
+            Some(OpenVelocitySpec::Rule(OpenVelocityRule::ZeroGradient)) | None => {
+                OpenVelocity::ZeroGradient
+            }
         };
         let pressure = match (&z.pressure, kind) {
-            (Some(OpenValueSpec::Number(p)), _) => OpenPressure::Fixed(*p),
-            (Some(OpenValueSpec::Name(n)), _) if n == "hydrostatic" => OpenPressure::Hydrostatic,
-            (Some(OpenValueSpec::Name(n)), _) if n == "zero-gradient" => OpenPressure::ZeroGradient,
+            (Some(OpenPressureSpec::Fixed(p)), _) => OpenPressure::Fixed(*p),
+            (Some(OpenPressureSpec::Rule(OpenPressureRule::Hydrostatic)), _) => {
+                OpenPressure::Hydrostatic
+            }
+            (Some(OpenPressureSpec::Rule(OpenPressureRule::ZeroGradient)), _) => {
+                OpenPressure::ZeroGradient
+            }
+            (Some(OpenPressureSpec::Rule(OpenPressureRule::Extrapolated)), _)
+            | (None, OpenKind::Inlet) => OpenPressure::Extrapolated,
             (None, OpenKind::Outlet) => OpenPressure::Fixed(0.0),
-            _ => OpenPressure::Extrapolated,
         };
         let b = OpenBoundary::new(
             kind,
@@ -306,10 +322,9 @@ fn periodicity_of<const D: usize>(scene: &Scene) -> SphResult<Periodicity<f64, D
 }
 
 fn eos_of(scene: &Scene) -> Tait<f64> {
-    let gamma = if scene.physics.eos == "linear" {
-        1
-    } else {
-        scene.physics.gamma
+    let gamma = match scene.physics.eos {
+        EosName::Linear => 1,
+        EosName::Tait => scene.physics.gamma,
     };
     Tait::new(scene.physics.rho0, scene.c0(), gamma, scene.physics.p0)
 }
@@ -317,10 +332,12 @@ fn eos_of(scene: &Scene) -> Tait<f64> {
 /// The viscosity of the scene (validated), as a run-time choice.
 fn viscosity_of(scene: &Scene) -> AnyViscosity<f64> {
     let p = &scene.physics;
-    match p.viscosity.as_str() {
-        "artificial" => AnyViscosity::Artificial(ArtificialViscosity::new(p.alpha, p.beta, 0.01)),
-        "laminar" => AnyViscosity::Laminar(LaminarViscosity::new(p.nu, 0.01)),
-        _ => AnyViscosity::None,
+    match p.viscosity {
+        ViscosityName::Artificial => {
+            AnyViscosity::Artificial(ArtificialViscosity::new(p.alpha, p.beta, 0.01))
+        }
+        ViscosityName::Laminar => AnyViscosity::Laminar(LaminarViscosity::new(p.nu, 0.01)),
+        ViscosityName::None => AnyViscosity::None,
     }
 }
 
@@ -328,32 +345,31 @@ fn viscosity_of(scene: &Scene) -> AnyViscosity<f64> {
 fn diffusion_of(scene: &Scene) -> AnyDiffusion<f64> {
     let p = &scene.physics;
     let g = scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
-    match p.diffusion.as_str() {
-        "molteni" => AnyDiffusion::Molteni(Molteni::new(p.delta)),
-        "antuono" => AnyDiffusion::Antuono(Antuono::new(p.delta)),
-        "fourtakas" => AnyDiffusion::Fourtakas(Fourtakas::new(p.delta, p.rho0, g, scene.c0())),
-        _ => AnyDiffusion::None,
+    match p.diffusion {
+        DiffusionName::Molteni => AnyDiffusion::Molteni(Molteni::new(p.delta)),
+        DiffusionName::Antuono => AnyDiffusion::Antuono(Antuono::new(p.delta)),
+        DiffusionName::Fourtakas => {
+            AnyDiffusion::Fourtakas(Fourtakas::new(p.delta, p.rho0, g, scene.c0()))
+        }
+        DiffusionName::None => AnyDiffusion::None,
     }
 }
 
 /// The Riemann solver and reconstruction of `rsph` / `rale-sph` (validated by the scene).
 fn riemann_of(scene: &Scene) -> (AnyRiemann<f64>, Reconstruction) {
     let p = &scene.physics;
-    (
-        AnyRiemann::parse(&p.riemann)
-            .unwrap_or(AnyRiemann::LowDissipation(LowDissipationRiemann::default())),
-        Reconstruction::parse(&p.reconstruction).unwrap_or_default(),
-    )
+    let riemann = match p.riemann {
+        RiemannName::LowDissipation => AnyRiemann::LowDissipation(LowDissipationRiemann::default()),
+        RiemannName::Linearised => AnyRiemann::Linearised,
+        RiemannName::Hllc => AnyRiemann::Hllc,
+        RiemannName::Centred => AnyRiemann::Centred,
+    };
+    (riemann, p.reconstruction)
 }
 
 /// The transport velocity of `rale-sph`: the scene's, else shifted when shifting is on.
 fn transport_of(scene: &Scene) -> Transport {
-    match scene
-        .physics
-        .transport
-        .as_deref()
-        .and_then(Transport::parse)
-    {
+    match scene.physics.transport {
         Some(t) => t,
         None if scene.physics.shifting > 0.0 => Transport::Shifted,
         None => Transport::Lagrangian,
@@ -369,12 +385,12 @@ fn choose_models<K: Kernel, const D: usize>(
 ) -> SphResult<Summary> {
     let h = scene.h();
     let visc = viscosity_of(scene);
-    match scene.scheme.as_str() {
-        "rsph" | "rale-sph" => {
+    match scene.scheme {
+        SchemeName::Rsph | SchemeName::RaleSph => {
             let (riemann, rec) = riemann_of(scene);
             let g = scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
             let rho0_g = scene.physics.rho0 * g;
-            if scene.scheme == "rale-sph" {
+            if scene.scheme == SchemeName::RaleSph {
                 let s = RaleSph::<f64, D, _, _, _>::new(
                     eos_of(scene),
                     riemann,
@@ -396,7 +412,7 @@ fn choose_models<K: Kernel, const D: usize>(
                 )
             }
         }
-        _ => {
+        SchemeName::Wcsph | SchemeName::DeltaSph => {
             let s = Wcsph::<f64, D, _, PressureForm, _, _>::new(
                 eos_of(scene),
                 visc,
@@ -420,27 +436,21 @@ where
         gravity: vec_of::<D>(&scene.gravity()),
         gravity_ramp: scene.physics.gravity_ramp,
         cfl: scene.time.cfl,
-        integrator: Integrator::parse(&scene.time.integrator)?,
+        integrator: scene.time.integrator,
         verlet_interval: scene.time.verlet_interval,
         dt_fixed: scene.time.dt_fixed,
-        density: if scene.physics.density == "summation" {
-            DensityMode::Summation
-        } else {
-            DensityMode::Continuity
-        },
+        density: scene.physics.density,
         periodicity: periodicity_of::<D>(scene)?,
         resort_interval: scene.time.resort_interval,
         surface_shepard: scene.physics.surface_shepard,
-        wall_velocity: match scene.physics.wall_velocity.as_str() {
-            "no-slip" => WallVelocity::NoSlip,
-            "free-slip" => WallVelocity::FreeSlip,
-            _ => WallVelocity::Prescribed,
-        },
+        wall_velocity: scene.physics.wall_velocity,
         shifting: scene.physics.shifting,
-        kernel_correction: KernelCorrection::parse(&scene.physics.kernel_correction)?,
+        kernel_correction: scene.physics.kernel_correction,
     };
-    let boundary = AnyBoundary::parse(&scene.boundary)
-        .ok_or_else(|| SphError::invalid("boundary", format!("unknown `{}`", scene.boundary)))?;
+    let boundary = match scene.boundary {
+        BoundaryName::Dbc => AnyBoundary::Dbc(Dbc),
+        BoundaryName::Mdbc => AnyBoundary::Mdbc(Mdbc::default()),
+    };
     let zones = open_zones_of::<D>(scene)?;
     let buffers = particles.count(ParticleKind::Buffer);
     let mut solver = Solver::<f64, D, K, S, AnyBoundary>::new(particles, params, scheme, boundary)?;
@@ -834,7 +844,7 @@ pub fn run_simulation<const D: usize, Sim: Simulation<D>>(
         scheme: sim.scheme_name().to_string(),
         kernel: sim.kernel_name().to_string(),
         boundary: sim.boundary_name().to_string(),
-        device: scene.device.clone(),
+        device: word(&scene.device),
         dimension: D,
         dp: scene.dp,
         h: scene.h(),
@@ -849,10 +859,10 @@ pub fn run_simulation<const D: usize, Sim: Simulation<D>>(
         "gravity",
         scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt(),
     );
-    summary.set_extra("integrator", scene.time.integrator.clone());
-    summary.set_extra("diffusion", scene.physics.diffusion.clone());
-    summary.set_extra("viscosity", scene.physics.viscosity.clone());
-    summary.set_extra("kernel_correction", scene.physics.kernel_correction.clone());
+    summary.set_extra("integrator", word(&scene.time.integrator));
+    summary.set_extra("diffusion", word(&scene.physics.diffusion));
+    summary.set_extra("viscosity", word(&scene.physics.viscosity));
+    summary.set_extra("kernel_correction", word(&scene.physics.kernel_correction));
     if scene.observables.front {
         let b = &scene.fluid[0];
         summary.set_extra("column_width", b.max[0] - b.min[0]);

@@ -4,10 +4,14 @@
 //! hold the rest and have documented defaults. Unknown keys are errors (serde
 //! `deny_unknown_fields`), so a typo never silently falls back to a default.
 
+use crate::models::{
+    BoundaryName, DensityMode, Device, DiffusionName, EosName, InitialField, Integrator,
+    KernelCorrection, RiemannName, SchemeName, ViscosityName, WallVelocity,
+};
 use serde::{Deserialize, Serialize};
 use sph_core::SphError;
 use sph_kernels::KernelName;
-use sph_schemes::{AnyRiemann, Reconstruction, Transport};
+use sph_schemes::{Reconstruction, Transport};
 
 /// Built-in scenes: name and TOML text (the same files as in `scenes/`).
 pub const BUILTIN_SCENES: &[(&str, &str)] = &[
@@ -58,15 +62,16 @@ pub struct Scene {
     /// Simulated end time (s).
     pub t_end: f64,
     /// `wcsph` | `delta-sph` | `rsph` | `rale-sph`.
-    pub scheme: String,
-    /// Kernel name, e.g. `wendland-c2`.
-    pub kernel: String,
+    pub scheme: SchemeName,
+    /// Kernel name: `wendland-c2` | `wendland-c4` | `gaussian` | `quintic-spline` |
+    /// `cubic-spline`.
+    pub kernel: KernelName,
     /// `dbc` (dynamic boundary conditions) or `mdbc` (modified DBC: wall density and velocity
     /// from the fluid at ghost nodes mirrored across the wall surface, English et al. 2021).
-    pub boundary: String,
+    pub boundary: BoundaryName,
     /// `cpu` (default) or `gpu`.
-    #[serde(default = "default_device")]
-    pub device: String,
+    #[serde(default)]
+    pub device: Device,
     /// Physical and model parameters.
     #[serde(default)]
     pub physics: Physics,
@@ -98,10 +103,85 @@ pub struct Scene {
     /// Which observables to record.
     #[serde(default)]
     pub observables: Observables,
+    /// The most particles (fluid, wall and buffer) the scene may create; more is an error
+    /// before anything is allocated, naming `dp`, the count and the memory they need. Default
+    /// [`DEFAULT_MAX_PARTICLES`]; `sph run --max-particles N` sets it.
+    #[serde(default = "default_max_particles")]
+    pub max_particles: u64,
 }
 
-fn default_device() -> String {
-    "cpu".into()
+/// The default particle limit, 50 million: about 14 GB in 2D and 18 GB in 3D
+/// ([`BYTES_PER_PARTICLE_2D`] and [`BYTES_PER_PARTICLE_3D`]), which a workstation still holds,
+/// and about a day per simulated second at the 1e6–1e7 particle-steps/s of a few cores. A fixed
+/// number rather than one derived from the free memory, so that a scene valid on one machine is
+/// valid on every other; a typo in `dp` (1e-7 for 1e-2) gives trillions, far beyond either.
+pub const DEFAULT_MAX_PARTICLES: u64 = 50_000_000;
+
+fn default_max_particles() -> u64 {
+    DEFAULT_MAX_PARTICLES
+}
+
+/// Host memory of one 2D particle in a CPU run (bytes, f64): the particle arrays (position,
+/// velocity, normal, ρ, m, p, kind, id) and the solver's per-particle state (rates, the
+/// integrator's previous and start-of-step copies, sound speed, wall velocity, shifting, the
+/// cell-order permutation and its scratch), ten vectors, eleven scalars and six indices.
+pub const BYTES_PER_PARTICLE_2D: u64 = 10 * 16 + 11 * 8 + 6 * 4 + 1;
+/// [`BYTES_PER_PARTICLE_2D`] in 3D.
+pub const BYTES_PER_PARTICLE_3D: u64 = 10 * 24 + 11 * 8 + 6 * 4 + 1;
+
+/// The particles a scene will create, counted from its geometry before anything is allocated
+/// ([`Scene::particle_estimate`]). Counts are `f64` so that a runaway `dp` cannot overflow.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParticleEstimate {
+    /// Fluid particles of the `[[fluid]]` blocks.
+    pub fluid: f64,
+    /// Wall particles: the tank's layers and the `[[wall]]` boxes.
+    pub wall: f64,
+    /// Buffer particles of the `[[inlet]]` and `[[outlet]]` zones (before `water_level`).
+    pub buffer: f64,
+    /// Host memory of the run (bytes), open-boundary reserve included.
+    pub bytes: f64,
+}
+
+impl ParticleEstimate {
+    /// All particles.
+    pub fn total(&self) -> f64 {
+        self.fluid + self.wall + self.buffer
+    }
+}
+
+/// Lattice points of spacing `dp` in the box [min, max] (as `sph_boundary::lattice_box` places
+/// them), without making them.
+fn lattice_count(min: &[f64], max: &[f64], dp: f64) -> f64 {
+    min.iter()
+        .zip(max)
+        .map(|(a, b)| ((b - a) / dp + 1e-9).floor().max(0.0))
+        .product()
+}
+
+/// A particle count: whole below ten million, else in exponent form (`2.00e14`).
+fn count_text(n: f64) -> String {
+    if n < 1e7 {
+        format!("{n:.0}")
+    } else {
+        format!("{n:.2e}")
+    }
+}
+
+/// A byte count with a binary-prefix unit: `3.2 GiB`.
+fn bytes_text(b: f64) -> String {
+    let units = ["B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
+    let mut x = b;
+    let mut u = 0;
+    while x >= 1024.0 && u + 1 < units.len() {
+        x /= 1024.0;
+        u += 1;
+    }
+    if u == 0 {
+        format!("{x:.0} {}", units[u])
+    } else {
+        format!("{x:.1} {}", units[u])
+    }
 }
 
 /// Physical parameters and model choices.
@@ -121,52 +201,52 @@ pub struct Physics {
     /// Coefficient of sqrt(g H) for c0.
     pub c0_coefficient: f64,
     /// `tait` | `linear`.
-    pub eos: String,
+    pub eos: EosName,
     /// Tait exponent γ.
     pub gamma: i32,
     /// Background pressure p0 (Pa).
     pub p0: f64,
     /// `artificial` | `laminar` | `none` (R-SPH: `laminar` or `none`).
-    pub viscosity: String,
+    pub viscosity: ViscosityName,
     /// Riemann solver of `rsph` and `rale-sph`: `low-dissipation` (Zhang, Hu & Adams 2017) |
     /// `linearised` | `hllc` | `centred` (no dissipation; for tests).
-    pub riemann: String,
+    pub riemann: RiemannName,
     /// Left/right states of `rsph` and `rale-sph`: `first-order` (the particle values) or MUSCL
     /// reconstruction with the `minmod` or `van-leer` limiter (renormalised gradients of ρ and
     /// v, one extra neighbour pass).
-    pub reconstruction: String,
+    pub reconstruction: Reconstruction,
     /// Transport velocity v0 of `rale-sph`: `lagrangian` (v0 = v), `eulerian` (v0 = 0, no free
     /// surface) or `shifted` (v0 = v + δv with the shifting coefficient physics.shifting).
     /// Default: `shifted` when physics.shifting > 0, else `lagrangian`.
-    pub transport: Option<String>,
+    pub transport: Option<Transport>,
     /// Artificial viscosity α.
     pub alpha: f64,
     /// Artificial viscosity β.
     pub beta: f64,
     /// Kinematic viscosity ν (m²/s) for `laminar`.
     pub nu: f64,
-    /// `none` | `molteni` | `fourtakas` (δ-SPH density diffusion).
-    pub diffusion: String,
+    /// `none` | `molteni` | `fourtakas` | `antuono` (δ-SPH density diffusion).
+    pub diffusion: DiffusionName,
     /// Diffusion coefficient δ.
     pub delta: f64,
     /// q of the pressure gradient form: 1 or 2.
     pub pressure_q: u32,
     /// `continuity` | `summation`.
-    pub density: String,
+    pub density: DensityMode,
     /// Summation density: Shepard-sum threshold below which a particle counts as free-surface
     /// and takes max(ρ, ρ0) (0 for flows without a free surface).
     pub surface_shepard: f64,
     /// Velocity of wall particles in the pair terms: `wall` (their own, the default), `no-slip`
     /// (Adami et al. 2012 extrapolation, for viscous channel flows; with mDBC from the ghost
     /// node) or `free-slip` (the fluid's velocity with its normal part mirrored at the wall).
-    pub wall_velocity: String,
+    pub wall_velocity: WallVelocity,
     /// Particle shifting coefficient A (0 = off; 2 is usual): δx = −A h |v| Δt ∇C.
     pub shifting: f64,
     /// Kernel-gradient correction of the pressure-gradient and continuity terms (lecture, "SPH -
     /// Boundary conditions - kernel corrections"): `none` (the default), `shepard`
     /// (L_i = I/Σ_j W_ij V_j) or `mls` (renormalisation, L_i = [Σ_j ∇_iW_ij ⊗ (x_j − x_i) V_j]⁻¹);
     /// see `sph_solver::KernelCorrection`.
-    pub kernel_correction: String,
+    pub kernel_correction: KernelCorrection,
     /// Initialise the fluid density from the hydrostatic pressure (default true unless a
     /// gravity ramp is set).
     pub hydrostatic_init: Option<bool>,
@@ -181,24 +261,24 @@ impl Default for Physics {
             h_over_dp: 1.414,
             c0: None,
             c0_coefficient: 20.0,
-            eos: "tait".into(),
+            eos: EosName::Tait,
             gamma: 7,
             p0: 0.0,
-            viscosity: "artificial".into(),
-            riemann: "low-dissipation".into(),
-            reconstruction: "first-order".into(),
+            viscosity: ViscosityName::Artificial,
+            riemann: RiemannName::LowDissipation,
+            reconstruction: Reconstruction::FirstOrder,
             transport: None,
             alpha: 0.02,
             beta: 0.0,
             nu: 1e-6,
-            diffusion: "none".into(),
+            diffusion: DiffusionName::None,
             delta: 0.1,
             pressure_q: 2,
-            density: "continuity".into(),
+            density: DensityMode::Continuity,
             surface_shepard: 0.99,
-            wall_velocity: "wall".into(),
+            wall_velocity: WallVelocity::Prescribed,
             shifting: 0.0,
-            kernel_correction: "none".into(),
+            kernel_correction: KernelCorrection::None,
             hydrostatic_init: None,
         }
     }
@@ -209,7 +289,7 @@ impl Default for Physics {
 #[serde(deny_unknown_fields, default)]
 pub struct TimeParams {
     /// `verlet` | `symplectic` | `predictor-corrector`.
-    pub integrator: String,
+    pub integrator: Integrator,
     /// CFL number.
     pub cfl: f64,
     /// Verlet: every N steps an Euler step decouples the two leapfrog chains.
@@ -223,7 +303,7 @@ pub struct TimeParams {
 impl Default for TimeParams {
     fn default() -> Self {
         Self {
-            integrator: "verlet".into(),
+            integrator: Integrator::Verlet,
             cfl: 0.2,
             verlet_interval: 40,
             dt_fixed: None,
@@ -315,26 +395,116 @@ pub struct OpenSpec {
     /// `"zero-gradient"` or `"extrapolated"` (from the fluid at the ghost node). Default: the
     /// inlet has none (an error), the outlet `"zero-gradient"`.
     #[serde(default)]
-    pub velocity: Option<OpenValueSpec>,
+    pub velocity: Option<OpenVelocitySpec>,
     /// A number (fixed gauge pressure, Pa), `"hydrostatic"` (ρ0 |g| below `water_level`),
     /// `"zero-gradient"` or `"extrapolated"`. Default: inlet `"extrapolated"`, outlet `0`.
     #[serde(default)]
-    pub pressure: Option<OpenValueSpec>,
+    pub pressure: Option<OpenPressureSpec>,
     /// Free-surface water level along the last axis: no buffer particle above it.
     #[serde(default)]
     pub water_level: Option<f64>,
 }
 
-/// A value of an open boundary: a number, a vector or a rule name.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+/// The velocity of an open boundary zone (`velocity = [1.0, 0.0]` or `velocity =
+/// "zero-gradient"`): a fixed vector or a rule. An unknown rule is an error naming the key and
+/// listing the rules.
+#[derive(Clone, Debug, Serialize, PartialEq)]
 #[serde(untagged)]
-pub enum OpenValueSpec {
-    /// A fixed scalar.
-    Number(f64),
-    /// A fixed vector.
-    Vector(Vec<f64>),
-    /// `zero-gradient`, `extrapolated`, `hydrostatic`.
-    Name(String),
+pub enum OpenVelocitySpec {
+    /// A fixed vector (m/s).
+    Fixed(Vec<f64>),
+    /// A rule.
+    Rule(OpenVelocityRule),
+}
+
+/// The velocity rules of an open boundary zone (`sph_boundary::OpenVelocity`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OpenVelocityRule {
+    /// The fluid's velocity at the mirror node, unchanged across the buffer.
+    ZeroGradient,
+    /// Extrapolated from the fluid at the mirror node (first-order fit).
+    Extrapolated,
+}
+
+/// The pressure of an open boundary zone (`pressure = 0.0` or `pressure = "hydrostatic"`): a
+/// fixed gauge pressure (Pa) or a rule. An unknown rule is an error naming the key and listing
+/// the rules.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+#[serde(untagged)]
+pub enum OpenPressureSpec {
+    /// A fixed gauge pressure (Pa).
+    Fixed(f64),
+    /// A rule.
+    Rule(OpenPressureRule),
+}
+
+/// The pressure rules of an open boundary zone (`sph_boundary::OpenPressure`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OpenPressureRule {
+    /// ρ0 |g| (water_level − z): needs `water_level`.
+    Hydrostatic,
+    /// The fluid's pressure at the mirror node, unchanged across the buffer.
+    ZeroGradient,
+    /// Extrapolated from the fluid at the mirror node (first-order fit).
+    Extrapolated,
+}
+
+/// A rule word of an open zone, deserialised by its enum (the error lists the words).
+fn open_rule<'de, R: Deserialize<'de>, E: serde::de::Error>(word: &str) -> Result<R, E> {
+    R::deserialize(serde::de::value::StrDeserializer::<E>::new(word)).map_err(|e: E| E::custom(e))
+}
+
+impl<'de> Deserialize<'de> for OpenVelocitySpec {
+    fn deserialize<De: serde::Deserializer<'de>>(de: De) -> Result<Self, De::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = OpenVelocitySpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a vector of numbers, `zero-gradient` or `extrapolated`")
+            }
+            fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<Self::Value, E> {
+                open_rule(s).map(OpenVelocitySpec::Rule)
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<Self::Value, A::Error> {
+                let mut v = Vec::new();
+                while let Some(x) = seq.next_element::<f64>()? {
+                    v.push(x);
+                }
+                Ok(OpenVelocitySpec::Fixed(v))
+            }
+        }
+        de.deserialize_any(V)
+    }
+}
+
+impl<'de> Deserialize<'de> for OpenPressureSpec {
+    fn deserialize<De: serde::Deserializer<'de>>(de: De) -> Result<Self, De::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = OpenPressureSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number (Pa), `hydrostatic`, `zero-gradient` or `extrapolated`")
+            }
+            fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<Self::Value, E> {
+                open_rule(s).map(OpenPressureSpec::Rule)
+            }
+            fn visit_f64<E: serde::de::Error>(self, x: f64) -> Result<Self::Value, E> {
+                Ok(OpenPressureSpec::Fixed(x))
+            }
+            fn visit_i64<E: serde::de::Error>(self, x: i64) -> Result<Self::Value, E> {
+                Ok(OpenPressureSpec::Fixed(x as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, x: u64) -> Result<Self::Value, E> {
+                Ok(OpenPressureSpec::Fixed(x as f64))
+            }
+        }
+        de.deserialize_any(V)
+    }
 }
 
 /// An analytic initial flow field.
@@ -344,7 +514,7 @@ pub struct InitialSpec {
     /// `taylor-green`: u = −U cos(2πx/L) sin(2πy/L), v = U sin(2πx/L) cos(2πy/L), with
     /// p = −(ρ0U²/4)[cos(4πx/L) + cos(4πy/L)] turned into density by the equation of state
     /// (2D; L the domain length along x).
-    pub field: String,
+    pub field: InitialField,
     /// Velocity scale U (m/s).
     #[serde(default = "unit")]
     pub u0: f64,
@@ -397,8 +567,21 @@ fn bad(name: &str, reason: impl Into<String>) -> SphError {
 impl Scene {
     /// Parse a scene from TOML text, applying `--set KEY=VALUE` overrides, and validate it.
     pub fn parse(text: &str, overrides: &[String]) -> Result<Scene, SphError> {
-        let mut value: toml::Value = toml::from_str(text)
-            .map_err(|e| SphError::Other(format!("scene file: {}", e.message())))?;
+        Scene::parse_from(text, "scene file", overrides)
+    }
+
+    /// [`parse`](Self::parse) with the name of the text's source (a file path), which a TOML
+    /// syntax error names with the line and column: `scenes/x.toml:3:7: TOML syntax error: …`.
+    pub fn parse_from(text: &str, source: &str, overrides: &[String]) -> Result<Scene, SphError> {
+        let mut value: toml::Value = toml::from_str(text).map_err(|e| {
+            let at = e
+                .span()
+                .map(|s| line_column(text, s.start))
+                .map_or(String::new(), |(l, c)| format!(":{l}:{c}"));
+            // toml's message has a line per expectation: keep it on one line
+            let msg = e.message().trim_end().replace('\n', "; ");
+            SphError::Other(format!("{source}{at}: TOML syntax error: {msg}"))
+        })?;
         for o in overrides {
             apply_override(&mut value, o)?;
         }
@@ -418,7 +601,7 @@ impl Scene {
                     format!("must be positive, got {re}"),
                 ));
             }
-            if scene.physics.viscosity != "laminar" {
+            if scene.physics.viscosity != ViscosityName::Laminar {
                 return Err(bad(
                     "initial.reynolds",
                     "sets the laminar viscosity ν = U L / Re: needs physics.viscosity = \"laminar\"",
@@ -439,8 +622,8 @@ impl Scene {
 
     /// Load a scene by built-in name or file path.
     pub fn load(name_or_path: &str, overrides: &[String]) -> Result<Scene, SphError> {
-        if let Some((_, text)) = BUILTIN_SCENES.iter().find(|(n, _)| *n == name_or_path) {
-            return Scene::parse(text, overrides);
+        if let Some((name, text)) = BUILTIN_SCENES.iter().find(|(n, _)| *n == name_or_path) {
+            return Scene::parse_from(text, &format!("built-in scene {name}"), overrides);
         }
         let text = std::fs::read_to_string(name_or_path).map_err(|e| {
             SphError::Other(format!(
@@ -452,7 +635,7 @@ impl Scene {
                     .join(", ")
             ))
         })?;
-        Scene::parse(&text, overrides)
+        Scene::parse_from(&text, name_or_path, overrides)
     }
 
     /// Gravity vector (defaulted by dimension).
@@ -533,98 +716,22 @@ impl Scene {
                 format!("must be positive, got {}", self.t_end),
             ));
         }
-        match self.scheme.as_str() {
-            "wcsph" | "delta-sph" => {}
-            s @ ("rsph" | "rale-sph") => {
-                if self.time.integrator == "verlet" {
-                    return Err(bad(
-                        "time.integrator",
-                        format!(
-                            "{s} needs `symplectic` or `predictor-corrector`: the leapfrog of \
-                             `verlet` is unstable with the Riemann solver's dissipation"
-                        ),
-                    ));
-                }
-                if self.physics.viscosity == "artificial" {
-                    return Err(bad(
-                        "physics.viscosity",
-                        format!(
-                            "{s} takes its dissipation from the Riemann solver: use `none` or \
-                             `laminar`"
-                        ),
-                    ));
-                }
-                if AnyRiemann::<f64>::parse(&self.physics.riemann).is_none() {
-                    return Err(bad(
-                        "physics.riemann",
-                        format!(
-                            "unknown `{}`; expected low-dissipation, linearised, hllc or centred",
-                            self.physics.riemann
-                        ),
-                    ));
-                }
-                if Reconstruction::parse(&self.physics.reconstruction).is_none() {
-                    return Err(bad(
-                        "physics.reconstruction",
-                        format!(
-                            "unknown `{}`; expected first-order, minmod or van-leer",
-                            self.physics.reconstruction
-                        ),
-                    ));
-                }
-            }
-            s => {
-                return Err(bad(
-                    "scheme",
-                    format!("unknown scheme `{s}`; expected wcsph, delta-sph, rsph or rale-sph"),
-                ))
-            }
+        if let (Some(t), false) = (self.physics.transport, self.scheme == SchemeName::RaleSph) {
+            return Err(bad(
+                "physics.transport",
+                format!(
+                    "only rale-sph has a transport velocity (`{}` here); {} particles move with \
+                     the fluid (use physics.shifting for particle shifting)",
+                    crate::models::word(&t),
+                    self.scheme
+                ),
+            ));
         }
-        KernelName::parse(&self.kernel)?;
-        match (self.scheme.as_str(), self.physics.transport.as_deref()) {
-            (_, None) => {}
-            ("rale-sph", Some(t)) => match Transport::parse(t) {
-                Some(Transport::Shifted) if !(self.physics.shifting > 0.0) => {
-                    return Err(bad(
-                        "physics.transport",
-                        "`shifted` needs physics.shifting > 0 (the shifting coefficient A)",
-                    ))
-                }
-                Some(_) => {}
-                None => {
-                    return Err(bad(
-                        "physics.transport",
-                        format!("unknown `{t}`; expected lagrangian, eulerian or shifted"),
-                    ))
-                }
-            },
-            (s, Some(_)) => {
-                return Err(bad(
-                    "physics.transport",
-                    format!(
-                        "only rale-sph has a transport velocity; {s} particles move with the \
-                         fluid (use physics.shifting for particle shifting)"
-                    ),
-                ))
-            }
-        }
-        match self.boundary.as_str() {
-            "dbc" | "mdbc" => {}
-            b => {
-                return Err(bad(
-                    "boundary",
-                    format!("unknown boundary model `{b}`; expected dbc or mdbc"),
-                ))
-            }
-        }
-        match self.device.as_str() {
-            "cpu" | "gpu" => {}
-            x => {
-                return Err(bad(
-                    "device",
-                    format!("unknown device `{x}`; expected cpu or gpu"),
-                ))
-            }
+        if self.physics.transport == Some(Transport::Shifted) && !(self.physics.shifting > 0.0) {
+            return Err(bad(
+                "physics.transport",
+                "`shifted` needs physics.shifting > 0 (the shifting coefficient A)",
+            ));
         }
         let p = &self.physics;
         let positive = |name: &str, v: f64| {
@@ -654,8 +761,8 @@ impl Scene {
         if let Some(t) = p.gravity_ramp {
             positive("physics.gravity_ramp", t)?;
         }
-        match p.eos.as_str() {
-            "tait" => {
+        match p.eos {
+            EosName::Tait => {
                 if !(1..=15).contains(&p.gamma) {
                     return Err(bad(
                         "physics.gamma",
@@ -663,47 +770,38 @@ impl Scene {
                     ));
                 }
             }
-            "linear" => {}
-            e => {
-                return Err(bad(
-                    "physics.eos",
-                    format!("unknown `{e}`; expected tait or linear"),
-                ))
-            }
+            EosName::Linear => {}
         }
-        match p.viscosity.as_str() {
-            "artificial" => {
+        match p.viscosity {
+            ViscosityName::Artificial => {
                 if p.alpha < 0.0 || p.beta < 0.0 {
                     return Err(bad("physics.alpha", "α and β must be ≥ 0"));
                 }
             }
-            "laminar" => positive("physics.nu", p.nu)?,
-            "none" => {}
-            v => {
-                return Err(bad(
-                    "physics.viscosity",
-                    format!("unknown `{v}`; expected artificial, laminar or none"),
-                ))
-            }
+            ViscosityName::Laminar => positive("physics.nu", p.nu)?,
+            ViscosityName::None => {}
         }
-        match (self.scheme.as_str(), p.diffusion.as_str()) {
-            ("wcsph" | "rsph" | "rale-sph", "none") => {}
-            ("wcsph", x) => {
+        match (self.scheme, p.diffusion) {
+            (SchemeName::Wcsph, DiffusionName::None) => {}
+            (SchemeName::Wcsph, x) => {
                 return Err(bad(
                     "physics.diffusion",
                     format!("`{x}` needs scheme = \"delta-sph\" (wcsph has no density diffusion)"),
                 ))
             }
-            ("delta-sph", "molteni" | "fourtakas" | "antuono") => {
-                positive("physics.delta", p.delta)?
-            }
-            ("delta-sph", x) => {
+            (
+                SchemeName::DeltaSph,
+                DiffusionName::Molteni | DiffusionName::Fourtakas | DiffusionName::Antuono,
+            ) => positive("physics.delta", p.delta)?,
+            (SchemeName::DeltaSph, DiffusionName::None) => {
                 return Err(bad(
                     "physics.diffusion",
-                    format!("delta-sph needs molteni, fourtakas or antuono, got `{x}`"),
+                    "delta-sph needs molteni, fourtakas or antuono, got `none` (for no \
+                     diffusion use scheme = \"wcsph\")",
                 ))
             }
-            _ => {}
+            // the Riemann schemes' choices are checked together, below
+            (SchemeName::Rsph | SchemeName::RaleSph, _) => {}
         }
         if p.pressure_q != 1 && p.pressure_q != 2 {
             return Err(bad(
@@ -717,40 +815,7 @@ impl Scene {
                 format!("must be ≥ 0, got {}", p.shifting),
             ));
         }
-        if !matches!(p.wall_velocity.as_str(), "wall" | "no-slip" | "free-slip") {
-            return Err(bad(
-                "physics.wall_velocity",
-                format!(
-                    "unknown `{}`; expected wall, no-slip or free-slip",
-                    p.wall_velocity
-                ),
-            ));
-        }
-        if !matches!(p.kernel_correction.as_str(), "none" | "shepard" | "mls") {
-            return Err(bad(
-                "physics.kernel_correction",
-                format!(
-                    "unknown `{}`; expected none, shepard or mls",
-                    p.kernel_correction
-                ),
-            ));
-        }
-        if p.density != "continuity" && p.density != "summation" {
-            return Err(bad(
-                "physics.density",
-                format!("unknown `{}`; expected continuity or summation", p.density),
-            ));
-        }
         let t = &self.time;
-        match t.integrator.as_str() {
-            "verlet" | "symplectic" | "predictor-corrector" => {}
-            x => {
-                return Err(bad(
-                    "time.integrator",
-                    format!("unknown `{x}`; expected verlet, symplectic or predictor-corrector"),
-                ))
-            }
-        }
         if !(t.cfl > 0.0 && t.cfl <= 2.0) {
             return Err(bad("time.cfl", format!("must be in (0, 2], got {}", t.cfl)));
         }
@@ -785,34 +850,8 @@ impl Scene {
             if tank.layers == 0 {
                 return Err(bad("tank.layers", "at least one wall layer"));
             }
-            // The Riemann schemes' walls are mirrored ghost states carried by the wall
-            // particles (Zhang, Hu & Adams 2017): with fewer layers than the kernel support the
-            // truncated wall sum cannot balance the fluid's pressure force and fluid leaks
-            // through (measured: a third of the 2D dam break below a one-layer floor by
-            // t = 0.8 s with rale-sph). DBC walls repel by their own density and work with one.
-            // mDBC likewise: its wall particles carry the fluid's extrapolated state, and with one
-            // layer the dam-break front error doubles (max |ΔZ| 0.23 against 0.11 with three).
-            if matches!(self.scheme.as_str(), "rsph" | "rale-sph") || self.boundary == "mdbc" {
-                let kappa = KernelName::parse(&self.kernel)?.support();
-                let need = (kappa * self.physics.h_over_dp - 1e-9).ceil().max(1.0) as usize;
-                if tank.layers < need {
-                    return Err(bad(
-                        "tank.layers",
-                        format!(
-                            "{} needs wall layers across the whole kernel support ({kappa} h = \
-                             {:.2} dp): at least {need}, got {}",
-                            if self.boundary == "mdbc" {
-                                "mdbc"
-                            } else {
-                                self.scheme.as_str()
-                            },
-                            kappa * self.physics.h_over_dp,
-                            tank.layers
-                        ),
-                    ));
-                }
-            }
         }
+        self.check_scheme_requirements()?;
         if let Some(dom) = &self.domain {
             if dom.min.len() != d || dom.max.len() != d {
                 return Err(bad("domain", format!("min and max need {d} components")));
@@ -862,16 +901,10 @@ impl Scene {
             }
         }
         if let Some(init) = &self.initial {
-            match init.field.as_str() {
-                "taylor-green" if d == 2 => {}
-                "taylor-green" => {
+            match init.field {
+                InitialField::TaylorGreen if d == 2 => {}
+                InitialField::TaylorGreen => {
                     return Err(bad("initial.field", "taylor-green is a 2D field"));
-                }
-                x => {
-                    return Err(bad(
-                        "initial.field",
-                        format!("unknown `{x}`; expected taylor-green"),
-                    ))
                 }
             }
             if !init.u0.is_finite() {
@@ -949,15 +982,201 @@ impl Scene {
                 }
             }
         }
-        Ok(())
+        // last: the count needs every box checked
+        self.check_particle_count()
     }
 }
 
 impl Scene {
+    /// The particles the scene will create and the memory a CPU run of them needs, from the
+    /// geometry alone (fluid blocks, tank walls with their layers, wall boxes, inlet and outlet
+    /// buffers; an open boundary reserves room for twice its buffer particles). Call it on a
+    /// scene whose boxes have `dimension` components (validated).
+    pub fn particle_estimate(&self) -> ParticleEstimate {
+        let dp = self.dp;
+        let d = self.dimension;
+        // (a fold from +0: an empty f64 `sum` is −0)
+        let fluid = self
+            .fluid
+            .iter()
+            .map(|b| lattice_count(&b.min, &b.max, dp))
+            .fold(0.0, |a, b| a + b);
+        let mut wall = self
+            .wall
+            .iter()
+            .map(|b| lattice_count(&b.min, &b.max, dp))
+            .fold(0.0, |a, b| a + b);
+        if let Some(t) = &self.tank {
+            // the layers around the inner box, open at the top (as `sph_boundary::tank_walls`)
+            let pad = t.layers as f64 * dp;
+            let outer_min: Vec<f64> = t.min.iter().map(|x| x - pad).collect();
+            let outer_max: Vec<f64> = (0..d)
+                .map(|k| t.max[k] + if k + 1 < d { pad } else { 0.0 })
+                .collect();
+            let inner_max: Vec<f64> = (0..d).map(|k| t.max[k]).collect();
+            wall += (lattice_count(&outer_min, &outer_max, dp)
+                - lattice_count(&t.min, &inner_max, dp))
+            .max(0.0);
+        }
+        let buffer: f64 = self
+            .inlet
+            .iter()
+            .chain(&self.outlet)
+            .map(|z| lattice_count(&z.min, &z.max, dp))
+            .fold(0.0, |a, b| a + b);
+        let per = if d == 3 {
+            BYTES_PER_PARTICLE_3D
+        } else {
+            BYTES_PER_PARTICLE_2D
+        } as f64;
+        ParticleEstimate {
+            fluid,
+            wall,
+            buffer,
+            bytes: per * (fluid + wall + 3.0 * buffer),
+        }
+    }
+
+    /// Refuse a scene of more than `max_particles` particles, before anything is allocated.
+    fn check_particle_count(&self) -> Result<(), SphError> {
+        let e = self.particle_estimate();
+        let n = e.total();
+        if n <= self.max_particles as f64 {
+            return Ok(());
+        }
+        // the spacing that fits: counts scale as dp^-D
+        let fits = self.dp * (n / self.max_particles as f64).powf(1.0 / self.dimension as f64);
+        let parts = [(e.fluid, "fluid"), (e.wall, "wall"), (e.buffer, "buffer")]
+            .iter()
+            .filter(|(n, _)| *n > 0.0)
+            .map(|(n, what)| format!("{} {what}", count_text(*n)))
+            .collect::<Vec<_>>()
+            .join(" + ");
+        Err(bad(
+            "dp",
+            format!(
+                "dp = {} makes about {} particles ({parts}), which need about {} of memory; \
+                 the limit is {} particles. Use dp ≥ {fits:.3e}, or raise the limit with \
+                 --max-particles N (scene key max_particles)",
+                self.dp,
+                count_text(n),
+                bytes_text(e.bytes),
+                self.max_particles
+            ),
+        ))
+    }
+
+    /// The wall layers the scheme and boundary model need, and who needs them: ⌈κ h/dp⌉ for
+    /// `rsph`, `rale-sph` and `mdbc`, whose wall particles carry the fluid's state across the
+    /// kernel support; one for DBC with `wcsph` / `delta-sph`.
+    ///
+    /// The Riemann schemes' walls are mirrored ghost states carried by the wall particles
+    /// (Zhang, Hu & Adams 2017): with fewer layers than the kernel support the truncated wall
+    /// sum cannot balance the fluid's pressure force and fluid leaks through (measured: a third
+    /// of the 2D dam break below a one-layer floor by t = 0.8 s with rale-sph). DBC walls repel
+    /// by their own density and work with one. mDBC likewise needs the support: its wall
+    /// particles carry the fluid's extrapolated state, and with one layer the dam-break front
+    /// error doubles (max |ΔZ| 0.23 against 0.11 with three).
+    pub fn required_wall_layers(&self) -> (usize, Option<String>) {
+        let who = match (self.scheme.is_riemann(), self.boundary) {
+            (_, BoundaryName::Mdbc) => Some("mdbc".to_string()),
+            (true, BoundaryName::Dbc) => Some(self.scheme.to_string()),
+            (false, BoundaryName::Dbc) => None,
+        };
+        let need = (self.kernel.support() * self.physics.h_over_dp - 1e-9)
+            .ceil()
+            .max(1.0) as usize;
+        match who {
+            Some(w) => (need, Some(w)),
+            None => (1, None),
+        }
+    }
+
+    /// What the Riemann schemes and mDBC need of the rest of the scene, checked together so that
+    /// the error lists every key to change and its value, not only the first: a two-stage
+    /// integrator, no artificial viscosity and no density diffusion for `rsph` / `rale-sph`, and
+    /// tank walls across the kernel support ([`required_wall_layers`](Self::required_wall_layers)).
+    fn check_scheme_requirements(&self) -> Result<(), SphError> {
+        let s = self.scheme;
+        let mut fixes: Vec<(&str, String, String)> = Vec::new();
+        if s.is_riemann() {
+            match self.time.integrator {
+                Integrator::Verlet => fixes.push((
+                    "time.integrator",
+                    "symplectic".into(),
+                    format!(
+                        "{s} needs `symplectic` or `predictor-corrector`: the leapfrog of \
+                         `verlet` is unstable with the Riemann solver's dissipation"
+                    ),
+                )),
+                Integrator::Symplectic | Integrator::PredictorCorrector => {}
+            }
+            match self.physics.viscosity {
+                ViscosityName::Artificial => fixes.push((
+                    "physics.viscosity",
+                    "none".into(),
+                    format!(
+                        "{s} takes its dissipation from the Riemann solver: use `none` or \
+                         `laminar`, not `artificial`"
+                    ),
+                )),
+                ViscosityName::Laminar | ViscosityName::None => {}
+            }
+            match self.physics.diffusion {
+                DiffusionName::None => {}
+                x
+                @ (DiffusionName::Molteni | DiffusionName::Fourtakas | DiffusionName::Antuono) => {
+                    fixes.push((
+                        "physics.diffusion",
+                        "none".into(),
+                        format!("{s} has no density diffusion (`{x}` is δ-SPH's)"),
+                    ))
+                }
+            }
+        }
+        if let (Some(tank), (need, Some(who))) = (&self.tank, self.required_wall_layers()) {
+            if tank.layers < need {
+                fixes.push((
+                    "tank.layers",
+                    need.to_string(),
+                    format!(
+                        "{who} needs wall layers across the whole kernel support ({} h = {:.2} \
+                         dp): at least {need}, got {}",
+                        self.kernel.support(),
+                        self.kernel.support() * self.physics.h_over_dp,
+                        tank.layers
+                    ),
+                ));
+            }
+        }
+        if fixes.is_empty() {
+            return Ok(());
+        }
+        let keys = fixes.iter().map(|f| f.0).collect::<Vec<_>>().join(", ");
+        let sets = fixes
+            .iter()
+            .map(|(k, v, _)| format!("--set {k}={v}"))
+            .collect::<Vec<_>>()
+            .join(" ");
+        let why = fixes
+            .iter()
+            .map(|(k, _, w)| format!("{k}: {w}"))
+            .collect::<Vec<_>>()
+            .join("; ");
+        Err(bad(
+            &keys,
+            format!(
+                "{s} with {} walls cannot run as set: {why}. Run with {sets} (or set these keys \
+                 in the scene file)",
+                self.boundary
+            ),
+        ))
+    }
+
     /// Check the `[[inlet]]` and `[[outlet]]` zones.
     fn validate_open(&self) -> Result<(), SphError> {
         let d = self.dimension;
-        let support = KernelName::parse(&self.kernel)?.support() * self.h();
+        let support = self.kernel.support() * self.h();
         for (name, zones) in [("inlet", &self.inlet), ("outlet", &self.outlet)] {
             for (n, z) in zones.iter().enumerate() {
                 let key = format!("{name}[{n}]");
@@ -987,45 +1206,33 @@ impl Scene {
                     ));
                 }
                 match &z.velocity {
-                    None if name == "inlet" => {
+                    None if name == "inlet" => return Err(bad(
+                        &format!("{key}.velocity"),
+                        "an inlet needs a velocity: a vector, `zero-gradient` or `extrapolated`",
+                    )),
+                    None | Some(OpenVelocitySpec::Rule(_)) => {}
+                    Some(OpenVelocitySpec::Fixed(v))
+                        if v.len() == d && v.iter().all(|x| x.is_finite()) => {}
+                    Some(OpenVelocitySpec::Fixed(v)) => {
                         return Err(bad(
                             &format!("{key}.velocity"),
-                            "an inlet needs a velocity: a vector, `zero-gradient` or `extrapolated`",
-                        ))
-                    }
-                    None => {}
-                    Some(OpenValueSpec::Vector(v)) if v.len() == d => {}
-                    Some(OpenValueSpec::Name(s)) if s == "zero-gradient" || s == "extrapolated" => {}
-                    Some(v) => {
-                        return Err(bad(
-                            &format!("{key}.velocity"),
-                            format!(
-                                "expected a vector of {d} components, `zero-gradient` or `extrapolated`, got {v:?}"
-                            ),
+                            format!("expected a vector of {d} finite components, got {v:?}"),
                         ))
                     }
                 }
                 match &z.pressure {
-                    None => {}
-                    Some(OpenValueSpec::Number(p)) if p.is_finite() => {}
-                    Some(OpenValueSpec::Name(s))
-                        if s == "hydrostatic" && z.water_level.is_none() =>
+                    Some(OpenPressureSpec::Fixed(p)) if !p.is_finite() => {
+                        return Err(bad(&format!("{key}.pressure"), "must be finite"));
+                    }
+                    Some(OpenPressureSpec::Rule(OpenPressureRule::Hydrostatic))
+                        if z.water_level.is_none() =>
                     {
                         return Err(bad(
                             &format!("{key}.pressure"),
                             "`hydrostatic` needs a water_level",
                         ));
                     }
-                    Some(OpenValueSpec::Name(s)) if s == "hydrostatic" => {}
-                    Some(OpenValueSpec::Name(s)) if s == "zero-gradient" || s == "extrapolated" => {}
-                    Some(v) => {
-                        return Err(bad(
-                            &format!("{key}.pressure"),
-                            format!(
-                                "expected a number (Pa), `hydrostatic`, `zero-gradient` or `extrapolated`, got {v:?}"
-                            ),
-                        ))
-                    }
+                    None | Some(OpenPressureSpec::Fixed(_) | OpenPressureSpec::Rule(_)) => {}
                 }
                 if z.water_level.is_some_and(|l| !l.is_finite()) {
                     return Err(bad(&format!("{key}.water_level"), "must be finite"));
@@ -1033,7 +1240,7 @@ impl Scene {
             }
         }
         if (!self.inlet.is_empty() || !self.outlet.is_empty())
-            && self.physics.transport.as_deref() == Some("eulerian")
+            && self.physics.transport == Some(Transport::Eulerian)
         {
             return Err(bad(
                 "physics.transport",
@@ -1042,6 +1249,14 @@ impl Scene {
         }
         Ok(())
     }
+}
+
+/// 1-based line and column (in characters) of byte offset `at` of `text`.
+fn line_column(text: &str, at: usize) -> (usize, usize) {
+    let before = &text[..text.floor_char_boundary(at.min(text.len()))];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
 }
 
 /// Apply one `KEY=VALUE` override (dotted path for nested keys) to the TOML tree.
@@ -1180,6 +1395,246 @@ mod tests {
         assert!(err(&outside, &[]).contains("fluid[0]"));
     }
 
+    /// Every model name is a typed key: an unknown word names the key and lists the valid
+    /// words (serde's message, with the key path from serde_path_to_error).
+    #[test]
+    fn unknown_model_names_name_the_key_and_list_the_words() {
+        let tg = include_str!("../../../scenes/taylor_green_2d.toml");
+        let ch = include_str!("../../../scenes/channel_inlet_outlet_2d.toml");
+        for (text, set, key, words) in [
+            (
+                DAM,
+                "scheme=sph",
+                "scheme",
+                &["wcsph", "delta-sph", "rsph", "rale-sph"][..],
+            ),
+            (
+                DAM,
+                "kernel=wendland",
+                "kernel",
+                &["wendland-c2", "cubic-spline"],
+            ),
+            (DAM, "boundary=ghost", "boundary", &["dbc", "mdbc"]),
+            (DAM, "device=tpu", "device", &["cpu", "gpu"]),
+            (DAM, "physics.eos=cole", "physics.eos", &["tait", "linear"]),
+            (
+                DAM,
+                "physics.viscosity=magic",
+                "physics.viscosity",
+                &["artificial", "laminar", "none"],
+            ),
+            (
+                DAM,
+                "physics.riemann=roe",
+                "physics.riemann",
+                &["low-dissipation", "linearised", "hllc", "centred"],
+            ),
+            (
+                DAM,
+                "physics.reconstruction=weno",
+                "physics.reconstruction",
+                &["first-order", "minmod", "van-leer"],
+            ),
+            (
+                DAM,
+                "physics.transport=ale",
+                "physics.transport",
+                &["lagrangian", "eulerian", "shifted"],
+            ),
+            (
+                DAM,
+                "physics.diffusion=ferrari",
+                "physics.diffusion",
+                &["none", "molteni", "fourtakas", "antuono"],
+            ),
+            (
+                DAM,
+                "physics.density=sum",
+                "physics.density",
+                &["continuity", "summation"],
+            ),
+            (
+                DAM,
+                "physics.wall_velocity=slip",
+                "physics.wall_velocity",
+                &["wall", "no-slip", "free-slip"],
+            ),
+            (
+                DAM,
+                "physics.kernel_correction=renormalise",
+                "physics.kernel_correction",
+                &["none", "shepard", "mls"],
+            ),
+            (
+                DAM,
+                "time.integrator=euler",
+                "time.integrator",
+                &["verlet", "symplectic", "predictor-corrector"],
+            ),
+            (
+                tg,
+                "initial.field=vortex",
+                "initial.field",
+                &["taylor-green"],
+            ),
+        ] {
+            let e = err(text, &[set]);
+            assert!(e.contains(&format!("`{key}`")), "{set}: {e}");
+            for w in words {
+                assert!(
+                    e.contains(&format!("`{w}`")),
+                    "{set}: `{w}` not listed in {e}"
+                );
+            }
+        }
+        // open-boundary rules: the key path reaches into the array
+        let (head, inlet) = ch.split_once("[[inlet]]").unwrap();
+        let bad_rule = format!(
+            "{head}[[inlet]]{}",
+            inlet.replacen("velocity = [", "velocity = \"upwind\" # [", 1)
+        );
+        assert_ne!(bad_rule, ch, "test edit must apply");
+        let e = err(&bad_rule, &[]);
+        assert!(
+            e.contains("inlet[0].velocity")
+                && e.contains("`zero-gradient`")
+                && e.contains("`extrapolated`"),
+            "{e}"
+        );
+        let bad_rule = ch.replacen("pressure = 0.0", "pressure = \"atmospheric\"", 1);
+        assert_ne!(bad_rule, ch, "test edit must apply");
+        let e = err(&bad_rule, &[]);
+        assert!(
+            e.contains("outlet[0].pressure") && e.contains("`hydrostatic`"),
+            "{e}"
+        );
+    }
+
+    /// The words written to summary.json are the scene words (the enums' serde names).
+    #[test]
+    fn words_are_the_scene_words() {
+        use crate::models::word;
+        assert_eq!(word(&WallVelocity::Prescribed), "wall");
+        assert_eq!(word(&SchemeName::DeltaSph), "delta-sph");
+        assert_eq!(word(&Integrator::PredictorCorrector), "predictor-corrector");
+        assert_eq!(SchemeName::RaleSph.to_string(), "rale-sph");
+        for k in KernelName::ALL {
+            assert_eq!(word(&k), k.as_str());
+        }
+        for r in Reconstruction::ALL {
+            assert_eq!(word(&r), r.name());
+        }
+        for t in Transport::ALL {
+            let back: Transport = crate::models::from_word("physics.transport", &word(&t)).unwrap();
+            assert_eq!(back, t);
+        }
+        let e = crate::models::from_word::<SchemeName>("--schemes", "isph")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--schemes") && e.contains("`rale-sph`"), "{e}");
+    }
+
+    /// `--set scheme=rsph` on the dam break: one error that lists every key to change.
+    #[test]
+    fn riemann_scheme_error_lists_every_key_to_change() {
+        let e = err(DAM, &["scheme=rsph"]);
+        for fix in [
+            "time.integrator=symplectic",
+            "physics.viscosity=none",
+            "tank.layers=3",
+        ] {
+            assert!(e.contains(&format!("--set {fix}")), "{fix} missing: {e}");
+        }
+        let h = include_str!("../../../scenes/hydrostatic_2d.toml");
+        let e = err(h, &["scheme=rale-sph"]);
+        assert!(e.contains("--set physics.diffusion=none"), "{e}");
+        // following the advice gives a valid scene
+        let sets = [
+            "scheme=rsph",
+            "time.integrator=symplectic",
+            "physics.viscosity=none",
+            "tank.layers=3",
+        ];
+        assert!(Scene::parse(DAM, &sets.map(String::from)).is_ok());
+    }
+
+    /// The estimate counts exactly the particles `build_particles` makes (buffers before the
+    /// water level: at least as many).
+    #[test]
+    fn particle_estimate_matches_the_particles_built() {
+        use sph_core::ParticleKind;
+        for (name, text) in BUILTIN_SCENES {
+            let s = Scene::parse(text, &[]).unwrap();
+            let e = s.particle_estimate();
+            let (f, w, b) = match s.dimension {
+                2 => {
+                    let p = crate::run::build_particles::<2>(&s).unwrap();
+                    (
+                        p.count(ParticleKind::Fluid),
+                        p.count(ParticleKind::Boundary),
+                        p.count(ParticleKind::Buffer),
+                    )
+                }
+                _ => {
+                    let p = crate::run::build_particles::<3>(&s).unwrap();
+                    (
+                        p.count(ParticleKind::Fluid),
+                        p.count(ParticleKind::Boundary),
+                        p.count(ParticleKind::Buffer),
+                    )
+                }
+            };
+            assert_eq!(e.fluid, f as f64, "{name}: fluid");
+            assert_eq!(e.wall, w as f64, "{name}: wall");
+            assert!(
+                e.buffer >= b as f64 && e.buffer <= 2.0 * b as f64 + 1.0,
+                "{name}: buffer {} vs {b}",
+                e.buffer
+            );
+        }
+    }
+
+    /// A runaway dp is refused before anything is allocated, naming dp, the count, the memory
+    /// and the override.
+    #[test]
+    fn too_many_particles_are_refused_before_allocating() {
+        let e = err(DAM, &["dp=1e-7"]);
+        assert!(e.contains("`dp`") && e.contains("dp = 0.0000001"), "{e}");
+        assert!(
+            e.contains("2.00e14 fluid + 1.10e8 wall)") && e.contains("PiB"),
+            "{e}"
+        );
+        assert!(
+            e.contains("--max-particles") && e.contains("max_particles"),
+            "{e}"
+        );
+        // the limit is a scene key
+        let e = err(DAM, &["max_particles=1000"]);
+        assert!(e.contains("limit is 1000"), "{e}");
+        assert!(Scene::parse(DAM, &["max_particles=6000".into()]).is_ok());
+    }
+
+    /// A TOML syntax error names the source, line and column.
+    #[test]
+    fn toml_syntax_errors_name_file_line_and_column() {
+        let text = "name = \"x\"\ndp = 0.1\nt_end = = 1.0\n";
+        let e = Scene::parse_from(text, "scenes/x.toml", &[])
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("scenes/x.toml:3:9: TOML syntax error"), "{e}");
+        assert_eq!(line_column("ab\ncdé\nf", 7), (2, 4));
+        assert_eq!(line_column("ab\ncdé\nf", 8), (3, 1));
+        let dir = std::env::temp_dir().join(format!("sph_scene_toml_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("broken.toml");
+        std::fs::write(&path, DAM.replacen("[physics]", "[physics", 1)).unwrap();
+        let p = path.to_str().unwrap();
+        let e = Scene::load(p, &[]).unwrap_err().to_string();
+        assert!(e.starts_with(&format!("{p}:")), "{e}");
+        let line = DAM.lines().position(|l| l.starts_with("[physics")).unwrap() + 1;
+        assert!(e.contains(&format!(":{line}:")), "line {line}: {e}");
+    }
+
     #[test]
     fn overrides_apply() {
         let s = Scene::parse(
@@ -1194,6 +1649,6 @@ mod tests {
         .unwrap();
         assert_eq!(s.dp, 0.05);
         assert_eq!(s.physics.alpha, 0.1);
-        assert_eq!(s.scheme, "delta-sph");
+        assert_eq!(s.scheme, SchemeName::DeltaSph);
     }
 }

@@ -3,7 +3,7 @@
 //! series are evaluated here and checked against those files first).
 
 use sph_io::{read_csv, read_csv_str, RunStatus};
-use sph_solver::{run_scene, RunOptions, Scene};
+use sph_solver::{run_scene, BoundaryName, RunOptions, Scene};
 use std::f64::consts::PI;
 
 const POISEUILLE: &str = include_str!("../../../data/reference/morris_1997_poiseuille_series.csv");
@@ -73,9 +73,9 @@ fn run_profile(
     assert_eq!(
         scene.boundary,
         if extra.contains(&"boundary=mdbc") {
-            "mdbc"
+            BoundaryName::Mdbc
         } else {
-            "dbc"
+            BoundaryName::Dbc
         }
     );
     let s = run_scene(&scene, RunOptions::new(&dir)).unwrap();

@@ -6,6 +6,7 @@ use super::Kernel;
 use crate::constants::{vector_access, wgsl_real};
 use crate::GpuContext;
 use sph_core::{SphError, SphResult};
+use sph_solver::KernelName;
 use std::fmt::Write;
 
 const SOURCE: &str = include_str!("forces.wgsl");
@@ -20,17 +21,20 @@ pub enum GpuKernel {
 }
 
 impl GpuKernel {
-    /// From a scene kernel name; other kernels are an error naming `kernel`.
-    pub fn parse(name: &str) -> SphResult<Self> {
-        match name {
-            "wendland-c2" => Ok(Self::WendlandC2),
-            "wendland-c4" => Ok(Self::WendlandC4),
-            x => Err(SphError::invalid(
-                "kernel",
-                format!(
-                    "`{x}` is not available on device = \"gpu\" (wendland-c2, wendland-c4 are)"
-                ),
-            )),
+    /// From a scene's kernel; other kernels are an error naming `kernel`.
+    pub fn of(kernel: KernelName) -> SphResult<Self> {
+        match kernel {
+            KernelName::WendlandC2 => Ok(Self::WendlandC2),
+            KernelName::WendlandC4 => Ok(Self::WendlandC4),
+            x @ (KernelName::Gaussian | KernelName::QuinticSpline | KernelName::CubicSpline) => {
+                Err(SphError::invalid(
+                    "kernel",
+                    format!(
+                        "`{x}` is not available on device = \"gpu\" (wendland-c2, wendland-c4 \
+                         are)"
+                    ),
+                ))
+            }
         }
     }
 
