@@ -73,6 +73,65 @@ fn bad_input_names_the_key_and_runs_nothing() {
     );
 }
 
+/// The bad input of a new user (issue 15, item 8): each stops before the run with exit code 2
+/// and a message that says what to change.
+#[test]
+fn bad_input_says_what_to_change() {
+    let out = tmp("advice");
+    let o = out.to_str().unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec!["run", "dam_break_2d", "--quiet", "--out", o];
+        args.extend(extra);
+        let (code, _, err) = sph(&args);
+        assert_eq!(code, 2, "{extra:?}: {err}");
+        assert!(!out.join("summary.json").exists(), "nothing may run");
+        err
+    };
+    // a runaway dp: refused before allocating, with the count, the memory and the override
+    let err = run(&["--set", "dp=1e-7"]);
+    assert!(
+        err.contains("`dp`") && err.contains("2.00e14 fluid") && err.contains("PiB"),
+        "{err}"
+    );
+    assert!(
+        err.contains("--max-particles") && !err.contains("memory allocation"),
+        "{err}"
+    );
+    let err = run(&["--max-particles", "1000"]);
+    assert!(err.contains("limit is 1000 particles"), "{err}");
+    // an unknown model name lists the valid ones
+    let err = run(&["--set", "physics.wall_velocity=slip"]);
+    assert!(
+        err.contains("`physics.wall_velocity`")
+            && err.contains("`no-slip`")
+            && err.contains("`free-slip`"),
+        "{err}"
+    );
+    // rsph on the dam break: every key to change, in one message
+    let err = run(&["--set", "scheme=rsph"]);
+    for fix in [
+        "time.integrator=symplectic",
+        "physics.viscosity=none",
+        "tank.layers=3",
+    ] {
+        assert!(err.contains(&format!("--set {fix}")), "{fix}: {err}");
+    }
+    // a TOML syntax error names the file, line and column
+    let dir = tmp("syntax");
+    std::fs::create_dir_all(&dir).unwrap();
+    let broken = dir.join("broken.toml");
+    let text = include_str!("../scenes/dam_break_2d.toml").replacen("[physics]", "[physics", 1);
+    std::fs::write(&broken, &text).unwrap();
+    let line = text.lines().position(|l| l == "[physics").unwrap() + 1;
+    let b = broken.to_str().unwrap();
+    let (code, _, err) = sph(&["run", b, "--quiet", "--out", o]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(&format!("{b}:{line}:9: TOML syntax error")),
+        "{err}"
+    );
+}
+
 #[test]
 fn a_short_run_writes_summary_frames_and_csv_and_plots() {
     let out = tmp("run");
