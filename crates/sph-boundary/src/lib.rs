@@ -113,17 +113,6 @@ pub enum AnyBoundary {
     Mdbc(Mdbc),
 }
 
-impl AnyBoundary {
-    /// Parse a scene name: `dbc`, `mdbc`.
-    pub fn parse(name: &str) -> Option<Self> {
-        match name {
-            "dbc" => Some(Self::Dbc(Dbc)),
-            "mdbc" => Some(Self::Mdbc(Mdbc::default())),
-            _ => None,
-        }
-    }
-}
-
 impl From<Dbc> for AnyBoundary {
     fn from(b: Dbc) -> Self {
         Self::Dbc(b)
@@ -384,8 +373,8 @@ mod tests {
         assert!(GhostMoments::<f64, 2>::default()
             .extrapolate(&(x_w - x_g), 1e-3)
             .is_none());
-        assert_eq!(AnyBoundary::parse("mdbc").unwrap().name(), "mdbc");
+        assert_eq!(AnyBoundary::Mdbc(Mdbc::default()).name(), "mdbc");
         assert!(!Mdbc::default().evolves_wall_density());
-        assert_eq!(AnyBoundary::parse("dbc").unwrap().ghost_nodes(), None);
+        assert_eq!(AnyBoundary::Dbc(Dbc).ghost_nodes(), None);
     }
 }
