@@ -12,15 +12,16 @@
 //! ```
 //! use sph_bench::cases::{Case, RunSpec};
 //! use sph_bench::sweep::{run_one, Status};
+//! use sph_solver::{BoundaryName, DiffusionName, KernelName, SchemeName};
 //!
 //! let spec = RunSpec {
 //!     case: Case::TaylorGreen,
-//!     scheme: "wcsph".into(),
-//!     diffusion: "none".into(),
-//!     kernel: "wendland-c2".into(),
+//!     scheme: SchemeName::Wcsph,
+//!     diffusion: DiffusionName::None,
+//!     kernel: KernelName::WendlandC2,
 //!     h_over_dp: 1.3,
 //!     dp: 0.1,
-//!     boundary: "dbc".into(),
+//!     boundary: BoundaryName::Dbc,
 //!     t_end: Some(0.05),
 //! };
 //! let dir = std::env::temp_dir().join(format!("sph-bench-doc-{}", std::process::id()));

@@ -1,8 +1,10 @@
 //! SPH solvers assembled from the building blocks, scene files, and runs with output.
 //!
-//! [`Solver`] is generic over float type, dimension, kernel, scheme and boundary model; it owns
-//! the neighbour loop (a cell linked list visited in place, particles reordered by cell), the
-//! integrators and the time-step control. [`Scene`] is the TOML description a user writes, and
+//! [`Solver`] is generic over float type, dimension, kernel, the scheme's pair terms and the
+//! neighbour visitor (a cell linked list by default); the boundary model, integrator,
+//! corrections and open boundaries are run-time values. Every per-particle array of a run is in
+//! one [`ParticleState`], and each pass of the step is a module of its own. [`Scene`] is the
+//! TOML description a user writes, and
 //! [`run_scene`] turns one into a monomorphised solver, runs it and writes VTK frames, CSV
 //! observables and `summary.json`.
 //!
