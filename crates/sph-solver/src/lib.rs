@@ -36,7 +36,7 @@ pub use run::{
 };
 pub use scene::{Scene, BUILTIN_SCENES};
 pub use solver::{Solver, SolverParams};
-pub use state::ParticleState;
 /// The lower crates' name enums that scenes hold directly (with their `serde` feature).
 pub use sph_kernels::KernelName;
 pub use sph_schemes::{Reconstruction, Transport};
+pub use state::ParticleState;

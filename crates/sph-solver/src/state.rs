@@ -4,7 +4,7 @@
 //! Particles are reordered by cell (for the memory locality of the pair loop), compacted when
 //! open boundaries remove some, and extended when inlets create them. Each of those operations
 //! is written once here and acts on every array: the list of arrays is the struct's field list,
-//! destructured without `..` in [`ParticleState::columns`] and [`ParticleState::push`], so a
+//! destructured without `..` in its private column list and in [`ParticleState::push`], so a
 //! field added to the struct and not to those lists does not compile. An array whose length is
 //! neither zero (the model that fills it is off) nor the particle count is an error that names
 //! it, never a silent skip.
