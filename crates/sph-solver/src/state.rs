@@ -62,41 +62,17 @@ pub struct ParticleState<T: Real, const D: usize> {
     pub corr: Vec<Matrix<T, D>>,
 }
 
-/// What [`ParticleState::permute`] and [`ParticleState::retain`] do to one array.
+/// What [`ParticleState::retain`], [`ParticleState::reserve`] and
+/// [`ParticleState::validate`] do to one array.
 trait Column: Send {
     fn len(&self) -> usize;
-    fn permute(&mut self, order: &[u32], placed: &mut Vec<bool>);
     fn retain(&mut self, keep: &[bool]);
     fn reserve_total(&mut self, n: usize);
 }
 
-impl<X: Copy + Send> Column for Vec<X> {
+impl<X: Send> Column for Vec<X> {
     fn len(&self) -> usize {
         Vec::len(self)
-    }
-
-    /// In place, cycle by cycle (new entry k is old entry order[k]), so that no array needs
-    /// a scratch copy of its own type.
-    fn permute(&mut self, order: &[u32], placed: &mut Vec<bool>) {
-        placed.clear();
-        placed.resize(order.len(), false);
-        for start in 0..order.len() {
-            if placed[start] {
-                continue;
-            }
-            let first = self[start];
-            let mut k = start;
-            loop {
-                placed[k] = true;
-                let from = order[k] as usize;
-                if from == start {
-                    self[k] = first;
-                    break;
-                }
-                self[k] = self[from];
-                k = from;
-            }
-        }
     }
 
     fn retain(&mut self, keep: &[bool]) {
@@ -108,11 +84,28 @@ impl<X: Copy + Send> Column for Vec<X> {
     }
 }
 
-/// Reusable buffers of [`ParticleState::permute`].
+/// New entry k of `v` is old entry `order[k]` (an empty array, a model that is off, stays
+/// empty); gathered through `tmp`, whose storage is kept for the next call.
+fn gather<X: Copy>(v: &mut Vec<X>, order: &[u32], tmp: &mut Vec<X>) {
+    if v.is_empty() {
+        return;
+    }
+    tmp.clear();
+    tmp.extend(order.iter().map(|&o| v[o as usize]));
+    std::mem::swap(v, tmp);
+}
+
+/// Reusable buffers of [`ParticleState::permute`], one per element type, so that re-sorting
+/// every step allocates nothing.
 #[derive(Clone, Debug, Default)]
 pub struct StateScratch<T: Real, const D: usize> {
     particles: PermuteScratch<T, D>,
-    placed: Vec<bool>,
+    ids: Vec<u32>,
+    zone: Vec<u8>,
+    scalar: Vec<T>,
+    vector: Vec<Vector<T, D>>,
+    matrix: Vec<Matrix<T, D>>,
+    grads: Vec<(Vector<T, D>, Matrix<T, D>)>,
 }
 
 /// The values a new particle starts with.
@@ -226,12 +219,34 @@ impl<T: Real, const D: usize> ParticleState<T, D> {
     /// Reorder every array so that new particle k is old particle `order[k]`.
     pub fn permute(&mut self, order: &[u32], scratch: &mut StateScratch<T, D>) -> SphResult<()> {
         self.validate()?;
-        self.particles.permute(order, &mut scratch.particles)?;
-        for (_, _, c) in self.columns() {
-            if c.len() > 0 {
-                c.permute(order, &mut scratch.placed);
-            }
+        // No `..`: a new field must be listed here too.
+        let Self {
+            particles,
+            ids,
+            sound,
+            acc,
+            drho,
+            dmass,
+            vel_prev,
+            rho_prev,
+            mass_prev,
+            zone,
+            wall_vel,
+            grads,
+            shift_dv,
+            corr,
+        } = self;
+        particles.permute(order, &mut scratch.particles)?;
+        gather(ids, order, &mut scratch.ids);
+        gather(zone, order, &mut scratch.zone);
+        for v in [sound, drho, dmass, rho_prev, mass_prev] {
+            gather(v, order, &mut scratch.scalar);
         }
+        for v in [acc, vel_prev, wall_vel, shift_dv] {
+            gather(v, order, &mut scratch.vector);
+        }
+        gather(corr, order, &mut scratch.matrix);
+        gather(grads, order, &mut scratch.grads);
         Ok(())
     }
 
