@@ -35,16 +35,6 @@ impl SupportRequest {
         self.shepard || self.moment || self.density_gradient || self.velocity_gradient
     }
 
-    /// Both requests together.
-    pub fn union(self, other: Self) -> Self {
-        Self {
-            shepard: self.shepard || other.shepard,
-            moment: self.moment || other.moment,
-            density_gradient: self.density_gradient || other.density_gradient,
-            velocity_gradient: self.velocity_gradient || other.velocity_gradient,
-        }
-    }
-
     fn fluid_gradients(&self) -> bool {
         self.density_gradient || self.velocity_gradient
     }

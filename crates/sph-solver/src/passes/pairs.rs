@@ -5,6 +5,7 @@
 //! per loop.
 
 use super::each_particle;
+use super::integrate::Drift;
 use crate::state::ParticleState;
 use rayon::prelude::*;
 use sph_core::{Matrix, ParticleKind, Particles, Real, Vector};
@@ -18,10 +19,10 @@ pub(crate) struct PairView<'a, T: Real, const D: usize> {
     p: &'a Particles<T, D>,
     sound: &'a [T],
     grads: &'a [(Vector<T, D>, Matrix<T, D>)],
-    shift_dv: &'a [Vector<T, D>],
     wall_vel: &'a [Vector<T, D>],
     corr: &'a [Matrix<T, D>],
-    transport: Transport,
+    /// v0 of fluid particles: the integrators' drift velocity.
+    drift: Drift<'a, T, D>,
 }
 
 /// Split the state into the pair loop's view and its rate arrays (acc, drho, dmass).
@@ -50,10 +51,9 @@ fn split<T: Real, const D: usize>(
             p: particles,
             sound,
             grads,
-            shift_dv,
             wall_vel,
             corr,
-            transport,
+            drift: Drift::new(transport, shift_dv),
         },
         (acc, drho, dmass),
     )
@@ -67,16 +67,11 @@ impl<T: Real, const D: usize> PairView<'_, T, D> {
         let vel = p.vel[i];
         let fluid = p.kind[i] == ParticleKind::Fluid;
         let wall = p.kind[i] == ParticleKind::Boundary;
-        let v0 = if !fluid {
-            vel
+        // a wall's or buffer particle's v0 is its velocity; Eulerian fluid does not move
+        let v0 = if fluid {
+            s.drift.velocity(i, &vel).unwrap_or_else(Vector::zeros)
         } else {
-            match self.transport {
-                Transport::Lagrangian => vel,
-                Transport::Eulerian => Vector::zeros(),
-                Transport::Shifted => {
-                    vel + s.shift_dv.get(i).copied().unwrap_or_else(Vector::zeros)
-                }
-            }
+            vel
         };
         let (grad_rho, grad_vel) = s
             .grads
