@@ -1,7 +1,8 @@
 //! Running a scene: build particles, choose the monomorphised solver, write output.
 
 use crate::models::{
-    word, BoundaryName, Device, DiffusionName, EosName, RiemannName, SchemeName, ViscosityName,
+    word, BoundaryName, Device, DiffusionName, EosName, InitialField, RiemannName, SchemeName,
+    ViscosityName,
 };
 use crate::scene::{
     OpenPressureRule, OpenPressureSpec, OpenSpec, OpenVelocityRule, OpenVelocitySpec, Scene,
@@ -138,6 +139,73 @@ fn vec_of<const D: usize>(v: &[f64]) -> Vector<f64, D> {
     Vector::<f64, D>::from_fn(|k, _| v[k])
 }
 
+/// The 2D Taylor–Green vortex (Taylor & Green 1937), an exact solution of the incompressible
+/// Navier–Stokes equations on the periodic box of side L (the domain length along x), k = 2π/L:
+///
+/// u = −U e^{bt} cos(kx) sin(ky),  v = U e^{bt} sin(kx) cos(ky),
+/// p = −(ρ0 U²/4) e^{2bt} [cos(2kx) + cos(2ky)],  b = −2νk² (= −8π²/Re for L = 1).
+///
+/// The scene's initial field (`initial.field = "taylor-green"`) and the reference of the `l1`
+/// column of `decay.csv`.
+#[derive(Clone, Copy, Debug)]
+struct TaylorGreen {
+    lo: [f64; 2],
+    k: f64,
+    u0: f64,
+    rho0: f64,
+    /// Decay rate b = −2νk² (0 without laminar viscosity).
+    b: f64,
+}
+
+impl TaylorGreen {
+    /// The vortex of a scene with `initial.field = "taylor-green"` (validated: 2D, a domain).
+    fn of(scene: &Scene) -> Option<Self> {
+        let init = scene.initial.as_ref()?;
+        match init.field {
+            InitialField::TaylorGreen => {}
+        }
+        let (lo, hi) = scene.bounds()?;
+        let k = 2.0 * std::f64::consts::PI / (hi[0] - lo[0]);
+        let nu = match scene.physics.viscosity {
+            ViscosityName::Laminar => scene.physics.nu,
+            ViscosityName::Artificial | ViscosityName::None => 0.0,
+        };
+        Some(Self {
+            lo: [lo[0], lo[1]],
+            k,
+            u0: init.u0,
+            rho0: scene.physics.rho0,
+            b: -2.0 * nu * k * k,
+        })
+    }
+
+    /// Velocity (x and y components) and pressure at `x`, time `t`.
+    fn at<const D: usize>(&self, x: &Vector<f64, D>, t: f64) -> ([f64; 2], f64) {
+        let (kx, ky) = (self.k * (x[0] - self.lo[0]), self.k * (x[1] - self.lo[1]));
+        let u = self.u0 * (self.b * t).exp();
+        let v = [-u * kx.cos() * ky.sin(), u * kx.sin() * ky.cos()];
+        let p = -0.25 * self.rho0 * u * u * ((2.0 * kx).cos() + (2.0 * ky).cos());
+        (v, p)
+    }
+
+    /// The L1 error of the speed, Σ_i ||v_i| − |v_e(x_i, t)|| / Σ_i |v_e(x_i, t)| over the
+    /// fluid particles: the mean error of the speed over the mean exact speed, as PySPH's
+    /// Taylor–Green example defines it (Ramachandran & Puri 2019), so the figures compare.
+    fn l1<const D: usize>(&self, p: &Particles<f64, D>, t: f64) -> f64 {
+        let (mut err, mut norm) = (0.0, 0.0);
+        for i in 0..p.len() {
+            if p.kind[i] != ParticleKind::Fluid {
+                continue;
+            }
+            let (ve, _) = self.at(&p.pos[i], t);
+            let exact = (ve[0] * ve[0] + ve[1] * ve[1]).sqrt();
+            err += (p.vel[i].norm() - exact).abs();
+            norm += exact;
+        }
+        err / norm
+    }
+}
+
 /// Particles of the scene: fluid blocks (hydrostatic density if asked) and tank walls.
 pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64, D>> {
     let dp = scene.dp;
@@ -171,18 +239,13 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
             p.push(x, v, rho, mass, ParticleKind::Fluid);
         }
     }
-    if let Some(init) = &scene.initial {
-        // Taylor–Green vortex (2D, validated): velocity and the pressure of the exact solution,
-        // the pressure turned into density by the equation of state.
-        let (lo, hi) = scene.bounds().expect("validated");
-        let l = hi[0] - lo[0];
-        let k = 2.0 * std::f64::consts::PI / l;
-        let u0 = init.u0;
+    if let Some(tg) = TaylorGreen::of(scene) {
+        // the exact velocity and pressure at t = 0, the pressure turned into density by the
+        // equation of state
         for i in 0..p.len() {
-            let (x, y) = (p.pos[i][0] - lo[0], p.pos[i][1] - lo[1]);
-            p.vel[i][0] = -u0 * (k * x).cos() * (k * y).sin();
-            p.vel[i][1] = u0 * (k * x).sin() * (k * y).cos();
-            let pr = -0.25 * rho0 * u0 * u0 * ((2.0 * k * x).cos() + (2.0 * k * y).cos());
+            let (v, pr) = tg.at(&p.pos[i], 0.0);
+            p.vel[i][0] = v[0];
+            p.vel[i][1] = v[1];
             p.rho[i] = eos.density(pr + scene.physics.p0);
         }
     }
@@ -539,6 +602,8 @@ struct Observer<const D: usize> {
     front: Option<CsvWriter>,
     hydro: Option<CsvWriter>,
     decay: Option<CsvWriter>,
+    /// The exact vortex of a Taylor–Green scene: `decay.csv` gains its `l1` column.
+    taylor_green: Option<TaylorGreen>,
     profile: Option<CsvWriter>,
     /// Profile times still to write, ascending.
     profile_due: Vec<f64>,
@@ -701,7 +766,11 @@ impl<const D: usize> Observer<D> {
                 .filter(|(_, k)| **k == ParticleKind::Fluid)
                 .map(|(v, _)| v.norm())
                 .fold(0.0, f64::max);
-            w.write_row(&[t, kinetic_energy(p), vmax]).map_err(io)?;
+            match &self.taylor_green {
+                Some(tg) => w.write_row(&[t, kinetic_energy(p), vmax, tg.l1(p, t)]),
+                None => w.write_row(&[t, kinetic_energy(p), vmax]),
+            }
+            .map_err(io)?;
         }
         if let Some(w) = &mut self.hydro {
             let h = self.probe.h();
@@ -765,6 +834,7 @@ pub fn run_simulation<const D: usize>(
         front: None,
         hydro: None,
         decay: None,
+        taylor_green: TaylorGreen::of(scene),
         profile: None,
         profile_due,
         y_lo: lo[D - 1],
@@ -803,8 +873,15 @@ pub fn run_simulation<const D: usize>(
     }
     if scene.observables.decay {
         observer.decay = Some(
-            CsvWriter::create(out.join("decay.csv"), &["t", "kinetic_energy", "max_speed"])
-                .map_err(io)?,
+            CsvWriter::create(
+                out.join("decay.csv"),
+                if observer.taylor_green.is_some() {
+                    &["t", "kinetic_energy", "max_speed", "l1"][..]
+                } else {
+                    &["t", "kinetic_energy", "max_speed"][..]
+                },
+            )
+            .map_err(io)?,
         );
     }
     if scene.observables.profile {

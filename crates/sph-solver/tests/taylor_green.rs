@@ -211,3 +211,65 @@ fn reynolds_number_sets_the_viscosity() {
         assert!(err.contains("initial.reynolds"), "{err}");
     }
 }
+
+/// `decay.csv`'s `l1` column is PySPH's field error, Σ_i ||v_i| − |v_e(x_i, t)|| / Σ_i |v_e|,
+/// v_e = U e^{bt} (−cos 2πx sin 2πy, sin 2πx cos 2πy) (Taylor & Green 1937): recomputed here
+/// from the frames written at the same instants, with the formula written out independently.
+/// Agreement to 1e-9 relative (the frames hold the particles in f64: only the summation order
+/// differs). At t = 0 the field is the exact one, so l1 is 0 to round-off; at t = 0.2 the run
+/// is not exact (decay errors of a few per cent, docs/accuracy.md), so l1 must be positive.
+#[test]
+fn decay_csv_l1_is_the_speed_error_against_the_exact_vortex() {
+    let dir = std::env::temp_dir().join(format!("sph_tgv_l1_{}", std::process::id()));
+    let sets: Vec<String> = [
+        "dp=0.04",
+        "t_end=0.2",
+        "output.frame_interval=0.05",
+        "output.observe_interval=0.05",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let scene = Scene::load("taylor_green_2d", &sets).unwrap();
+    let s = run_scene(&scene, RunOptions::new(&dir)).unwrap();
+    assert_eq!(s.status, RunStatus::Completed, "{:?}", s.error);
+    let csv = read_csv(dir.join("decay.csv")).unwrap();
+    let (t, l1) = (csv.column("t").unwrap(), csv.column("l1").unwrap());
+    assert!(l1[0].abs() < 1e-12, "l1 at t = 0: {}", l1[0]);
+    let b = -8.0 * PI * PI / RE;
+    let mut compared = 0;
+    for entry in sph_io::read_pvd(dir.join("frames.pvd")).unwrap() {
+        let f = sph_io::read_frame(&entry.file).unwrap();
+        let Some(k) = t.iter().position(|&tk| (tk - f.time).abs() < 1e-9) else {
+            continue;
+        };
+        let (vel, kind) = (f.vector("velocity").unwrap(), f.scalar("kind").unwrap());
+        let (mut err, mut norm) = (0.0, 0.0);
+        for (i, x) in f.points.iter().enumerate() {
+            if kind[i] != 0.0 {
+                continue;
+            }
+            let a = (b * f.time).exp();
+            let (ue, ve) = (
+                -a * (2.0 * PI * x[0]).cos() * (2.0 * PI * x[1]).sin(),
+                a * (2.0 * PI * x[0]).sin() * (2.0 * PI * x[1]).cos(),
+            );
+            let exact = ue.hypot(ve);
+            err += (vel[i][0].hypot(vel[i][1]) - exact).abs();
+            norm += exact;
+        }
+        let expected = err / norm;
+        assert!(
+            (l1[k] - expected).abs() <= 1e-9 * expected.max(1e-12),
+            "t = {}: decay.csv l1 = {}, from the frame {expected}",
+            f.time,
+            l1[k]
+        );
+        compared += 1;
+    }
+    assert!(
+        compared >= 4,
+        "only {compared} frames matched a decay.csv row"
+    );
+    assert!(*l1.last().unwrap() > 1e-4, "l1 at t_end = {:?}", l1.last());
+}

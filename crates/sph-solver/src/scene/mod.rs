@@ -470,7 +470,9 @@ pub struct Observables {
     pub front: bool,
     /// Hydrostatic tank → `hydrostatic.csv` (`t,p_bottom,level,kinetic_energy`).
     pub hydrostatic: bool,
-    /// Decay of a vortex → `decay.csv` (`t,kinetic_energy,max_speed`).
+    /// Decay of a vortex → `decay.csv` (`t,kinetic_energy,max_speed`; with the Taylor–Green
+    /// initial field also `l1`, the L1 error of the speed against the exact solution:
+    /// Σ_i ||v_i| − |v_e(x_i, t)|| / Σ_i |v_e(x_i, t)| over the fluid particles).
     pub decay: bool,
     /// Channel velocity profile → `profile.csv` (`t,y,u`): u along the first axis averaged over
     /// layers of thickness dp across the last axis, at each of `profile_times` and at `t_end`.
