@@ -137,10 +137,7 @@ impl<'a, K: Kernel, T: Real, const D: usize, N: NeighborVisitor<T, D>> Operators
         F: Fn(usize, &mut O) + Sync + Send,
     {
         check_len(field, out.len(), self.len())?;
-        out.par_iter_mut()
-            .enumerate()
-            .with_min_len(MIN_LEN)
-            .for_each(|(i, o)| body(i, o));
+        each_dyn(out, &body);
         Ok(())
     }
 
@@ -450,4 +447,14 @@ impl<'a, K: Kernel, T: Real, const D: usize, N: NeighborVisitor<T, D>> Operators
             *o = acc;
         })
     }
+}
+
+/// The parallel loop of [`Operators::each`], with the body called through `&dyn Fn` once per
+/// particle (its neighbour loop stays static): rayon's scheduling code is compiled once per
+/// output type rather than once per operator, kernel and neighbour search.
+fn each_dyn<O: Send>(out: &mut [O], body: &(dyn Fn(usize, &mut O) + Sync)) {
+    out.par_iter_mut()
+        .enumerate()
+        .with_min_len(MIN_LEN)
+        .for_each(|(i, o)| body(i, o));
 }

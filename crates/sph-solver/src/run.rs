@@ -488,33 +488,55 @@ fn choose_models<K: Kernel, const D: usize>(
     }
 }
 
-/// Build the particles and the solver for one combination of models, and run it.
+/// What a solver of the scene is built from, whatever its kernel and scheme: the particles,
+/// the parameters, the boundary model and the open boundaries.
+struct SolverInputs<const D: usize> {
+    particles: Particles<f64, D>,
+    params: SolverParams<f64, D>,
+    boundary: AnyBoundary,
+    zones: Vec<OpenBoundary<f64, D>>,
+}
+
+// Not inlined into `drive`: it is compiled once per dimension rather than per kernel and scheme.
+#[inline(never)]
+fn solver_inputs<const D: usize>(scene: &Scene) -> SphResult<SolverInputs<D>> {
+    Ok(SolverInputs {
+        particles: build_particles::<D>(scene)?,
+        params: SolverParams {
+            gravity: vec_of::<D>(&scene.gravity()),
+            gravity_ramp: scene.physics.gravity_ramp,
+            cfl: scene.time.cfl,
+            integrator: scene.time.integrator,
+            verlet_interval: scene.time.verlet_interval,
+            dt_fixed: scene.time.dt_fixed,
+            density: scene.physics.density,
+            periodicity: periodicity_of::<D>(scene)?,
+            resort_interval: scene.time.resort_interval,
+            surface_shepard: scene.physics.surface_shepard,
+            wall_velocity: scene.physics.wall_velocity,
+            shifting: scene.physics.shifting,
+            kernel_correction: scene.physics.kernel_correction,
+        },
+        boundary: match scene.boundary {
+            BoundaryName::Dbc => AnyBoundary::Dbc(Dbc),
+            BoundaryName::Mdbc => AnyBoundary::Mdbc(Mdbc::default()),
+        },
+        zones: open_zones_of::<D>(scene)?,
+    })
+}
+
+/// Build the solver for one combination of models, and run it.
 fn drive<K, const D: usize, S>(scene: &Scene, opts: RunOptions<'_>, scheme: S) -> SphResult<Summary>
 where
     K: Kernel,
     S: FluidScheme<f64, D>,
 {
-    let particles = build_particles::<D>(scene)?;
-    let params = SolverParams {
-        gravity: vec_of::<D>(&scene.gravity()),
-        gravity_ramp: scene.physics.gravity_ramp,
-        cfl: scene.time.cfl,
-        integrator: scene.time.integrator,
-        verlet_interval: scene.time.verlet_interval,
-        dt_fixed: scene.time.dt_fixed,
-        density: scene.physics.density,
-        periodicity: periodicity_of::<D>(scene)?,
-        resort_interval: scene.time.resort_interval,
-        surface_shepard: scene.physics.surface_shepard,
-        wall_velocity: scene.physics.wall_velocity,
-        shifting: scene.physics.shifting,
-        kernel_correction: scene.physics.kernel_correction,
-    };
-    let boundary = match scene.boundary {
-        BoundaryName::Dbc => AnyBoundary::Dbc(Dbc),
-        BoundaryName::Mdbc => AnyBoundary::Mdbc(Mdbc::default()),
-    };
-    let zones = open_zones_of::<D>(scene)?;
+    let SolverInputs {
+        particles,
+        params,
+        boundary,
+        zones,
+    } = solver_inputs::<D>(scene)?;
     let buffers = particles.count(ParticleKind::Buffer);
     let mut solver = Solver::<f64, D, K, S>::new(particles, params, scheme, boundary)?;
     if !zones.is_empty() {

@@ -101,6 +101,11 @@ struct Scratch<T: Real, const D: usize> {
 /// pair terms) and neighbour search `N` (the cell linked list by default; any
 /// [`NeighborVisitor`]). The boundary model, integrator, corrections and open boundaries are
 /// run-time values. All per-particle arrays are in one [`ParticleState`].
+///
+/// Only the passes that evaluate the kernel or the scheme's pair terms are compiled per kernel
+/// and scheme ([`KernelScheme`]); the step itself, the integrators, open boundaries, re-sorting
+/// and checks are compiled once per `T, D, N` ([`SolverCore`]) and reach those passes through
+/// one virtual call per pass, never per pair.
 pub struct Solver<
     T: Real,
     const D: usize,
@@ -108,11 +113,241 @@ pub struct Solver<
     S: FluidScheme<T, D>,
     N: NeighborVisitor<T, D> = CellLinkedList<T, D>,
 > {
+    core: SolverCore<T, D, N>,
+    physics: KernelScheme<T, D, K, S>,
+}
+
+/// The kernel at h and the scheme's pair terms: what of a run is a type parameter.
+struct KernelScheme<T: Real, const D: usize, K: Kernel, S> {
+    kernel: ScaledKernel<K, T, D>,
+    scheme: S,
+}
+
+/// The passes that evaluate a kernel or a pair term, as the step calls them: implemented once,
+/// generically, by [`KernelScheme`], and called through `&dyn` from [`SolverCore`].
+trait Discretisation<T: Real, const D: usize, N>: Sync {
+    fn h(&self) -> T;
+    fn rho0(&self) -> T;
+    fn c0(&self) -> T;
+    fn transport(&self) -> Transport;
+    fn evolves_mass(&self) -> bool;
+    fn dt_limit(&self) -> T;
+    fn update_pressure(&self, p: &mut Particles<T, D>, sound: &mut [T]);
+    fn lattice_kappa(&self, p: &Particles<T, D>) -> T;
+    fn summation_density(
+        &self,
+        nb: &N,
+        p: &Particles<T, D>,
+        kappa: T,
+        surface_shepard: T,
+        out: &mut Vec<T>,
+    );
+    #[allow(clippy::too_many_arguments)]
+    fn ghost_nodes(
+        &self,
+        nb: &N,
+        p: &Particles<T, D>,
+        boundary: &AnyBoundary,
+        threshold: T,
+        mode: WallVelocity,
+        rho_out: &mut Vec<T>,
+        vel_out: &mut [Vector<T, D>],
+    );
+    fn buffer_values(
+        &self,
+        open: &mut OpenFlow<T, D>,
+        nb: &N,
+        p: &mut Particles<T, D>,
+        zone: &[u8],
+        gravity: T,
+    );
+    fn support_pass(
+        &self,
+        nb: &N,
+        s: &mut ParticleState<T, D>,
+        correction: KernelCorrection,
+        shifting: T,
+    );
+    fn dbc_wall_velocities(
+        &self,
+        nb: &N,
+        p: &Particles<T, D>,
+        mode: WallVelocity,
+        out: &mut [Vector<T, D>],
+    );
+    fn force_rates(
+        &self,
+        nb: &N,
+        s: &mut ParticleState<T, D>,
+        up: Vector<T, D>,
+        walls_evolve: bool,
+        blocks: &mut Vec<BlockScratch<T, D>>,
+    ) -> T;
+    fn density_rates(
+        &self,
+        nb: &N,
+        s: &mut ParticleState<T, D>,
+        up: Vector<T, D>,
+        walls_evolve: bool,
+    );
+    #[allow(clippy::too_many_arguments)]
+    fn shift_particles(
+        &self,
+        nb: &N,
+        p: &mut Particles<T, D>,
+        a: T,
+        dt: T,
+        periodicity: &Periodicity<T, D>,
+        shifts: &mut Vec<Shift<T, D>>,
+    ) -> SphResult<()>;
+}
+
+impl<T, const D: usize, K, S, N> Discretisation<T, D, N> for KernelScheme<T, D, K, S>
+where
+    T: Real,
+    K: Kernel,
+    S: FluidScheme<T, D>,
+    N: NeighborVisitor<T, D>,
+{
+    fn h(&self) -> T {
+        self.kernel.h()
+    }
+    fn rho0(&self) -> T {
+        self.scheme.eos().rho0()
+    }
+    fn c0(&self) -> T {
+        self.scheme.eos().c0()
+    }
+    fn transport(&self) -> Transport {
+        self.scheme.transport()
+    }
+    fn evolves_mass(&self) -> bool {
+        S::EVOLVES_MASS
+    }
+    fn dt_limit(&self) -> T {
+        self.scheme.dt_limit()
+    }
+    fn update_pressure(&self, p: &mut Particles<T, D>, sound: &mut [T]) {
+        update_pressure(p, sound, self.scheme.eos());
+    }
+    fn lattice_kappa(&self, p: &Particles<T, D>) -> T {
+        lattice_kappa(&self.kernel, p, self.scheme.eos().rho0())
+    }
+    fn summation_density(
+        &self,
+        nb: &N,
+        p: &Particles<T, D>,
+        kappa: T,
+        surface_shepard: T,
+        out: &mut Vec<T>,
+    ) {
+        let rho0 = self.scheme.eos().rho0();
+        summation_density(nb, &self.kernel, p, kappa, surface_shepard, rho0, out);
+    }
+    fn ghost_nodes(
+        &self,
+        nb: &N,
+        p: &Particles<T, D>,
+        boundary: &AnyBoundary,
+        threshold: T,
+        mode: WallVelocity,
+        rho_out: &mut Vec<T>,
+        vel_out: &mut [Vector<T, D>],
+    ) {
+        ghost_nodes(
+            nb,
+            &self.kernel,
+            p,
+            boundary,
+            threshold,
+            self.scheme.eos().rho0(),
+            mode,
+            rho_out,
+            vel_out,
+        );
+    }
+    fn buffer_values(
+        &self,
+        open: &mut OpenFlow<T, D>,
+        nb: &N,
+        p: &mut Particles<T, D>,
+        zone: &[u8],
+        gravity: T,
+    ) {
+        open.buffer_values(nb, &self.kernel, p, zone, self.scheme.eos(), gravity);
+    }
+    fn support_pass(
+        &self,
+        nb: &N,
+        s: &mut ParticleState<T, D>,
+        correction: KernelCorrection,
+        shifting: T,
+    ) {
+        let p = &s.particles;
+        let shift_scale = (self.scheme.transport() == Transport::Shifted)
+            .then(|| shifting * self.kernel.h() * max_fluid_speed(&p.vel, &p.kind));
+        let models = SupportModels {
+            correction,
+            gradients: self.scheme.gradients(),
+            shift_scale,
+        };
+        support_pass(
+            nb,
+            &self.kernel,
+            &s.particles,
+            &models,
+            &mut s.corr,
+            &mut s.grads,
+            &mut s.shift_dv,
+        );
+    }
+    fn dbc_wall_velocities(
+        &self,
+        nb: &N,
+        p: &Particles<T, D>,
+        mode: WallVelocity,
+        out: &mut [Vector<T, D>],
+    ) {
+        dbc_wall_velocities(nb, &self.kernel, p, mode, out);
+    }
+    fn force_rates(
+        &self,
+        nb: &N,
+        s: &mut ParticleState<T, D>,
+        up: Vector<T, D>,
+        walls_evolve: bool,
+        blocks: &mut Vec<BlockScratch<T, D>>,
+    ) -> T {
+        pairs::force_rates(nb, &self.kernel, &self.scheme, s, up, walls_evolve, blocks)
+    }
+    fn density_rates(
+        &self,
+        nb: &N,
+        s: &mut ParticleState<T, D>,
+        up: Vector<T, D>,
+        walls_evolve: bool,
+    ) {
+        pairs::density_rates(nb, &self.kernel, &self.scheme, s, up, walls_evolve);
+    }
+    fn shift_particles(
+        &self,
+        nb: &N,
+        p: &mut Particles<T, D>,
+        a: T,
+        dt: T,
+        periodicity: &Periodicity<T, D>,
+        shifts: &mut Vec<Shift<T, D>>,
+    ) -> SphResult<()> {
+        shift_particles(nb, &self.kernel, p, a, dt, periodicity, shifts)
+    }
+}
+
+/// Everything of a run but the kernel and the scheme: the particle state, the run-time models,
+/// the clock and the step, compiled once per `T, D, N`.
+struct SolverCore<T: Real, const D: usize, N> {
     state: ParticleState<T, D>,
     params: SolverParams<T, D>,
     boundary: AnyBoundary,
-    kernel: ScaledKernel<K, T, D>,
-    scheme: S,
     neighbors: N,
     open: OpenFlow<T, D>,
     clock: Clock<T>,
@@ -159,22 +394,124 @@ where
         boundary: impl Into<AnyBoundary>,
         neighbors: N,
     ) -> SphResult<Self> {
+        let h = scheme.h();
+        if !(h > T::zero()) {
+            return Err(SphError::invalid("h", "smoothing length must be positive"));
+        }
+        let physics = KernelScheme {
+            kernel: ScaledKernel::<K, T, D>::new(h),
+            scheme,
+        };
+        let core = SolverCore::new(particles, params, boundary.into(), neighbors, &physics)?;
+        Ok(Self { core, physics })
+    }
+
+    /// Add open boundaries (inlet and outlet buffer zones, [`OpenBoundary`]): every
+    /// [`ParticleKind::Buffer`] particle must lie in one zone's buffer, and no fluid particle
+    /// may. Storage for `reserve` more particles is set aside, so that a run whose particle
+    /// count changes by up to that much never reallocates (it still works beyond it, amortised).
+    pub fn with_open_boundaries(
+        mut self,
+        zones: Vec<OpenBoundary<T, D>>,
+        reserve: usize,
+    ) -> SphResult<Self> {
+        let transport = self.physics.scheme.transport();
+        self.core.add_open_boundaries(zones, reserve, transport)?;
+        Ok(self)
+    }
+
+    /// Advance one time step; returns Δt. On instability the error names step, time and
+    /// particle.
+    pub fn step(&mut self) -> SphResult<T> {
+        self.core.step(&self.physics)
+    }
+
+    /// Simulated time.
+    pub fn time(&self) -> T {
+        self.core.clock.time
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.core.clock.steps
+    }
+    /// Force evaluations so far (two per step for the predictor–corrector).
+    pub fn force_evaluations(&self) -> u64 {
+        self.core.clock.force_evaluations
+    }
+    /// The last Δt.
+    pub fn last_dt(&self) -> T {
+        self.core.clock.last_dt
+    }
+    /// The particles, in the solver's current (cell) order.
+    pub fn particles(&self) -> &Particles<T, D> {
+        &self.core.state.particles
+    }
+    /// The original (scene) index of each particle, in the solver's current order.
+    pub fn ids(&self) -> &[u32] {
+        &self.core.state.ids
+    }
+    /// Every per-particle array of the run.
+    pub fn state(&self) -> &ParticleState<T, D> {
+        &self.core.state
+    }
+    /// The parameters.
+    pub fn params(&self) -> &SolverParams<T, D> {
+        &self.core.params
+    }
+    /// The scheme.
+    pub fn scheme(&self) -> &S {
+        &self.physics.scheme
+    }
+    /// The boundary model.
+    pub fn boundary(&self) -> &AnyBoundary {
+        &self.core.boundary
+    }
+    /// The smoothing kernel at h.
+    pub fn kernel(&self) -> &ScaledKernel<K, T, D> {
+        &self.physics.kernel
+    }
+    /// The neighbour search of the last force evaluation.
+    pub fn neighbors(&self) -> &N {
+        &self.core.neighbors
+    }
+    /// The kernel corrections L_i of the last force evaluation, in the current particle order
+    /// ([`KernelCorrection`]; the identity for wall particles); empty when the option is off.
+    pub fn kernel_corrections(&self) -> &[Matrix<T, D>] {
+        &self.core.state.corr
+    }
+    /// The open boundaries.
+    pub fn open_boundaries(&self) -> &[OpenBoundary<T, D>] {
+        &self.core.open.zones
+    }
+    /// Fluid mass that has entered through the inlets so far (net of back flow).
+    pub fn inflow_mass(&self) -> T {
+        self.core.open.inflow_mass
+    }
+    /// Fluid mass that has left through the outlets so far (net of back flow).
+    pub fn outflow_mass(&self) -> T {
+        self.core.open.outflow_mass
+    }
+}
+
+impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
+    fn new(
+        particles: Particles<T, D>,
+        params: SolverParams<T, D>,
+        boundary: AnyBoundary,
+        neighbors: N,
+        m: &dyn Discretisation<T, D, N>,
+    ) -> SphResult<Self> {
         particles.validate()?;
         particles.check_finite()?;
         if !(params.cfl > T::zero()) {
             return Err(SphError::invalid("time.cfl", "must be positive"));
         }
-        let h = scheme.h();
-        if !(h > T::zero()) {
-            return Err(SphError::invalid("h", "smoothing length must be positive"));
-        }
-        if scheme.transport() == Transport::Shifted && !(params.shifting > T::zero()) {
+        if m.transport() == Transport::Shifted && !(params.shifting > T::zero()) {
             return Err(SphError::invalid(
                 "physics.shifting",
                 "the shifted transport velocity needs a positive shifting coefficient",
             ));
         }
-        let kernel = ScaledKernel::<K, T, D>::new(h);
         let gnorm = params.gravity.norm();
         let up = if gnorm > T::zero() {
             -params.gravity / gnorm
@@ -183,17 +520,14 @@ where
         };
         let n = particles.len();
         let mut state = ParticleState::new(particles);
-        if S::EVOLVES_MASS {
+        if m.evolves_mass() {
             state.mass_prev = state.particles.mass.clone();
         }
-        let rho0 = scheme.eos().rho0();
         let mut s = Self {
-            summation_kappa: lattice_kappa(&kernel, &state.particles, rho0),
+            summation_kappa: m.lattice_kappa(&state.particles),
             state,
             params,
-            boundary: boundary.into(),
-            kernel,
-            scheme,
+            boundary,
             neighbors,
             open: OpenFlow::closed(n as u32),
             clock: Clock {
@@ -208,28 +542,26 @@ where
             scratch: Scratch::default(),
             up,
         };
-        s.update_pressure();
+        s.update_pressure(m);
         // Probes and observers may query the neighbour structure before the first step.
         s.neighbors.rebuild(&s.state.particles.pos)?;
         Ok(s)
     }
 
-    /// Add open boundaries (inlet and outlet buffer zones, [`OpenBoundary`]): every
-    /// [`ParticleKind::Buffer`] particle must lie in one zone's buffer, and no fluid particle
-    /// may. Storage for `reserve` more particles is set aside, so that a run whose particle
-    /// count changes by up to that much never reallocates (it still works beyond it, amortised).
-    pub fn with_open_boundaries(
-        mut self,
+    /// [`Solver::with_open_boundaries`].
+    fn add_open_boundaries(
+        &mut self,
         zones: Vec<OpenBoundary<T, D>>,
         reserve: usize,
-    ) -> SphResult<Self> {
+        transport: Transport,
+    ) -> SphResult<()> {
         if zones.len() >= NO_ZONE as usize {
             return Err(SphError::invalid(
                 "inlet/outlet",
                 format!("at most {} open boundaries", NO_ZONE as usize - 1),
             ));
         }
-        if self.scheme.transport() == Transport::Eulerian {
+        if transport == Transport::Eulerian {
             return Err(SphError::invalid(
                 "physics.transport",
                 "open boundaries need moving particles (a Lagrangian or shifted transport)",
@@ -264,73 +596,7 @@ where
         self.state.zone = zone;
         self.open.zones = zones;
         self.state.reserve(reserve);
-        Ok(self)
-    }
-
-    /// Simulated time.
-    pub fn time(&self) -> T {
-        self.clock.time
-    }
-    /// Steps taken.
-    pub fn steps(&self) -> u64 {
-        self.clock.steps
-    }
-    /// Force evaluations so far (two per step for the predictor–corrector).
-    pub fn force_evaluations(&self) -> u64 {
-        self.clock.force_evaluations
-    }
-    /// The last Δt.
-    pub fn last_dt(&self) -> T {
-        self.clock.last_dt
-    }
-    /// The particles, in the solver's current (cell) order.
-    pub fn particles(&self) -> &Particles<T, D> {
-        &self.state.particles
-    }
-    /// The original (scene) index of each particle, in the solver's current order.
-    pub fn ids(&self) -> &[u32] {
-        &self.state.ids
-    }
-    /// Every per-particle array of the run.
-    pub fn state(&self) -> &ParticleState<T, D> {
-        &self.state
-    }
-    /// The parameters.
-    pub fn params(&self) -> &SolverParams<T, D> {
-        &self.params
-    }
-    /// The scheme.
-    pub fn scheme(&self) -> &S {
-        &self.scheme
-    }
-    /// The boundary model.
-    pub fn boundary(&self) -> &AnyBoundary {
-        &self.boundary
-    }
-    /// The smoothing kernel at h.
-    pub fn kernel(&self) -> &ScaledKernel<K, T, D> {
-        &self.kernel
-    }
-    /// The neighbour search of the last force evaluation.
-    pub fn neighbors(&self) -> &N {
-        &self.neighbors
-    }
-    /// The kernel corrections L_i of the last force evaluation, in the current particle order
-    /// ([`KernelCorrection`]; the identity for wall particles); empty when the option is off.
-    pub fn kernel_corrections(&self) -> &[Matrix<T, D>] {
-        &self.state.corr
-    }
-    /// The open boundaries.
-    pub fn open_boundaries(&self) -> &[OpenBoundary<T, D>] {
-        &self.open.zones
-    }
-    /// Fluid mass that has entered through the inlets so far (net of back flow).
-    pub fn inflow_mass(&self) -> T {
-        self.open.inflow_mass
-    }
-    /// Fluid mass that has left through the outlets so far (net of back flow).
-    pub fn outflow_mass(&self) -> T {
-        self.open.outflow_mass
+        Ok(())
     }
 
     fn at(&self) -> At<'_> {
@@ -341,9 +607,8 @@ where
         }
     }
 
-    /// Advance one time step; returns Δt. On instability the error names step, time and
-    /// particle.
-    pub fn step(&mut self) -> SphResult<T> {
+    /// [`Solver::step`].
+    fn step(&mut self, m: &dyn Discretisation<T, D, N>) -> SphResult<T> {
         if self.clock.steps == 0
             && !self.open.is_open()
             && self.state.particles.count(ParticleKind::Buffer) > 0
@@ -358,33 +623,36 @@ where
             .steps
             .is_multiple_of(self.params.resort_interval as u64);
         let dt = match self.params.integrator {
-            Integrator::Verlet => self.step_verlet()?,
-            Integrator::Symplectic => self.step_symplectic()?,
-            Integrator::PredictorCorrector => self.step_predictor_corrector()?,
+            Integrator::Verlet => self.step_verlet(m)?,
+            Integrator::Symplectic => self.step_symplectic(m)?,
+            Integrator::PredictorCorrector => self.step_predictor_corrector(m)?,
         };
-        if self.scheme.transport() == Transport::Lagrangian {
-            self.shift(dt)?;
+        if m.transport() == Transport::Lagrangian {
+            self.shift(m, dt)?;
         }
-        let c0 = self.scheme.eos().c0();
-        if self.open.step_events(&mut self.state, dt, c0)? {
-            self.update_pressure();
+        if self.open.step_events(&mut self.state, dt, m.c0())? {
+            self.update_pressure(m);
         }
         self.clock.time += dt;
         self.clock.steps += 1;
         self.clock.last_dt = dt;
-        let rho0 = self.scheme.eos().rho0();
-        check_state(&self.state.particles, rho0, S::EVOLVES_MASS, &self.at())?;
+        check_state(
+            &self.state.particles,
+            m.rho0(),
+            m.evolves_mass(),
+            &self.at(),
+        )?;
         Ok(dt)
     }
 
     /// Verlet: one force evaluation, then the leapfrog update ([`integrate::verlet`]).
-    fn step_verlet(&mut self) -> SphResult<T> {
-        let dt = self.evaluate(self.clock.time)?;
+    fn step_verlet(&mut self, m: &dyn Discretisation<T, D, N>) -> SphResult<T> {
+        let dt = self.evaluate(m, self.clock.time)?;
         let euler = self
             .clock
             .steps
             .is_multiple_of(self.params.verlet_interval as u64);
-        let update = self.update();
+        let update = self.update(m);
         integrate::verlet(&mut self.state, &update, dt, euler);
         self.wrap_positions();
         Ok(dt)
@@ -396,41 +664,41 @@ where
     /// velocity, so that the acoustic coupling of v and ρ stays staggered (drifting ρ with rates
     /// from the force evaluation instead made the dam break unstable at CFL 0.2). Costs one
     /// force evaluation plus one density-rate pass per step.
-    fn step_symplectic(&mut self) -> SphResult<T> {
+    fn step_symplectic(&mut self, m: &dyn Discretisation<T, D, N>) -> SphResult<T> {
         if !self.clock.have_rates {
-            self.clock.next_dt = self.evaluate(self.clock.time)?;
+            self.clock.next_dt = self.evaluate(m, self.clock.time)?;
         }
         let dt = self.clock.next_dt;
-        let update = self.update();
+        let update = self.update(m);
         integrate::kick_drift(&mut self.state, &update, dt);
         self.wrap_positions();
         self.refresh_neighbors()?;
-        self.density_pass();
+        self.density_pass(m);
         integrate::drift_density(&mut self.state, &update, dt);
-        self.clock.next_dt = self.force_pass(self.clock.time + dt)?;
+        self.clock.next_dt = self.force_pass(m, self.clock.time + dt)?;
         integrate::kick(&mut self.state, dt);
         Ok(dt)
     }
 
     /// Midpoint predictor–corrector (Monaghan 1989): forces at t^n, predictor to t^{n+½},
     /// forces there, corrector. Two force evaluations per step.
-    fn step_predictor_corrector(&mut self) -> SphResult<T> {
-        let dt = self.evaluate(self.clock.time)?;
-        let update = self.update();
+    fn step_predictor_corrector(&mut self, m: &dyn Discretisation<T, D, N>) -> SphResult<T> {
+        let dt = self.evaluate(m, self.clock.time)?;
+        let update = self.update(m);
         integrate::predict(&mut self.state, &update, dt, &mut self.scratch.start);
         self.wrap_positions();
-        self.evaluate(self.clock.time + T::lit(0.5) * dt)?;
+        self.evaluate(m, self.clock.time + T::lit(0.5) * dt)?;
         integrate::correct(&mut self.state, &update, dt, &self.scratch.start);
         self.wrap_positions();
         Ok(dt)
     }
 
-    fn update(&self) -> Update<T> {
+    fn update(&self, m: &dyn Discretisation<T, D, N>) -> Update<T> {
         Update {
             boundary: self.boundary,
-            rho0: self.scheme.eos().rho0(),
-            transport: self.scheme.transport(),
-            evolves_mass: S::EVOLVES_MASS,
+            rho0: m.rho0(),
+            transport: m.transport(),
+            evolves_mass: m.evolves_mass(),
         }
     }
 
@@ -438,15 +706,14 @@ where
         integrate::wrap_positions(&mut self.state.particles.pos, &self.params.periodicity);
     }
 
-    fn update_pressure(&mut self) {
-        let eos = *self.scheme.eos();
-        update_pressure(&mut self.state.particles, &mut self.state.sound, &eos);
+    fn update_pressure(&mut self, m: &dyn Discretisation<T, D, N>) {
+        m.update_pressure(&mut self.state.particles, &mut self.state.sound);
     }
 
     /// One force evaluation at time `t`: neighbour search, then [`force_pass`](Self::force_pass).
-    fn evaluate(&mut self, t: T) -> SphResult<T> {
+    fn evaluate(&mut self, m: &dyn Discretisation<T, D, N>, t: T) -> SphResult<T> {
         self.refresh_neighbors()?;
-        self.force_pass(t)
+        self.force_pass(m, t)
     }
 
     /// Rebuild the neighbour structure; when a re-sort is due, reorder the whole state by cell
@@ -472,36 +739,30 @@ where
 
     /// The pre-passes, the symmetric pair loop, gravity and the time step, at the current
     /// positions (the neighbour structure must be current). Returns the CFL Δt.
-    fn force_pass(&mut self, t: T) -> SphResult<T> {
-        let eos = *self.scheme.eos();
+    fn force_pass(&mut self, m: &dyn Discretisation<T, D, N>, t: T) -> SphResult<T> {
         if self.params.density == DensityMode::Summation {
-            summation_density(
+            m.summation_density(
                 &self.neighbors,
-                &self.kernel,
                 &self.state.particles,
                 self.summation_kappa,
                 self.params.surface_shepard,
-                eos.rho0(),
                 &mut self.scratch.densities,
             );
             std::mem::swap(&mut self.state.particles.rho, &mut self.scratch.densities);
         }
-        self.ghost_node_pass();
-        self.open.buffer_values(
+        self.ghost_node_pass(m);
+        m.buffer_values(
+            &mut self.open,
             &self.neighbors,
-            &self.kernel,
             &mut self.state.particles,
             &self.state.zone,
-            &eos,
             self.params.gravity.norm(),
         );
-        self.update_pressure();
-        self.pair_fields();
+        self.update_pressure(m);
+        self.pair_fields(m);
         let walls_evolve = self.boundary.evolves_wall_density();
-        let mu_max = pairs::force_rates(
+        let mu_max = m.force_rates(
             &self.neighbors,
-            &self.kernel,
-            &self.scheme,
             &mut self.state,
             self.up,
             walls_evolve,
@@ -514,10 +775,10 @@ where
             &s.sound,
             &s.particles.kind,
             gravity,
-            self.kernel.h(),
+            m.h(),
             mu_max,
             self.params.cfl,
-            self.scheme.dt_limit(),
+            m.dt_limit(),
         );
         self.clock.force_evaluations += 1;
         self.clock.have_rates = true;
@@ -526,12 +787,10 @@ where
 
     /// Density rates alone at the current positions and velocities (the neighbour structure
     /// must be current): the density drift of kick–drift–kick.
-    fn density_pass(&mut self) {
-        self.pair_fields();
-        pairs::density_rates(
+    fn density_pass(&mut self, m: &dyn Discretisation<T, D, N>) {
+        self.pair_fields(m);
+        m.density_rates(
             &self.neighbors,
-            &self.kernel,
-            &self.scheme,
             &mut self.state,
             self.up,
             self.boundary.evolves_wall_density(),
@@ -541,54 +800,35 @@ where
     /// The per-particle fields the pair terms read besides the state: the support pass
     /// (kernel corrections, renormalised gradients, shifted-transport velocity) and the
     /// no-slip/free-slip velocities of DBC walls (mDBC sets them at its ghost nodes).
-    fn pair_fields(&mut self) {
-        let p = &self.state.particles;
-        let shift_scale = (self.scheme.transport() == Transport::Shifted)
-            .then(|| self.params.shifting * self.kernel.h() * max_fluid_speed(&p.vel, &p.kind));
-        let models = SupportModels {
-            correction: self.params.kernel_correction,
-            gradients: self.scheme.gradients(),
-            shift_scale,
-        };
-        let s = &mut self.state;
-        support_pass(
+    fn pair_fields(&mut self, m: &dyn Discretisation<T, D, N>) {
+        m.support_pass(
             &self.neighbors,
-            &self.kernel,
-            &s.particles,
-            &models,
-            &mut s.corr,
-            &mut s.grads,
-            &mut s.shift_dv,
+            &mut self.state,
+            self.params.kernel_correction,
+            self.params.shifting,
         );
         let mode = self.params.wall_velocity;
         if mode != WallVelocity::Prescribed && self.boundary.ghost_nodes().is_none() {
+            let s = &mut self.state;
             s.wall_vel.resize(s.len(), Vector::zeros());
-            dbc_wall_velocities(
-                &self.neighbors,
-                &self.kernel,
-                &s.particles,
-                mode,
-                &mut s.wall_vel,
-            );
+            m.dbc_wall_velocities(&self.neighbors, &s.particles, mode, &mut s.wall_vel);
         }
     }
 
     /// mDBC ([`BoundaryModel::ghost_nodes`]): wall densities and, for no- or free-slip, wall
     /// velocities from the fluid at the ghost nodes ([`ghost_nodes`]).
-    fn ghost_node_pass(&mut self) {
+    fn ghost_node_pass(&mut self, m: &dyn Discretisation<T, D, N>) {
         let Some(threshold) = self.boundary.ghost_nodes() else {
             return;
         };
         let mode = self.params.wall_velocity;
         let s = &mut self.state;
         s.wall_vel.resize(s.len(), Vector::zeros());
-        ghost_nodes(
+        m.ghost_nodes(
             &self.neighbors,
-            &self.kernel,
             &s.particles,
             &self.boundary,
             T::lit(threshold),
-            self.scheme.eos().rho0(),
             mode,
             &mut self.scratch.densities,
             &mut s.wall_vel,
@@ -605,7 +845,7 @@ where
     }
 
     /// Fickian particle shifting ([`SolverParams::shifting`]) at the positions after the step.
-    fn shift(&mut self, dt: T) -> SphResult<()> {
+    fn shift(&mut self, m: &dyn Discretisation<T, D, N>, dt: T) -> SphResult<()> {
         let a = self.params.shifting;
         if !(a > T::zero()) {
             return Ok(());
@@ -613,9 +853,8 @@ where
         self.neighbors
             .rebuild(&self.state.particles.pos)
             .map_err(|e| self.at().name(e))?;
-        shift_particles(
+        m.shift_particles(
             &self.neighbors,
-            &self.kernel,
             &mut self.state.particles,
             a,
             dt,

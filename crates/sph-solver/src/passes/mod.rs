@@ -30,13 +30,35 @@ pub(crate) const UPDATE_TASK: usize = 1024;
 /// parallel, where `outs` yields particle i's outputs (one array's entry, a zip of several, or
 /// optional ones); `f` visits the neighbours of i itself through the visitor, so a pass reads
 /// like its formula.
+///
+/// `f` is called through `&dyn Fn`, once per particle (a particle's neighbour loop inside `f`
+/// stays static and inlined): rayon's scheduling code is then compiled once per kind of output
+/// rather than once per pass, kernel and scheme, which was a third of the solver's code.
 #[inline]
 pub(crate) fn each_particle<I, F>(outs: I, f: F)
 where
     I: IndexedParallelIterator,
     F: Fn(usize, I::Item) + Sync + Send,
 {
+    each_particle_dyn(outs, &f);
+}
+
+fn each_particle_dyn<I: IndexedParallelIterator>(outs: I, f: &(dyn Fn(usize, I::Item) + Sync)) {
     outs.enumerate()
         .with_min_len(NEIGHBOUR_TASK)
         .for_each(|(i, o)| f(i, o));
+}
+
+/// `f(b, item_b)` for each item of `items` in parallel, `f` called through `&dyn Fn` (as in
+/// [`each_particle`]): for loops over a few large blocks, such as the pair loop's.
+pub(crate) fn each_block<I, F>(items: I, f: F)
+where
+    I: IndexedParallelIterator,
+    F: Fn(usize, I::Item) + Sync + Send,
+{
+    each_block_dyn(items, &f);
+}
+
+fn each_block_dyn<I: IndexedParallelIterator>(items: I, f: &(dyn Fn(usize, I::Item) + Sync)) {
+    items.enumerate().for_each(|(b, o)| f(b, o));
 }

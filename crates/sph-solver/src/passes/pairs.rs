@@ -4,8 +4,8 @@
 //! is gathered by [`PairView`], and what a pair of kinds contributes is decided in one match
 //! per loop.
 
-use super::each_particle;
 use super::integrate::Drift;
+use super::{each_block, each_particle};
 use crate::state::ParticleState;
 use rayon::prelude::*;
 use sph_core::{Matrix, ParticleKind, Particles, Real, Vector};
@@ -207,114 +207,113 @@ where
         blocks.resize_with(nblocks, BlockScratch::default);
     }
     let zero = Vector::<T, D>::zeros();
-    acc_out
+    let items = acc_out
         .par_chunks_mut(block_len)
         .zip(drho_out.par_chunks_mut(block_len))
         .zip(dmass_out.par_chunks_mut(block_len))
-        .zip(blocks.par_iter_mut())
-        .enumerate()
-        .for_each(|(b, (((acc, drho), dmass), scratch))| {
-            let start = b * block_len;
-            let end = start + acc.len();
-            let spill_len = window.min(n - end);
-            acc.fill(zero);
-            drho.fill(T::zero());
-            dmass.fill(T::zero());
-            scratch.acc.clear();
-            scratch.acc.resize(spill_len, zero);
-            scratch.drho.clear();
-            scratch.drho.resize(spill_len, T::zero());
-            scratch.dmass.clear();
-            if S::EVOLVES_MASS {
-                scratch.dmass.resize(spill_len, T::zero());
-            }
-            scratch.overflow.clear();
-            scratch.mu = T::zero();
-            for i in start..end {
-                let fluid_i = kind[i] == ParticleKind::Fluid;
-                let pi = view.get(i);
-                let (mut a_i, mut d_i, mut m_i, mut mu) = (zero, T::zero(), T::zero(), scratch.mu);
-                nb.for_each_neighbor_after(&pos[i], i, |j, x_ij, r2| {
-                    let fluid_j = kind[j] == ParticleKind::Fluid;
-                    if !fluid_i && !fluid_j {
-                        return;
+        .zip(blocks.par_iter_mut());
+    each_block(items, |b, (((acc, drho), dmass), scratch)| {
+        let start = b * block_len;
+        let end = start + acc.len();
+        let spill_len = window.min(n - end);
+        acc.fill(zero);
+        drho.fill(T::zero());
+        dmass.fill(T::zero());
+        scratch.acc.clear();
+        scratch.acc.resize(spill_len, zero);
+        scratch.drho.clear();
+        scratch.drho.resize(spill_len, T::zero());
+        scratch.dmass.clear();
+        if S::EVOLVES_MASS {
+            scratch.dmass.resize(spill_len, T::zero());
+        }
+        scratch.overflow.clear();
+        scratch.mu = T::zero();
+        for i in start..end {
+            let fluid_i = kind[i] == ParticleKind::Fluid;
+            let pi = view.get(i);
+            let (mut a_i, mut d_i, mut m_i, mut mu) = (zero, T::zero(), T::zero(), scratch.mu);
+            nb.for_each_neighbor_after(&pos[i], i, |j, x_ij, r2| {
+                let fluid_j = kind[j] == ParticleKind::Fluid;
+                if !fluid_i && !fluid_j {
+                    return;
+                }
+                let f = kernel.f(r2.sqrt());
+                let pair = view.pair(i, j, x_ij, r2, f, &up, (fluid_i, fluid_j));
+                let pj = view.get(j);
+                let back = || pair.reversed();
+                use ParticleKind::{Boundary, Buffer, Fluid};
+                let (ri, rj) = match (kind[i], kind[j]) {
+                    (Fluid, Fluid) => scheme.fluid_pair_both(&pi, &pj, &pair),
+                    (Fluid, Buffer) => (
+                        scheme.fluid_pair_both(&pi, &pj, &pair).0,
+                        PairRates::default(),
+                    ),
+                    (Buffer, Fluid) => (
+                        PairRates::default(),
+                        scheme.fluid_pair_both(&pi, &pj, &pair).1,
+                    ),
+                    (Fluid, _) => {
+                        let ri = scheme.wall_pair(&pi, &pj, &pair);
+                        let dj = if walls_evolve {
+                            scheme.wall_density_rate(&pj, &pi, &back())
+                        } else {
+                            T::zero()
+                        };
+                        (
+                            ri,
+                            PairRates {
+                                drho: dj,
+                                ..PairRates::default()
+                            },
+                        )
                     }
-                    let f = kernel.f(r2.sqrt());
-                    let pair = view.pair(i, j, x_ij, r2, f, &up, (fluid_i, fluid_j));
-                    let pj = view.get(j);
-                    let back = || pair.reversed();
-                    use ParticleKind::{Boundary, Buffer, Fluid};
-                    let (ri, rj) = match (kind[i], kind[j]) {
-                        (Fluid, Fluid) => scheme.fluid_pair_both(&pi, &pj, &pair),
-                        (Fluid, Buffer) => (
-                            scheme.fluid_pair_both(&pi, &pj, &pair).0,
-                            PairRates::default(),
-                        ),
-                        (Buffer, Fluid) => (
-                            PairRates::default(),
-                            scheme.fluid_pair_both(&pi, &pj, &pair).1,
-                        ),
-                        (Fluid, _) => {
-                            let ri = scheme.wall_pair(&pi, &pj, &pair);
-                            let dj = if walls_evolve {
-                                scheme.wall_density_rate(&pj, &pi, &back())
-                            } else {
-                                T::zero()
-                            };
-                            (
-                                ri,
-                                PairRates {
-                                    drho: dj,
-                                    ..PairRates::default()
-                                },
-                            )
-                        }
-                        (Boundary, _) => {
-                            let rj = scheme.wall_pair(&pj, &pi, &back());
-                            let di = if walls_evolve {
-                                scheme.wall_density_rate(&pi, &pj, &pair)
-                            } else {
-                                T::zero()
-                            };
-                            (
-                                PairRates {
-                                    drho: di,
-                                    mu: rj.mu,
-                                    ..PairRates::default()
-                                },
-                                rj,
-                            )
-                        }
-                        (Buffer, _) => return,
-                    };
-                    a_i += ri.acc;
-                    d_i += ri.drho;
-                    mu = mu.max(ri.mu);
+                    (Boundary, _) => {
+                        let rj = scheme.wall_pair(&pj, &pi, &back());
+                        let di = if walls_evolve {
+                            scheme.wall_density_rate(&pi, &pj, &pair)
+                        } else {
+                            T::zero()
+                        };
+                        (
+                            PairRates {
+                                drho: di,
+                                mu: rj.mu,
+                                ..PairRates::default()
+                            },
+                            rj,
+                        )
+                    }
+                    (Buffer, _) => return,
+                };
+                a_i += ri.acc;
+                d_i += ri.drho;
+                mu = mu.max(ri.mu);
+                if S::EVOLVES_MASS {
+                    m_i += ri.dmass;
+                }
+                if j < end {
+                    acc[j - start] += rj.acc;
+                    drho[j - start] += rj.drho;
                     if S::EVOLVES_MASS {
-                        m_i += ri.dmass;
+                        dmass[j - start] += rj.dmass;
                     }
-                    if j < end {
-                        acc[j - start] += rj.acc;
-                        drho[j - start] += rj.drho;
-                        if S::EVOLVES_MASS {
-                            dmass[j - start] += rj.dmass;
-                        }
-                    } else if j - end < spill_len {
-                        scratch.acc[j - end] += rj.acc;
-                        scratch.drho[j - end] += rj.drho;
-                        if S::EVOLVES_MASS {
-                            scratch.dmass[j - end] += rj.dmass;
-                        }
-                    } else {
-                        scratch.overflow.push((j as u32, rj.acc, rj.drho, rj.dmass));
+                } else if j - end < spill_len {
+                    scratch.acc[j - end] += rj.acc;
+                    scratch.drho[j - end] += rj.drho;
+                    if S::EVOLVES_MASS {
+                        scratch.dmass[j - end] += rj.dmass;
                     }
-                });
-                acc[i - start] += a_i;
-                drho[i - start] += d_i;
-                dmass[i - start] += m_i;
-                scratch.mu = mu;
-            }
-        });
+                } else {
+                    scratch.overflow.push((j as u32, rj.acc, rj.drho, rj.dmass));
+                }
+            });
+            acc[i - start] += a_i;
+            drho[i - start] += d_i;
+            dmass[i - start] += m_i;
+            scratch.mu = mu;
+        }
+    });
     let mut mu_max = T::zero();
     for (b, scratch) in blocks.iter().take(nblocks).enumerate() {
         let end = ((b + 1) * block_len).min(n);

@@ -39,6 +39,17 @@ pub(crate) fn shift_particles<T: Real, const D: usize, K: Kernel, N: NeighborVis
         &q.vel,
         buf,
     )?;
+    apply_shifts(p, per, buf);
+    Ok(())
+}
+
+/// x += δx (wrapped into the periodic box), v += δv, ρ += δρ: the kernel plays no part, so
+/// this is compiled once per dimension.
+fn apply_shifts<T: Real, const D: usize>(
+    p: &mut Particles<T, D>,
+    per: &Periodicity<T, D>,
+    buf: &[Shift<T, D>],
+) {
     p.pos
         .par_iter_mut()
         .zip(p.vel.par_iter_mut())
@@ -50,5 +61,4 @@ pub(crate) fn shift_particles<T: Real, const D: usize, K: Kernel, N: NeighborVis
             *v += s.dv;
             *r += s.drho;
         });
-    Ok(())
 }
