@@ -107,12 +107,12 @@ fn bad_input_says_what_to_change() {
             && err.contains("`free-slip`"),
         "{err}"
     );
-    // rsph on the dam break: every key to change, in one message
+    // rsph on the dam break (δ-SPH on three layers of mDBC): every key to change, in one message
     let err = run(&["--set", "scheme=rsph"]);
     for fix in [
         "time.integrator=symplectic",
         "physics.viscosity=none",
-        "tank.layers=3",
+        "physics.diffusion=none",
     ] {
         assert!(err.contains(&format!("--set {fix}")), "{fix}: {err}");
     }

@@ -9,13 +9,19 @@ use sph_gpu::{run_scene, DeviceUsed, GpuBackend, Precision};
 use sph_solver::{RunOptions, Scene};
 
 fn scene(name: &str, dp: f64, device: &str, t_end: f64) -> Scene {
-    let sets = [
+    let mut sets = vec![
         format!("dp={dp}"),
         format!("t_end={t_end}"),
         "output.frame_interval=0".to_string(),
         format!("output.observe_interval={t_end}"),
         format!("device=\"{device}\""),
     ];
+    if name == "dam_break_2d" {
+        // the device path runs DBC walls: the same physics on both sides (the scene ships mDBC)
+        for s in ["boundary=dbc", "tank.layers=1"] {
+            sets.push(s.to_string());
+        }
+    }
     Scene::load(name, &sets).expect("built-in scene")
 }
 

@@ -665,7 +665,10 @@ mod tests {
     #[test]
     fn kernel_corrections_are_refused_naming_the_key() {
         let scene = |c: &str| {
-            Scene::load("dam_break_2d", &[format!("physics.kernel_correction={c}")]).unwrap()
+            let sets = ["boundary=dbc", "tank.layers=1"].map(String::from);
+            let mut sets = sets.to_vec();
+            sets.push(format!("physics.kernel_correction={c}"));
+            Scene::load("dam_break_2d", &sets).unwrap()
         };
         check_scene(&scene("none")).unwrap();
         for c in ["shepard", "mls"] {

@@ -24,6 +24,11 @@ fn scene(device: &str, integrator: &str, extra: &[&str]) -> Scene {
         "t_end=0.3",
         "output.frame_interval=0",
         "output.observe_interval=0.02",
+        // the models the device path runs (the scene ships δ-SPH on mDBC)
+        "scheme=wcsph",
+        "physics.diffusion=none",
+        "boundary=dbc",
+        "tank.layers=1",
     ]
     .iter()
     .map(|s| s.to_string())

@@ -135,6 +135,20 @@ fn front_matches_martin_moyce_with_each_integrator() {
     }
 }
 
+/// The models the variants below start from (the scene's shipped defaults are δ-SPH on mDBC,
+/// which `front_matches_martin_moyce_with_each_integrator` runs): plain WCSPH on one layer of
+/// DBC, so that each variant changes one model.
+const WCSPH_DBC: [&str; 4] = [
+    "scheme=wcsph",
+    "physics.diffusion=none",
+    "boundary=dbc",
+    "tank.layers=1",
+];
+
+fn on_wcsph_dbc<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    WCSPH_DBC.iter().chain(extra).copied().collect()
+}
+
 #[test]
 fn front_matches_with_delta_sph_and_other_kernels() {
     for (name, extra) in [
@@ -160,7 +174,7 @@ fn front_matches_with_delta_sph_and_other_kernels() {
         ),
         ("summation", vec!["physics.density=summation"]),
     ] {
-        let (mean, max, s) = dam_break(name, &extra);
+        let (mean, max, s) = dam_break(name, &on_wcsph_dbc(&extra));
         eprintln!("{name}: mean |ΔZ| = {mean:.4}, max {max:.4}");
         assert!(
             mean < MEAN_TOL && max < MAX_TOL,
@@ -186,14 +200,15 @@ fn front_matches_with_delta_sph_and_other_kernels() {
 #[test]
 fn riemann_schemes_match_martin_moyce_like_wcsph() {
     for scheme in ["rsph", "rale-sph"] {
+        let scheme_set = format!("scheme={scheme}");
         let (mean, max, s) = dam_break(
             scheme,
-            &[
-                &format!("scheme={scheme}"),
+            &on_wcsph_dbc(&[
+                &scheme_set,
                 "physics.viscosity=none",
                 "time.integrator=symplectic",
                 "tank.layers=3",
-            ],
+            ]),
         );
         eprintln!(
             "{scheme}: mean |ΔZ| = {mean:.4}, max {max:.4}, {} steps",

@@ -178,6 +178,11 @@ fn dam_break(correction: &str) -> (f64, f64) {
         "dp=0.05".into(),
         "t_end=0.8".into(),
         "output.frame_interval=0".into(),
+        // WCSPH on one DBC layer, whatever the scene's shipped models
+        "scheme=wcsph".into(),
+        "physics.diffusion=none".into(),
+        "boundary=dbc".into(),
+        "tank.layers=1".into(),
         format!("physics.kernel_correction={correction}"),
     ];
     let scene = Scene::load("dam_break_2d", &sets).unwrap();

@@ -1181,6 +1181,31 @@ mod tests {
 
     const DAM: &str = include_str!("../../../../scenes/dam_break_2d.toml");
 
+    /// The dam break as plain WCSPH on one layer of DBC: the validation rules below are written
+    /// against those models, whatever the scene's shipped defaults.
+    const WCSPH_DBC: [&str; 4] = [
+        "scheme=wcsph",
+        "physics.diffusion=none",
+        "boundary=dbc",
+        "tank.layers=1",
+    ];
+
+    /// [`err`] on the dam break as [`WCSPH_DBC`], then `sets`.
+    fn dam_err(sets: &[&str]) -> String {
+        let all: Vec<&str> = WCSPH_DBC.iter().chain(sets).copied().collect();
+        err(DAM, &all)
+    }
+
+    /// The dam break as [`WCSPH_DBC`], then `sets`, parsed.
+    fn dam(sets: &[&str]) -> Result<Scene, SphError> {
+        let all: Vec<String> = WCSPH_DBC
+            .iter()
+            .chain(sets)
+            .map(|s| s.to_string())
+            .collect();
+        Scene::parse(DAM, &all)
+    }
+
     #[test]
     fn builtins_parse() {
         for (name, text) in BUILTIN_SCENES {
@@ -1191,34 +1216,34 @@ mod tests {
 
     #[test]
     fn bad_input_names_the_key() {
-        assert!(err(DAM, &["dp=0"]).contains("dp"));
-        assert!(err(DAM, &["dp=-0.1"]).contains("dp"));
-        assert!(err(DAM, &["kernel=wendland"]).contains("kernel"));
-        assert!(err(DAM, &["scheme=sph"]).contains("scheme"));
-        assert!(err(DAM, &["physics.alpah=0.1"]).contains("alpah"));
-        assert!(err(DAM, &["nonsense=1"]).contains("nonsense"));
-        assert!(err(DAM, &["observables.centreline=true"]).contains("centreline"));
+        assert!(dam_err(&["dp=0"]).contains("dp"));
+        assert!(dam_err(&["dp=-0.1"]).contains("dp"));
+        assert!(dam_err(&["kernel=wendland"]).contains("kernel"));
+        assert!(dam_err(&["scheme=sph"]).contains("scheme"));
+        assert!(dam_err(&["physics.alpah=0.1"]).contains("alpah"));
+        assert!(dam_err(&["nonsense=1"]).contains("nonsense"));
+        assert!(dam_err(&["observables.centreline=true"]).contains("centreline"));
         let d3 = include_str!("../../../../scenes/dam_break_3d.toml");
         assert!(err(d3, &["observables.centerline=true"]).contains("observables.centerline"));
-        assert!(err(DAM, &["=1"]).contains("--set"));
-        assert!(err(DAM, &["physics.viscosity=magic"]).contains("physics.viscosity"));
-        assert!(err(DAM, &["physics.diffusion=molteni"]).contains("delta-sph"));
-        assert!(err(DAM, &["time.integrator=euler"]).contains("time.integrator"));
-        assert!(err(DAM, &["physics.gravity=[0.0, 0.0]"]).contains("physics.c0"));
+        assert!(dam_err(&["=1"]).contains("--set"));
+        assert!(dam_err(&["physics.viscosity=magic"]).contains("physics.viscosity"));
+        assert!(dam_err(&["physics.diffusion=molteni"]).contains("delta-sph"));
+        assert!(dam_err(&["time.integrator=euler"]).contains("time.integrator"));
+        assert!(dam_err(&["physics.gravity=[0.0, 0.0]"]).contains("physics.c0"));
         let rsph = ["scheme=rsph", "physics.viscosity=none"];
-        assert!(err(DAM, &rsph).contains("time.integrator"));
+        assert!(dam_err(&rsph).contains("time.integrator"));
         assert!(
-            err(DAM, &["scheme=rsph", "time.integrator=symplectic"]).contains("physics.viscosity")
+            dam_err(&["scheme=rsph", "time.integrator=symplectic"]).contains("physics.viscosity")
         );
         let ok = [rsph[0], rsph[1], "time.integrator=symplectic"];
         // the one-layer DBC floor cannot hold the Riemann schemes' mirrored wall states
-        let thin = err(DAM, &ok);
+        let thin = dam_err(&ok);
         assert!(
             thin.contains("tank.layers") && thin.contains("at least 3"),
             "{thin}"
         );
         let three = [ok[0], ok[1], ok[2], "tank.layers=3"];
-        assert!(Scene::parse(DAM, &three.map(String::from)).is_ok());
+        assert!(dam(&three).is_ok());
         // a wider support needs more: Wendland at h = 2 dp reaches 4 dp
         let wide = [
             ok[0],
@@ -1227,17 +1252,17 @@ mod tests {
             "tank.layers=3",
             "physics.h_over_dp=2.0",
         ];
-        assert!(err(DAM, &wide).contains("at least 4"));
+        assert!(dam_err(&wide).contains("at least 4"));
         // mDBC's walls carry the fluid's state too
-        let mdbc = err(DAM, &["boundary=mdbc"]);
+        let mdbc = dam_err(&["boundary=mdbc"]);
         assert!(
             mdbc.contains("tank.layers") && mdbc.contains("mdbc"),
             "{mdbc}"
         );
-        assert!(Scene::parse(DAM, &["boundary=mdbc".into(), "tank.layers=3".into()]).is_ok());
-        assert!(err(DAM, &["boundary=ghost"]).contains("boundary"));
-        assert!(err(DAM, &["physics.wall_velocity=slip"]).contains("physics.wall_velocity"));
-        assert!(err(DAM, &["physics.kernel_correction=renormalise"])
+        assert!(dam(&["boundary=mdbc", "tank.layers=3"]).is_ok());
+        assert!(dam_err(&["boundary=ghost"]).contains("boundary"));
+        assert!(dam_err(&["physics.wall_velocity=slip"]).contains("physics.wall_velocity"));
+        assert!(dam_err(&["physics.kernel_correction=renormalise"])
             .contains("physics.kernel_correction"));
         let missing = DAM.replace("t_end", "# t_end");
         assert!(
@@ -1396,7 +1421,7 @@ mod tests {
     /// `--set scheme=rsph` on the dam break: one error that lists every key to change.
     #[test]
     fn riemann_scheme_error_lists_every_key_to_change() {
-        let e = err(DAM, &["scheme=rsph"]);
+        let e = dam_err(&["scheme=rsph"]);
         for fix in [
             "time.integrator=symplectic",
             "physics.viscosity=none",
@@ -1414,7 +1439,7 @@ mod tests {
             "physics.viscosity=none",
             "tank.layers=3",
         ];
-        assert!(Scene::parse(DAM, &sets.map(String::from)).is_ok());
+        assert!(dam(&sets).is_ok());
     }
 
     /// The estimate counts exactly the particles `build_particles` makes (buffers before the
@@ -1457,7 +1482,7 @@ mod tests {
     /// and the override.
     #[test]
     fn too_many_particles_are_refused_before_allocating() {
-        let e = err(DAM, &["dp=1e-7"]);
+        let e = dam_err(&["dp=1e-7"]);
         assert!(e.contains("`dp`") && e.contains("dp = 0.0000001"), "{e}");
         assert!(
             e.contains("2.00e14 fluid + 1.10e8 wall)") && e.contains("PiB"),
@@ -1468,9 +1493,9 @@ mod tests {
             "{e}"
         );
         // the limit is a scene key
-        let e = err(DAM, &["max_particles=1000"]);
+        let e = dam_err(&["max_particles=1000"]);
         assert!(e.contains("limit is 1000"), "{e}");
-        assert!(Scene::parse(DAM, &["max_particles=6000".into()]).is_ok());
+        assert!(dam(&["max_particles=6000"]).is_ok());
     }
 
     /// A TOML syntax error names the source, line and column.
