@@ -233,15 +233,16 @@ impl RunSpec {
             }
         }
         if self.case == Case::Cavity {
-            // walls of `layers` rows all round, the lid a support radius clear of the side
-            // walls (see the scene file), and the box around them
+            // walls of `layers` rows all round, the lid over the whole top on mDBC and a
+            // support radius clear of the side walls on DBC (`cavity_walls`), and the box
+            // around them
             let layers = layers.max(3);
             let lid = scene
                 .wall
                 .iter()
                 .find_map(|w| w.velocity.as_ref().map(|v| v[0]))
                 .unwrap_or(1.0);
-            scene.wall = cavity_walls(self.dp, layers, lid);
+            scene.wall = cavity_walls(self.dp, layers, lid, self.boundary);
             let t = layers as f64 * self.dp;
             if let Some(d) = scene.domain.as_mut() {
                 d.min = vec![-t, -t];
@@ -531,11 +532,21 @@ mod tests {
             boundary: BoundaryName::Dbc,
             t_end: None,
         };
-        // support 2h = 4 dp: four layers; the lid a support radius clear of the side walls
+        // support 2h = 4 dp: four layers; on DBC the lid a support radius clear of the side
+        // walls, on mDBC over the whole top
         let s = spec.scene().unwrap();
         assert_eq!(s.wall.len(), 6);
         let lid = s.wall.iter().find(|w| w.velocity.is_some()).unwrap();
         assert!((lid.min[0] - 0.2).abs() < 1e-12 && (lid.max[0] - 0.8).abs() < 1e-12);
+        let full = RunSpec {
+            boundary: BoundaryName::Mdbc,
+            ..spec
+        }
+        .scene()
+        .unwrap();
+        assert_eq!(full.wall.len(), 4);
+        let lid = full.wall.iter().find(|w| w.velocity.is_some()).unwrap();
+        assert!((lid.min[0] + 0.2).abs() < 1e-12 && (lid.max[0] - 1.2).abs() < 1e-12);
         assert!((s.domain.as_ref().unwrap().min[1] + 0.2).abs() < 1e-12);
         assert_eq!(s.physics.diffusion, DiffusionName::None);
         assert_eq!(

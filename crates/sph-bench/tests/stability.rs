@@ -479,7 +479,11 @@ fn tensile_instability_clumps_without_remedy_and_shifting_prevents_it() {
 #[test]
 fn f32_far_from_the_origin_loses_precision_within_its_rounding_bound() {
     // The 2D dam break at dp = 0.1, 200 steps of 1e-4 s, at the origin and shifted by 1e4 m.
-    let scene = Scene::load("dam_break_2d", &sets(&["dp=0.1"])).unwrap();
+    let scene = Scene::load(
+        "dam_break_2d",
+        &sets(&["dp=0.1", "boundary=dbc", "tank.layers=1"]),
+    )
+    .unwrap();
     let (dp, h, c0) = (scene.dp, scene.h(), scene.c0());
     let steps = 200;
     let base = build_particles::<2>(&scene).unwrap();
@@ -796,7 +800,13 @@ fn time_steps_above_the_cfl_limit_are_reported_never_nan() {
         // CFL numbers 0.2 (the scene's), 1 and 2 (the largest a scene accepts), then a fixed step
         // of 5 h/c0 (marked as CFL 5)
         for cfl in [0.2, 1.0, 2.0, 5.0] {
-            let mut s = sets(&["dp=0.1", "t_end=0.3", "output.frame_interval=0.05"]);
+            let mut s = sets(&[
+                "dp=0.1",
+                "t_end=0.3",
+                "output.frame_interval=0.05",
+                "boundary=dbc",
+                "tank.layers=1",
+            ]);
             if cfl <= 2.0 {
                 s.push(format!("time.cfl={cfl}"));
             } else {

@@ -24,7 +24,7 @@ fn cavity(name: &str, n: u32, t_end: f64, lid: f64) -> (CavityError, f64, Summar
         ],
     )
     .unwrap();
-    scene.wall = cavity_walls(dp, 3, lid);
+    scene.wall = cavity_walls(dp, 3, lid, scene.boundary);
     let d = scene.domain.as_mut().unwrap();
     d.min = vec![-3.0 * dp; 2];
     d.max = vec![1.0 + 3.0 * dp; 2];
@@ -65,16 +65,16 @@ fn cavity(name: &str, n: u32, t_end: f64, lid: f64) -> (CavityError, f64, Summar
     (e, change, s)
 }
 
-// Tolerances, in units of the lid speed U. Measured errors (u, v RMS; u, v max) at t = 5:
-// L/25: 0.054, 0.054; 0.080, 0.097. L/35: 0.052, 0.040; 0.096, 0.062. L/50: 0.055, 0.044; 0.127,
-// 0.084 (docs/accuracy.md, "Lid-driven cavity"). They do not fall with dp: the error is not the
-// O(h²) of the operators nor the O(dp) of the shortened lid but that of the DBC walls, whose
-// densities creep up where the averaged near-wall flow points into a wall (largest below the
-// stagnation corner), a resolution-independent wall-model error. At L/25 the errors of
-// successive snapshots (t = 2, 3, 4, 5) spread by ±0.01 in RMS and ±0.03 in max (particle
-// noise: 25 particles across). The tolerances are the largest values measured over those
-// snapshots and resolutions (RMS 0.074, max 0.127) rounded up by that spread. Fluid at rest is
-// off by the reference itself (u RMS 0.39, v RMS 0.14, max 0.79 and 0.25), far outside them.
+// Tolerances, in units of the lid speed U. Measured errors (u, v RMS; u, v max) at t = 5 with the
+// scene's mDBC walls and the lid over the whole top: L/25: 0.069, 0.068; 0.102, 0.119. L/50:
+// 0.056, 0.055; 0.089, 0.108 (docs/accuracy.md, "Lid-driven cavity"). With DBC walls and a lid
+// shortened by the wall thickness at each end (the earlier scene) they were L/25: 0.054, 0.054;
+// 0.080, 0.097 and L/50: 0.055, 0.044; 0.127, 0.084: neither falls with dp, the error is that
+// of the weakly compressible Lagrangian scheme near the walls, not the O(h²) of the operators.
+// At L/25 the errors of successive snapshots (t = 2, 3, 4, 5) spread by ±0.01 in RMS and ±0.03
+// in max (particle noise: 25 particles across). The tolerances are the largest values measured
+// (RMS 0.069, max 0.119) rounded up by that spread. Fluid at rest is off by the reference itself
+// (u RMS 0.39, v RMS 0.14, max 0.79 and 0.25), far outside them.
 const RMS_TOL: f64 = 0.08;
 const MAX_TOL: f64 = 0.15;
 // Steady state: over the last L/U the kinetic energy changes by 1.0 % at L/25 (0.7 % at L/50;

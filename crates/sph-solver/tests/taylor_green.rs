@@ -273,3 +273,49 @@ fn decay_csv_l1_is_the_speed_error_against_the_exact_vortex() {
     );
     assert!(*l1.last().unwrap() > 1e-4, "l1 at t_end = {:?}", l1.last());
 }
+
+/// The shipped scene (R-ALE-SPH, shifted transport, van Leer states; nx = 50, t = 1) against
+/// the references of issue 16:
+/// - L1 of the speed at t = 1 (`decay.csv` `l1`) below PySPH's best at the same resolution,
+///   0.036 (EDAC with the transport-velocity formulation, Ramachandran & Puri 2019; measured
+///   here 0.0096);
+/// - the decay rate, the least-squares slope of ln u_max(t) over 0 ≤ t ≤ 1, within the error a
+///   scheme that keeps its particles regular must make: the Morris operator's lattice deficit
+///   |λ − 1| (λ from the kernel formula above, 0.959) plus the weak compressibility O(Ma²) =
+///   1 % (measured −1.1 %).
+#[test]
+fn shipped_scene_beats_pysph_and_decays_within_the_lattice_bound() {
+    let scene = Scene::load("taylor_green_2d", &["output.frame_interval=0".into()]).unwrap();
+    assert_eq!(scene.dp, 0.02, "the scene runs nx = 50");
+    let dir = std::env::temp_dir().join(format!("sph_tgv_shipped_{}", std::process::id()));
+    let s = run_scene(&scene, RunOptions::new(&dir)).unwrap();
+    assert_eq!(s.status, RunStatus::Completed, "{:?}", s.error);
+    let csv = read_csv(dir.join("decay.csv")).unwrap();
+    let (t, um, l1) = (
+        csv.column("t").unwrap(),
+        csv.column("max_speed").unwrap(),
+        csv.column("l1").unwrap(),
+    );
+    let n = t.len() as f64;
+    let (mt, mu) = (
+        t.iter().sum::<f64>() / n,
+        um.iter().map(|u| u.ln()).sum::<f64>() / n,
+    );
+    let slope = t
+        .iter()
+        .zip(&um)
+        .map(|(t, u)| (t - mt) * (u.ln() - mu))
+        .sum::<f64>()
+        / t.iter().map(|t| (t - mt) * (t - mt)).sum::<f64>();
+    let b = -8.0 * PI * PI / RE;
+    let rate_error = slope / b - 1.0;
+    let bound = (lattice_viscosity_ratio(50, 1.3) - 1.0).abs() + 0.01;
+    let l1_end = *l1.last().unwrap();
+    eprintln!(
+        "TGV shipped: L1(t = {:.3}) = {l1_end:.4}, decay-rate error {rate_error:+.4} (bound {bound:.4}), {:.1} s",
+        t.last().unwrap(),
+        s.wall_seconds
+    );
+    assert!(l1_end < 0.036, "L1 = {l1_end}");
+    assert!(rate_error.abs() <= bound, "decay-rate error {rate_error}");
+}

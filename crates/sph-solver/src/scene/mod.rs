@@ -1149,25 +1149,38 @@ fn apply_override(root: &mut toml::Value, spec: &str) -> Result<(), SphError> {
     Ok(())
 }
 
-/// The walls of the unit lid-driven cavity (`lid_driven_cavity_2d`) at spacing `dp`: `layers`
-/// rows of wall particles all round; the lid, at speed `lid` along x, over
-/// layers·dp ≤ x ≤ 1 − layers·dp, and the strips of the top wall above the corners at rest, so
-/// that no moving wall particle has a side wall in its support (the scene file says why).
-pub fn cavity_walls(dp: f64, layers: usize, lid: f64) -> Vec<BoxSpec> {
+/// The walls of the unit lid-driven cavity (`lid_driven_cavity_2d`) at spacing `dp` for the wall
+/// model `boundary`: `layers` rows of wall particles all round, the side walls and the floor at
+/// rest, and the lid at speed `lid` along x.
+///
+/// - mDBC (the scene's model): the lid over the whole top, −layers·dp ≤ x ≤ 1 + layers·dp, as
+///   in Ghia et al.'s problem and PySPH's example. The corner blocks above the side walls move
+///   with the lid, so the wall velocity jumps from 0 to U at the upper corners (the problem's
+///   corner singularity, resolved to one dp).
+/// - DBC: the lid over layers·dp ≤ x ≤ 1 − layers·dp, the strips above the corners at rest, so
+///   that no moving wall particle has a side wall in its support: DBC wall densities follow the
+///   continuity equation and drift without bound there (the scene file says why).
+pub fn cavity_walls(dp: f64, layers: usize, lid: f64, boundary: BoundaryName) -> Vec<BoxSpec> {
     let t = layers as f64 * dp;
     let b = |min: [f64; 2], max: [f64; 2], v: Option<[f64; 2]>| BoxSpec {
         min: min.to_vec(),
         max: max.to_vec(),
         velocity: v.map(|v| v.to_vec()),
     };
-    vec![
+    let mut walls = vec![
         b([-t, -t], [1.0 + t, 0.0], None),
         b([-t, 0.0], [0.0, 1.0], None),
         b([1.0, 0.0], [1.0 + t, 1.0], None),
-        b([-t, 1.0], [t, 1.0 + t], None),
-        b([1.0 - t, 1.0], [1.0 + t, 1.0 + t], None),
-        b([t, 1.0], [1.0 - t, 1.0 + t], Some([lid, 0.0])),
-    ]
+    ];
+    match boundary {
+        BoundaryName::Mdbc => walls.push(b([-t, 1.0], [1.0 + t, 1.0 + t], Some([lid, 0.0]))),
+        BoundaryName::Dbc => walls.extend([
+            b([-t, 1.0], [t, 1.0 + t], None),
+            b([1.0 - t, 1.0], [1.0 + t, 1.0 + t], None),
+            b([t, 1.0], [1.0 - t, 1.0 + t], Some([lid, 0.0])),
+        ]),
+    }
+    walls
 }
 
 #[cfg(test)]
