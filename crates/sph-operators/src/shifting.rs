@@ -56,6 +56,7 @@ pub const SHIFT_REQUEST: SupportRequest = SupportRequest {
     moment: false,
     density_gradient: true,
     velocity_gradient: true,
+    background_pressure: false,
 };
 
 impl<K: Kernel, T: Real, const D: usize, N: NeighborVisitor<T, D>> Operators<'_, K, T, D, N> {

@@ -27,12 +27,20 @@ pub struct SupportRequest {
     pub density_gradient: bool,
     /// The moment matrix over non-wall neighbours, with the raw velocity gradient.
     pub velocity_gradient: bool,
+    /// Σ_j ∇_iW_ij and Σ_j V_j² ∇_iW_ij over all neighbours: the background-pressure
+    /// acceleration of the transport-velocity formulation
+    /// ([`SupportSums::background_pressure_acceleration`]).
+    pub background_pressure: bool,
 }
 
 impl SupportRequest {
     /// Whether any sum is asked for.
     pub fn any(&self) -> bool {
-        self.shepard || self.moment || self.density_gradient || self.velocity_gradient
+        self.shepard
+            || self.moment
+            || self.density_gradient
+            || self.velocity_gradient
+            || self.background_pressure
     }
 
     fn fluid_gradients(&self) -> bool {
@@ -71,7 +79,9 @@ impl<T: Real, const D: usize> Default for Shift<T, D> {
 /// - γ_i = V_i W(0) + Σ_j V_j W_ij and ∇C_i = Σ_j V_j ∇_iW_ij (all neighbours);
 /// - M_i = Σ_j V_j ∇_iW_ij ⊗ (x_j − x_i) (all neighbours; [`renormalization_moment`]);
 /// - M^f_i, Σ_j (ρ_j − ρ_i) ∇_iW_ij V_j and Σ_j ∇_iW_ij ⊗ (v_j − v_i) V_j over the non-wall
-///   neighbours (Antuono et al. 2010; lecture, "MLS / renormalisation").
+///   neighbours (Antuono et al. 2010; lecture, "MLS / renormalisation");
+/// - Σ_j ∇_iW_ij and Σ_j V_j² ∇_iW_ij (all neighbours; the transport-velocity formulation of
+///   Adami, Hu & Adams 2013).
 #[derive(Clone, Copy, Debug)]
 pub struct SupportSums<T: Real, const D: usize> {
     request: SupportRequest,
@@ -87,6 +97,10 @@ pub struct SupportSums<T: Real, const D: usize> {
     pub grad_rho: Vector<T, D>,
     /// Σ_j ∇_iW_ij (v_j − v_i)ᵀ V_j over non-wall neighbours (row a: ∇W_a, column b: v_b).
     pub grad_vel: Matrix<T, D>,
+    /// Σ_j ∇_iW_ij (all neighbours).
+    pub grad_w: Vector<T, D>,
+    /// Σ_j V_j² ∇_iW_ij (all neighbours).
+    pub grad_vol2: Vector<T, D>,
 }
 
 impl<T: Real, const D: usize> SupportSums<T, D> {
@@ -102,6 +116,8 @@ impl<T: Real, const D: usize> SupportSums<T, D> {
             fluid_moment: Matrix::zeros(),
             grad_rho: Vector::zeros(),
             grad_vel: Matrix::zeros(),
+            grad_w: Vector::zeros(),
+            grad_vol2: Vector::zeros(),
         }
     }
 
@@ -126,6 +142,10 @@ impl<T: Real, const D: usize> SupportSums<T, D> {
         }
         if r.moment {
             self.moment += renormalization_moment(grad, x_ij, vol);
+        }
+        if r.background_pressure {
+            self.grad_w += grad;
+            self.grad_vol2 += grad * (vol * vol);
         }
         if r.fluid_gradients() && !wall {
             self.fluid_moment += renormalization_moment(grad, x_ij, vol);
@@ -173,6 +193,29 @@ impl<T: Real, const D: usize> SupportSums<T, D> {
     #[inline(always)]
     pub fn fickian_shift(&self, scale: T) -> Option<Vector<T, D>> {
         (!self.truncated()).then(|| self.grad_c * (-scale))
+    }
+
+    /// The background-pressure acceleration of the transport-velocity formulation (Adami, Hu &
+    /// Adams 2013, eq. 13; PySPH's `auhat`):
+    ///
+    /// ã_i = −(p_b/m_i) Σ_j (V_i² + V_j²) ∇_iW_ij = −(p_b/m_i) (V_i² Σ_j ∇_iW_ij + Σ_j V_j² ∇_iW_ij),
+    ///
+    /// with particle mass `mass_i` = m_i and volume `vol_i` = V_i (Adami take V = 1/Σ_j W_ij;
+    /// with summation density m_i/ρ_i is that up to the lattice calibration κ, a constant).
+    /// A constant background pressure exerts no net force on a regular lattice (Σ_j ∇W_ij = 0
+    /// by symmetry) and pushes particles from where they are crowded to where they are sparse:
+    /// it is the restoring force that keeps the distribution uniform. `None` for a truncated
+    /// support (free surface, splash), where it would tear the surface open (needs the Shepard
+    /// sum).
+    #[inline(always)]
+    pub fn background_pressure_acceleration(
+        &self,
+        p_b: T,
+        mass_i: T,
+        vol_i: T,
+    ) -> Option<Vector<T, D>> {
+        (!self.truncated())
+            .then(|| (self.grad_w * (vol_i * vol_i) + self.grad_vol2) * (-p_b / mass_i))
     }
 
     /// The Fickian shift δx = −`scale` ∇C_i ([`fickian_shift`](Self::fickian_shift)) with the
@@ -242,6 +285,7 @@ mod tests {
             moment: true,
             density_gradient: true,
             velocity_gradient: true,
+            background_pressure: true,
         };
         let s = lattice_sums(
             all,
@@ -263,6 +307,50 @@ mod tests {
                 .norm()
                 < 1e-12
         );
+    }
+
+    /// The background pressure of the transport-velocity formulation: no net push on a full
+    /// lattice (exactly zero by symmetry, to round-off), and a neighbour moved closer (x = 0.6
+    /// instead of 1) pushes particle i away from it (−x). The sum is checked against the
+    /// formula −(p_b/m_i) Σ_j (V_i² + V_j²) ∇_iW_ij evaluated term by term (same terms
+    /// regrouped: round-off, 1e-12 relative).
+    #[test]
+    fn background_pressure_vanishes_on_a_lattice_and_pushes_crowded_particles_apart() {
+        let request = SupportRequest {
+            shepard: true,
+            background_pressure: true,
+            ..Default::default()
+        };
+        let (p_b, m_i, v_i) = (100.0, 2.0, 1.1);
+        let lattice = lattice_sums(request, |_| 1.0, |_| V2::zeros());
+        let a = lattice
+            .background_pressure_acceleration(p_b, m_i, v_i)
+            .unwrap();
+        assert!(a.norm() < 1e-12, "{a}");
+        let k = ScaledKernel::<WendlandC2, f64, 2>::new(1.3);
+        let mut s = SupportSums::new(request, k.w(0.0));
+        let mut want = V2::zeros();
+        for a in -3..=3 {
+            for b in -3..=3 {
+                let xj = if (a, b) == (1, 0) {
+                    V2::new(0.6, 0.0)
+                } else {
+                    V2::new(a as f64, b as f64)
+                };
+                let x_ij = -xj;
+                let r = x_ij.norm();
+                if r == 0.0 || r > k.radius() {
+                    continue;
+                }
+                let grad = x_ij * (-k.f(r));
+                let vol = 0.9 + 0.01 * a as f64; // symmetric in y
+                s.add(vol, k.w(r), &grad, &x_ij, false, 0.0, &V2::zeros());
+                want -= grad * (p_b / m_i * (v_i * v_i + vol * vol));
+            }
+        }
+        let a = s.background_pressure_acceleration(p_b, m_i, v_i).unwrap();
+        assert!((a - want).norm() <= 1e-12 * want.norm(), "{a} vs {want}");
+        assert!(a.x < 0.0 && a.x.abs() > 10.0 * a.y.abs(), "{a}");
     }
 
     #[test]

@@ -54,6 +54,7 @@ mod rale;
 pub mod reconstruct;
 pub mod riemann;
 mod rsph;
+pub mod tvf;
 mod viscosity;
 mod wcsph;
 

@@ -5,7 +5,7 @@
 use crate::reconstruct::Reconstruction;
 use crate::riemann::{InterfaceState, RiemannSolver, RiemannState};
 use crate::wcsph::{FluidScheme, PairData, PairRates, ParticleData};
-use crate::{EquationOfState, NoViscosity, Viscosity};
+use crate::{EquationOfState, NoViscosity, Transport, Viscosity};
 use sph_core::{Real, Vector};
 
 /// The pair axis n_ij = −x_ij/|x_ij|, pointing from i to j (zero for coincident particles,
@@ -138,6 +138,8 @@ pub struct RiemannSph<T: Real, const D: usize, E, R, V = NoViscosity> {
     reconstruction: Reconstruction,
     /// ρ0 |g| of the hydrostatic balance (0 without gravity).
     hydrostatic: T,
+    /// The transport-velocity formulation ([`crate::tvf`]).
+    transport_velocity: bool,
 }
 
 impl<T, const D: usize, E, R, V> RiemannSph<T, D, E, R, V>
@@ -156,7 +158,17 @@ where
             h,
             reconstruction: Reconstruction::FirstOrder,
             hydrostatic: T::zero(),
+            transport_velocity: false,
         }
+    }
+
+    /// The same scheme in the transport-velocity formulation of Adami, Hu & Adams (2013), as
+    /// [`Wcsph::with_transport_velocity`](crate::Wcsph::with_transport_velocity): particles
+    /// drift with v0 and the pair terms add [`crate::tvf::transport_stress`] (the Riemann
+    /// interface states stay those of the fluid velocities).
+    pub fn with_transport_velocity(mut self, on: bool) -> Self {
+        self.transport_velocity = on;
+        self
     }
 
     /// The same scheme, well balanced for gravity of magnitude `g` (ρ0 g = `rho0_g`): the
@@ -292,6 +304,13 @@ where
     fn name(&self) -> &'static str {
         "rsph"
     }
+    fn transport(&self) -> Transport {
+        if self.transport_velocity {
+            Transport::Shifted
+        } else {
+            Transport::Lagrangian
+        }
+    }
     fn eos(&self) -> &E {
         &self.eos
     }
@@ -312,7 +331,11 @@ where
         r.p -= dp_h;
         let mut star = self.riemann.solve(&l, &r);
         star.p += T::lit(0.5) * dp_h;
-        self.rates(i, j, pair, &n, star)
+        let mut rates = self.rates(i, j, pair, &n, star);
+        if self.transport_velocity {
+            rates.acc += crate::tvf::transport_stress(i, j, pair) * j.mass;
+        }
+        rates
     }
 
     fn gradients(&self) -> crate::Gradients {
@@ -352,7 +375,11 @@ where
             c: i.c,
             ..*j
         };
-        self.rates(i, &mirrored, pair, &n, star)
+        let mut rates = self.rates(i, &mirrored, pair, &n, star);
+        if self.transport_velocity {
+            rates.acc += crate::tvf::transport_stress_wall(i, j, pair);
+        }
+        rates
     }
 
     #[inline(always)]

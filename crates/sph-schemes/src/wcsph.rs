@@ -293,6 +293,9 @@ pub struct Wcsph<T: Real, const D: usize, E, P, V, Dd> {
     /// 2 δ h c0, the diffusion prefactor.
     diff_coef: T,
     pressure: P,
+    /// The transport-velocity formulation ([`crate::tvf`]): particles move with v0 and the
+    /// momentum equation carries the stress A = ρ v (v0 − v).
+    transport_velocity: bool,
 }
 
 impl<T, const D: usize, E, P, V, Dd> Wcsph<T, D, E, P, V, Dd>
@@ -313,7 +316,18 @@ where
             h,
             diff_coef,
             pressure: P::default(),
+            transport_velocity: false,
         }
+    }
+
+    /// The same scheme in the transport-velocity formulation of Adami, Hu & Adams (2013)
+    /// ([`crate::tvf`]): [`FluidScheme::transport`] becomes [`Transport::Shifted`] (the solver
+    /// drifts particles with v0 = v + ½Δt ã, ã its background-pressure acceleration) and the
+    /// pair terms add the stress term [`crate::tvf::transport_stress`]. One predictable branch
+    /// per pair when off.
+    pub fn with_transport_velocity(mut self, on: bool) -> Self {
+        self.transport_velocity = on;
+        self
     }
 
     /// The same scheme with the pressure form `pressure` (for a run-time [`PressureForm`]).
@@ -325,6 +339,31 @@ where
     /// The pressure form.
     pub fn pressure_form(&self) -> &P {
         &self.pressure
+    }
+
+    /// Continuity, pressure and viscous terms of neighbour j on particle i (the fluid–fluid
+    /// term without density diffusion, and the fluid–wall term), without the TVF stress.
+    #[inline(always)]
+    fn pair_core(
+        &self,
+        i: &ParticleData<T, D>,
+        j: &ParticleData<T, D>,
+        pair: &PairData<T, D>,
+    ) -> PairRates<T, D> {
+        let v_ij = i.vel - j.vel;
+        // Σ m_j v_ij·∇̃_iW (uncorrected −m_j F (v_ij·x_ij))
+        let drho = j.mass * v_ij.dot(&pair.grad);
+        // −m_j P_ij ∇̃_iW (uncorrected m_j P_ij F x_ij)
+        let p_ij = self.pressure.coefficient(i.p, i.rho, j.p, j.rho);
+        let mut acc = pair.grad * (-j.mass * p_ij);
+        let (visc, mu) = self.visc.accel(i, j, pair, self.h);
+        acc += visc;
+        PairRates {
+            drho,
+            acc,
+            mu,
+            dmass: T::zero(),
+        }
     }
 
     /// The viscosity model.
@@ -362,6 +401,13 @@ where
             ..Gradients::default()
         }
     }
+    fn transport(&self) -> Transport {
+        if self.transport_velocity {
+            Transport::Shifted
+        } else {
+            Transport::Lagrangian
+        }
+    }
     fn eos(&self) -> &E {
         &self.eos
     }
@@ -376,7 +422,10 @@ where
         j: &ParticleData<T, D>,
         pair: &PairData<T, D>,
     ) -> PairRates<T, D> {
-        let mut r = self.wall_pair(i, j, pair);
+        let mut r = self.pair_core(i, j, pair);
+        if self.transport_velocity {
+            r.acc += crate::tvf::transport_stress(i, j, pair) * j.mass;
+        }
         if Dd::ACTIVE {
             // δ h c0 · 2 ψ_ij F_ij V_j (x_ij·∇_jW/|x_ij|² = F exactly)
             let psi = self.diffusion.psi(i, j, pair);
@@ -400,7 +449,10 @@ where
         // momentum: a_i = m_j G, a_j = −m_i G with G = −P_ij ∇̃_iW_ij + viscous G_ij
         let p_ij = self.pressure.coefficient(i.p, i.rho, j.p, j.rho);
         let (visc, mu) = self.visc.pair_term(i, j, pair, self.h);
-        let g = pair.grad * (-p_ij) + visc;
+        let mut g = pair.grad * (-p_ij) + visc;
+        if self.transport_velocity {
+            g += crate::tvf::transport_stress(i, j, pair);
+        }
         if Dd::ACTIVE {
             // ψ_ji = −ψ_ij: δ h c0 · 2 ψ F V for both
             let k = self.diff_coef * self.diffusion.psi(i, j, pair) * pair.f;
@@ -430,20 +482,11 @@ where
         j: &ParticleData<T, D>,
         pair: &PairData<T, D>,
     ) -> PairRates<T, D> {
-        let v_ij = i.vel - j.vel;
-        // Σ m_j v_ij·∇̃_iW (uncorrected −m_j F (v_ij·x_ij))
-        let drho = j.mass * v_ij.dot(&pair.grad);
-        // −m_j P_ij ∇̃_iW (uncorrected m_j P_ij F x_ij)
-        let p_ij = self.pressure.coefficient(i.p, i.rho, j.p, j.rho);
-        let mut acc = pair.grad * (-j.mass * p_ij);
-        let (visc, mu) = self.visc.accel(i, j, pair, self.h);
-        acc += visc;
-        PairRates {
-            drho,
-            acc,
-            mu,
-            dmass: T::zero(),
+        let mut r = self.pair_core(i, j, pair);
+        if self.transport_velocity {
+            r.acc += crate::tvf::transport_stress_wall(i, j, pair);
         }
+        r
     }
 
     #[inline(always)]
