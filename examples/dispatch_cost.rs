@@ -54,6 +54,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         wall_velocity: WallVelocity::Prescribed,
         shifting: 0.0,
         kernel_correction: KernelCorrection::None,
+        background_pressure: None,
     };
     let typed = Wcsph::<f64, 2, _, Q2, _, _>::new(
         eos,

@@ -66,6 +66,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         // the shifting coefficient A of δv = −A h U ∇C (used by `shifted` only)
         shifting: 10.0,
         kernel_correction: KernelCorrection::None,
+        background_pressure: None,
     };
     let mut solver = Solver::<f64, 2, WendlandC2, _>::new(p, params, scheme, sph::boundary::Dbc)?;
     let decay = -8.0 * PI * PI / re;

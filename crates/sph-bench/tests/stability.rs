@@ -272,6 +272,7 @@ fn params<T: Real>(
         wall_velocity: sph_solver::WallVelocity::Prescribed,
         shifting: T::lit(shifting),
         kernel_correction: sph_solver::KernelCorrection::None,
+        background_pressure: None,
     }
 }
 

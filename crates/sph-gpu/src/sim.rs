@@ -10,7 +10,7 @@ use crate::{GpuContext, Precision};
 use sph_core::{ParticleKind, Particles, SphError, SphResult, Vector};
 use sph_solver::{
     BoundaryName, DensityMode, DiffusionName, EosName, HostState, Integrator, KernelCorrection,
-    Scene, SchemeName, Simulation, ViscosityName, WallVelocity,
+    Scene, SchemeName, Simulation, TransportVelocity, ViscosityName, WallVelocity,
 };
 use std::sync::Arc;
 
@@ -81,6 +81,17 @@ pub(crate) fn check_scene(scene: &Scene) -> SphResult<()> {
     }
     if scene.physics.shifting != 0.0 {
         return unsupported("physics.shifting", "particle shifting");
+    }
+    match scene.physics.transport_velocity {
+        TransportVelocity::None => {}
+        t @ TransportVelocity::Adami => {
+            return unsupported(
+                "physics.transport_velocity",
+                &format!(
+                    "`{t}` (none is; the transport-velocity formulation runs on the CPU solver)"
+                ),
+            )
+        }
     }
     match scene.physics.kernel_correction {
         KernelCorrection::None => {}

@@ -28,11 +28,12 @@ pub mod state;
 
 pub use models::{
     from_word, word, BoundaryName, DensityMode, Device, DiffusionName, EosName, InitialField,
-    Integrator, KernelCorrection, RiemannName, SchemeName, ViscosityName, WallVelocity,
+    Integrator, KernelCorrection, RiemannName, SchemeName, TransportVelocity, ViscosityName,
+    WallVelocity,
 };
 pub use run::{
-    build_particles, run_scene, run_scene_on, run_simulation, DeviceBackend, HostState, Progress,
-    RunOptions, Simulation,
+    build_particles, run_scene, run_scene_inspect, run_scene_on, run_simulation, DeviceBackend,
+    HostState, Inspect, Progress, RunOptions, Simulation,
 };
 pub use scene::{Scene, BUILTIN_SCENES};
 pub use solver::{Solver, SolverParams};

@@ -55,7 +55,8 @@ display_as_word!(
     Integrator,
     DensityMode,
     WallVelocity,
-    KernelCorrection
+    KernelCorrection,
+    TransportVelocity
 );
 
 /// The fluid scheme (scene key `scheme`).
@@ -255,4 +256,23 @@ pub enum KernelCorrection {
     /// lattice in the continuum limit), the identity where that moment matrix is singular or
     /// ill-conditioned ([`Renormalization::from_moment`](sph_operators::Renormalization::from_moment): isolated or splashing particles).
     Mls,
+}
+
+/// How the Lagrangian schemes (`wcsph`, `delta-sph`, `rsph`) move their particles, and how
+/// `rale-sph` obtains the δv of its shifted transport (scene key `physics.transport_velocity`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TransportVelocity {
+    /// Particles move with the fluid velocity (the default; `physics.shifting` may shift them
+    /// after each step).
+    #[default]
+    None,
+    /// The transport-velocity formulation of Adami, Hu & Adams (2013, J. Comput. Phys.
+    /// 241:292): particles move with ṽ = v + ½Δt ã, ã = −(p_b/m_i) Σ_j (V_i² + V_j²) ∇_iW_ij
+    /// the acceleration of the background pressure p_b = `physics.background_pressure`
+    /// (default ρ0 c0², theirs), and the momentum equation of the Lagrangian schemes gains the
+    /// stress A = ρ v ⊗ (ṽ − v) (`sph_schemes::tvf`). With `rale-sph` it is the shifted
+    /// transport's δv (the ALE fluxes account for the relative motion, no stress term).
+    /// Replaces particle shifting (`physics.shifting` must be 0).
+    Adami,
 }

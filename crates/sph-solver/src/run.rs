@@ -104,13 +104,50 @@ pub fn run_scene_on(
     create_out_dir(&opts.out_dir)?;
     let kernel = scene.kernel;
     match scene.dimension {
-        2 => kernel.visit(Dispatch::<2> { scene, opts }),
-        3 => kernel.visit(Dispatch::<3> { scene, opts }),
+        2 => kernel.visit(Dispatch::<2> {
+            scene,
+            opts,
+            inspect: None,
+        }),
+        3 => kernel.visit(Dispatch::<3> {
+            scene,
+            opts,
+            inspect: None,
+        }),
         d => Err(SphError::invalid(
             "dimension",
             format!("must be 2 or 3, got {d}"),
         )),
     }
+}
+
+/// What [`run_scene_inspect`] calls with the particles at the end of a run.
+pub type Inspect<'a, const D: usize> = dyn FnMut(&Particles<f64, D>) + 'a;
+
+/// [`run_scene`] on the CPU for a scene of dimension `D`, then `inspect` the particles at the
+/// end of the run (completed or not): for tests and tools that measure a field the observables
+/// do not write.
+pub fn run_scene_inspect<const D: usize>(
+    scene: &Scene,
+    opts: RunOptions<'_>,
+    inspect: &mut Inspect<'_, D>,
+) -> SphResult<Summary> {
+    scene.validate()?;
+    if scene.device != Device::Cpu || scene.dimension != D {
+        return Err(SphError::invalid(
+            "dimension",
+            format!(
+                "run_scene_inspect::<{D}> runs {D}D scenes on the CPU, got {}D on `{}`",
+                scene.dimension, scene.device
+            ),
+        ));
+    }
+    create_out_dir(&opts.out_dir)?;
+    scene.kernel.visit(Dispatch::<D> {
+        scene,
+        opts,
+        inspect: Some(inspect),
+    })
 }
 
 fn create_out_dir(dir: &Path) -> SphResult<()> {
@@ -122,15 +159,16 @@ fn create_out_dir(dir: &Path) -> SphResult<()> {
     })
 }
 
-struct Dispatch<'a, 'b, const D: usize> {
+struct Dispatch<'a, 'b, 'c, const D: usize> {
     scene: &'a Scene,
     opts: RunOptions<'b>,
+    inspect: Option<&'a mut Inspect<'c, D>>,
 }
 
-impl<const D: usize> KernelVisitor for Dispatch<'_, '_, D> {
+impl<const D: usize> KernelVisitor for Dispatch<'_, '_, '_, D> {
     type Output = SphResult<Summary>;
     fn visit<K: Kernel>(self, _kernel: K) -> SphResult<Summary> {
-        choose_models::<K, D>(self.scene, self.opts)
+        choose_models::<K, D>(self.scene, self.opts, self.inspect)
     }
 }
 
@@ -367,11 +405,14 @@ fn riemann_of(scene: &Scene) -> (AnyRiemann<f64>, Reconstruction) {
     (riemann, p.reconstruction)
 }
 
-/// The transport velocity of `rale-sph`: the scene's, else shifted when shifting is on.
+/// The transport velocity of `rale-sph`: the scene's, else shifted when shifting or the
+/// transport-velocity formulation is on.
 fn transport_of(scene: &Scene) -> Transport {
     match scene.physics.transport {
         Some(t) => t,
-        None if scene.physics.shifting > 0.0 => Transport::Shifted,
+        None if scene.physics.shifting > 0.0 || scene.background_pressure().is_some() => {
+            Transport::Shifted
+        }
         None => Transport::Lagrangian,
     }
 }
@@ -382,9 +423,12 @@ fn transport_of(scene: &Scene) -> Transport {
 fn choose_models<K: Kernel, const D: usize>(
     scene: &Scene,
     opts: RunOptions<'_>,
+    inspect: Option<&mut Inspect<'_, D>>,
 ) -> SphResult<Summary> {
     let h = scene.h();
     let visc = viscosity_of(scene);
+    // the stress term of the transport-velocity formulation (rale-sph's ALE fluxes need none)
+    let tvf = scene.background_pressure().is_some();
     match scene.scheme {
         SchemeName::Rsph | SchemeName::RaleSph => {
             let (riemann, rec) = riemann_of(scene);
@@ -401,6 +445,7 @@ fn choose_models<K: Kernel, const D: usize>(
                 drive::<K, D, _>(
                     scene,
                     opts,
+                    inspect,
                     s.with_reconstruction(rec).with_hydrostatic(rho0_g),
                 )
             } else {
@@ -408,7 +453,10 @@ fn choose_models<K: Kernel, const D: usize>(
                 drive::<K, D, _>(
                     scene,
                     opts,
-                    s.with_reconstruction(rec).with_hydrostatic(rho0_g),
+                    inspect,
+                    s.with_reconstruction(rec)
+                        .with_hydrostatic(rho0_g)
+                        .with_transport_velocity(tvf),
                 )
             }
         }
@@ -419,14 +467,20 @@ fn choose_models<K: Kernel, const D: usize>(
                 diffusion_of(scene),
                 h,
             )
-            .with_pressure_form(PressureForm::of_q(scene.physics.pressure_q).unwrap_or_default());
-            drive::<K, D, _>(scene, opts, s)
+            .with_pressure_form(PressureForm::of_q(scene.physics.pressure_q).unwrap_or_default())
+            .with_transport_velocity(tvf);
+            drive::<K, D, _>(scene, opts, inspect, s)
         }
     }
 }
 
 /// Build the particles and the solver for one combination of models, and run it.
-fn drive<K, const D: usize, S>(scene: &Scene, opts: RunOptions<'_>, scheme: S) -> SphResult<Summary>
+fn drive<K, const D: usize, S>(
+    scene: &Scene,
+    opts: RunOptions<'_>,
+    inspect: Option<&mut Inspect<'_, D>>,
+    scheme: S,
+) -> SphResult<Summary>
 where
     K: Kernel,
     S: FluidScheme<f64, D>,
@@ -446,6 +500,7 @@ where
         wall_velocity: scene.physics.wall_velocity,
         shifting: scene.physics.shifting,
         kernel_correction: scene.physics.kernel_correction,
+        background_pressure: scene.background_pressure(),
     };
     let boundary = match scene.boundary {
         BoundaryName::Dbc => AnyBoundary::Dbc(Dbc),
@@ -458,7 +513,11 @@ where
         // an inlet can fill the domain by its own buffer before the outlet drains anything
         solver = solver.with_open_boundaries(zones, 2 * buffers)?;
     }
-    run_simulation(scene, opts, &mut solver)
+    let summary = run_simulation(scene, opts, &mut solver)?;
+    if let Some(f) = inspect {
+        f(solver.particles());
+    }
+    Ok(summary)
 }
 
 /// What the run loop needs of a running simulation: the CPU [`Solver`], or a device

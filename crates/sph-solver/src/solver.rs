@@ -69,6 +69,14 @@ pub struct SolverParams<T: Real, const D: usize> {
     /// Kernel-gradient correction of the pressure-gradient and continuity terms
     /// ([`KernelCorrection`]; default none).
     pub kernel_correction: KernelCorrection,
+    /// The background pressure p_b of the transport-velocity formulation (Adami, Hu & Adams
+    /// 2013; `sph_schemes::tvf`), or `None`. With a scheme whose transport is
+    /// [`Transport::Shifted`], `Some(p_b)` makes the shifted velocity v0 = v + ½Δt ã_i with the
+    /// background-pressure acceleration ã_i = −(p_b/m_i) Σ_j (V_i² + V_j²) ∇_iW_ij (Adami et
+    /// al. eq. 13, walls included; zero at a truncated support), in place of the Fickian
+    /// δv = −A h U ∇C. The ½Δt is that of their kick–drift–kick update: the particle drifts
+    /// by ½Δt² ã, what ã would move it from rest in one step, whatever the integrator.
+    pub background_pressure: Option<T>,
 }
 
 /// Time, step counts and the integrator's bookkeeping.
@@ -168,11 +176,28 @@ where
         if !(h > T::zero()) {
             return Err(SphError::invalid("h", "smoothing length must be positive"));
         }
-        if scheme.transport() == Transport::Shifted && !(params.shifting > T::zero()) {
-            return Err(SphError::invalid(
-                "physics.shifting",
-                "the shifted transport velocity needs a positive shifting coefficient",
-            ));
+        match (scheme.transport(), params.background_pressure) {
+            (Transport::Shifted, Some(p_b)) if !(p_b > T::zero()) => {
+                return Err(SphError::invalid(
+                    "physics.background_pressure",
+                    "the transport-velocity formulation needs a positive background pressure",
+                ));
+            }
+            (Transport::Shifted, None) if !(params.shifting > T::zero()) => {
+                return Err(SphError::invalid(
+                    "physics.shifting",
+                    "the shifted transport velocity needs a positive shifting coefficient \
+                     (or the background pressure of the transport-velocity formulation)",
+                ));
+            }
+            (Transport::Lagrangian | Transport::Eulerian, Some(_)) => {
+                return Err(SphError::invalid(
+                    "physics.transport_velocity",
+                    "the background pressure moves particles only with a shifted transport \
+                     (a scheme in the transport-velocity formulation)",
+                ));
+            }
+            _ => {}
         }
         let kernel = ScaledKernel::<K, T, D>::new(h);
         let gnorm = params.gravity.norm();
@@ -384,7 +409,7 @@ where
             .clock
             .steps
             .is_multiple_of(self.params.verlet_interval as u64);
-        let update = self.update();
+        let update = self.update(dt);
         integrate::verlet(&mut self.state, &update, dt, euler);
         self.wrap_positions();
         Ok(dt)
@@ -401,7 +426,7 @@ where
             self.clock.next_dt = self.evaluate(self.clock.time)?;
         }
         let dt = self.clock.next_dt;
-        let update = self.update();
+        let update = self.update(dt);
         integrate::kick_drift(&mut self.state, &update, dt);
         self.wrap_positions();
         self.refresh_neighbors()?;
@@ -416,7 +441,7 @@ where
     /// forces there, corrector. Two force evaluations per step.
     fn step_predictor_corrector(&mut self) -> SphResult<T> {
         let dt = self.evaluate(self.clock.time)?;
-        let update = self.update();
+        let update = self.update(dt);
         integrate::predict(&mut self.state, &update, dt, &mut self.scratch.start);
         self.wrap_positions();
         self.evaluate(self.clock.time + T::lit(0.5) * dt)?;
@@ -425,12 +450,23 @@ where
         Ok(dt)
     }
 
-    fn update(&self) -> Update<T> {
+    fn update(&self, dt: T) -> Update<T> {
         Update {
             boundary: self.boundary,
             rho0: self.scheme.eos().rho0(),
             transport: self.scheme.transport(),
+            drift_scale: self.drift_scale(dt),
             evolves_mass: S::EVOLVES_MASS,
+        }
+    }
+
+    /// The scale s of the shifted transport velocity v0 = v + s δv for a step Δt = `dt`: ½Δt
+    /// with the background pressure ([`SolverParams::background_pressure`]), whose δv is an
+    /// acceleration, else 1.
+    fn drift_scale(&self, dt: T) -> T {
+        match self.params.background_pressure {
+            Some(_) => T::lit(0.5) * dt,
+            None => T::one(),
         }
     }
 
@@ -498,6 +534,9 @@ where
         self.update_pressure();
         self.pair_fields();
         let walls_evolve = self.boundary.evolves_wall_density();
+        // the TVF stress sees v0 − v = ½Δt ã with the last step's Δt (this one's comes from
+        // the rates below)
+        let drift_scale = self.drift_scale(self.clock.last_dt);
         let mu_max = pairs::force_rates(
             &self.neighbors,
             &self.kernel,
@@ -505,6 +544,7 @@ where
             &mut self.state,
             self.up,
             walls_evolve,
+            drift_scale,
             &mut self.scratch.blocks,
         );
         let gravity = gravity_at(self.params.gravity, self.params.gravity_ramp, t);
@@ -528,6 +568,7 @@ where
     /// must be current): the density drift of kick–drift–kick.
     fn density_pass(&mut self) {
         self.pair_fields();
+        let drift_scale = self.drift_scale(self.clock.last_dt);
         pairs::density_rates(
             &self.neighbors,
             &self.kernel,
@@ -535,20 +576,25 @@ where
             &mut self.state,
             self.up,
             self.boundary.evolves_wall_density(),
+            drift_scale,
         );
     }
 
     /// The per-particle fields the pair terms read besides the state: the support pass
-    /// (kernel corrections, renormalised gradients, shifted-transport velocity) and the
+    /// (kernel corrections, renormalised gradients, shifted-transport velocity or the
+    /// background-pressure acceleration of the transport-velocity formulation) and the
     /// no-slip/free-slip velocities of DBC walls (mDBC sets them at its ghost nodes).
     fn pair_fields(&mut self) {
         let p = &self.state.particles;
-        let shift_scale = (self.scheme.transport() == Transport::Shifted)
+        let shifted = self.scheme.transport() == Transport::Shifted;
+        let background_pressure = self.params.background_pressure.filter(|_| shifted);
+        let shift_scale = (shifted && background_pressure.is_none())
             .then(|| self.params.shifting * self.kernel.h() * max_fluid_speed(&p.vel, &p.kind));
         let models = SupportModels {
             correction: self.params.kernel_correction,
             gradients: self.scheme.gradients(),
             shift_scale,
+            background_pressure,
         };
         let s = &mut self.state;
         support_pass(

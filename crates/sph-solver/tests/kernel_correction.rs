@@ -265,6 +265,7 @@ fn blob(correction: KernelCorrection) -> Solver<f64, 2, WendlandC2, Scheme> {
         wall_velocity: WallVelocity::Prescribed,
         shifting: 0.0,
         kernel_correction: correction,
+        background_pressure: None,
     };
     let scheme = Wcsph::new(
         eos,

@@ -26,6 +26,7 @@ fn params(scene: &Scene) -> SolverParams<f64, 2> {
         wall_velocity: sph_solver::WallVelocity::Prescribed,
         shifting: 0.0,
         kernel_correction: sph_solver::KernelCorrection::None,
+        background_pressure: None,
     }
 }
 

@@ -15,13 +15,18 @@ use sph_schemes::Transport;
 pub(crate) struct Drift<'a, T: Real, const D: usize> {
     transport: Transport,
     shift_dv: &'a [Vector<T, D>],
+    /// s of the shifted transport v0 = v + s `shift_dv`: 1 when `shift_dv` is the Fickian
+    /// shifting velocity, ½Δt when it is the background-pressure acceleration of the
+    /// transport-velocity formulation ([`SolverParams::background_pressure`](crate::SolverParams::background_pressure)).
+    scale: T,
 }
 
 impl<'a, T: Real, const D: usize> Drift<'a, T, D> {
-    pub fn new(transport: Transport, shift_dv: &'a [Vector<T, D>]) -> Self {
+    pub fn new(transport: Transport, shift_dv: &'a [Vector<T, D>], scale: T) -> Self {
         Self {
             transport,
             shift_dv,
+            scale,
         }
     }
 
@@ -31,20 +36,25 @@ impl<'a, T: Real, const D: usize> Drift<'a, T, D> {
         match self.transport {
             Transport::Lagrangian => Some(*v),
             Transport::Eulerian => None,
-            Transport::Shifted => {
-                Some(v + self.shift_dv.get(i).copied().unwrap_or_else(Vector::zeros))
-            }
+            Transport::Shifted => Some(
+                v + self
+                    .shift_dv
+                    .get(i)
+                    .map_or_else(Vector::zeros, |dv| dv * self.scale),
+            ),
         }
     }
 }
 
 /// What the updates need besides the state: the boundary model's wall-density correction, ρ0,
-/// the transport and whether masses evolve (R-ALE-SPH).
+/// the transport (with the scale of its shifted velocity, see [`Drift`]) and whether masses
+/// evolve (R-ALE-SPH).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Update<T> {
     pub boundary: AnyBoundary,
     pub rho0: T,
     pub transport: Transport,
+    pub drift_scale: T,
     pub evolves_mass: bool,
 }
 
@@ -99,7 +109,7 @@ pub(crate) fn verlet<T: Real, const D: usize>(
                 *mp = m_old;
             });
     }
-    let drift = Drift::new(u.transport, shift_dv);
+    let drift = Drift::new(u.transport, shift_dv, u.drift_scale);
     let kind = &p.kind;
     p.pos
         .par_iter_mut()
@@ -148,7 +158,7 @@ pub(crate) fn kick_drift<T: Real, const D: usize>(
         shift_dv,
         ..
     } = s;
-    let drift = Drift::new(u.transport, shift_dv);
+    let drift = Drift::new(u.transport, shift_dv, u.drift_scale);
     let kind = &p.kind;
     p.pos
         .par_iter_mut()
@@ -257,7 +267,7 @@ pub(crate) fn predict<T: Real, const D: usize>(
             .with_min_len(UPDATE_TASK)
             .for_each(|(m, dm)| *m += *dm * half);
     }
-    let drift = Drift::new(u.transport, shift_dv);
+    let drift = Drift::new(u.transport, shift_dv, u.drift_scale);
     let kind = &p.kind;
     p.pos
         .par_iter_mut()
@@ -303,7 +313,7 @@ pub(crate) fn correct<T: Real, const D: usize>(
             .with_min_len(UPDATE_TASK)
             .for_each(|((m, dm), m0)| *m = *m0 + *dm * dt);
     }
-    let drift = Drift::new(u.transport, shift_dv);
+    let drift = Drift::new(u.transport, shift_dv, u.drift_scale);
     let kind = &p.kind;
     let (x0, v0, r0) = (&start.pos, &start.vel, &start.rho);
     p.pos

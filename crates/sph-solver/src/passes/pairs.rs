@@ -30,6 +30,7 @@ pub(crate) struct PairView<'a, T: Real, const D: usize> {
 fn split<T: Real, const D: usize>(
     s: &mut ParticleState<T, D>,
     transport: Transport,
+    drift_scale: T,
 ) -> (
     PairView<'_, T, D>,
     (&mut [Vector<T, D>], &mut [T], &mut [T]),
@@ -53,7 +54,7 @@ fn split<T: Real, const D: usize>(
             grads,
             wall_vel,
             corr,
-            drift: Drift::new(transport, shift_dv),
+            drift: Drift::new(transport, shift_dv, drift_scale),
         },
         (acc, drho, dmass),
     )
@@ -168,7 +169,8 @@ impl<T: Real, const D: usize> Default for BlockScratch<T, D> {
 }
 
 /// The rates of the symmetric pair loop into `s.acc`, `s.drho`, `s.dmass` (gravity not yet
-/// added); returns the largest |μ_ij| for the time step.
+/// added); returns the largest |μ_ij| for the time step. `drift_scale` is the scale of the
+/// shifted transport velocity (see [`Drift`]).
 ///
 /// Every pair is evaluated once, from its lower index, and both particles receive their share
 /// (Newton's third law by construction). Particles are split into contiguous blocks; a block
@@ -188,6 +190,7 @@ pub(crate) fn force_rates<T, const D: usize, K, S, N>(
     s: &mut ParticleState<T, D>,
     up: Vector<T, D>,
     walls_evolve: bool,
+    drift_scale: T,
     blocks: &mut Vec<BlockScratch<T, D>>,
 ) -> T
 where
@@ -197,7 +200,7 @@ where
     N: NeighborVisitor<T, D>,
 {
     let n = s.len();
-    let (view, (acc_out, drho_out, dmass_out)) = split(s, scheme.transport());
+    let (view, (acc_out, drho_out, dmass_out)) = split(s, scheme.transport(), drift_scale);
     let (pos, kind) = (&view.p.pos, &view.p.kind);
     let threads = rayon::current_num_threads().max(1);
     let nblocks = (4 * threads).min(n / 512).max(1);
@@ -347,13 +350,14 @@ pub(crate) fn density_rates<T, const D: usize, K, S, N>(
     s: &mut ParticleState<T, D>,
     up: Vector<T, D>,
     walls_evolve: bool,
+    drift_scale: T,
 ) where
     T: Real,
     K: Kernel,
     S: FluidScheme<T, D>,
     N: NeighborVisitor<T, D>,
 {
-    let (view, (_, drho_out, dmass_out)) = split(s, scheme.transport());
+    let (view, (_, drho_out, dmass_out)) = split(s, scheme.transport(), drift_scale);
     let (pos, kind) = (&view.p.pos, &view.p.kind);
     let outs = drho_out.par_iter_mut().zip(dmass_out.par_iter_mut());
     each_particle(outs, |i, (drho, dmass)| {

@@ -22,15 +22,23 @@ pub(crate) struct SupportModels<T> {
     pub gradients: Gradients,
     /// The shifted transport velocity's δv_i = −A h U ∇C_i: `Some(A h U)`.
     pub shift_scale: Option<T>,
+    /// The transport-velocity formulation's background pressure p_b: `shift_dv` is then the
+    /// acceleration ã_i = −(p_b/m_i) Σ_j (V_i² + V_j²) ∇_iW_ij
+    /// ([`SupportSums::background_pressure_acceleration`](sph_operators::SupportSums::background_pressure_acceleration))
+    /// instead of the Fickian velocity.
+    pub background_pressure: Option<T>,
 }
 
 impl<T> SupportModels<T> {
     fn request(&self) -> SupportRequest {
         SupportRequest {
-            shepard: self.correction == KernelCorrection::Shepard || self.shift_scale.is_some(),
+            shepard: self.correction == KernelCorrection::Shepard
+                || self.shift_scale.is_some()
+                || self.background_pressure.is_some(),
             moment: self.correction == KernelCorrection::Mls,
             density_gradient: self.gradients.density,
             velocity_gradient: self.gradients.velocity,
+            background_pressure: self.background_pressure.is_some(),
         }
     }
 }
@@ -73,8 +81,9 @@ fn optional<X: Send>(v: &mut [X], n: usize) -> impl IndexedParallelIterator<Item
 }
 
 /// Fill the per-particle fields `models` ask for: `corr` (L_i; the identity for non-fluid
-/// particles), `grads` (⟨∇ρ⟩^L, ⟨∇v⟩^L; zero for non-fluid) and `shift_dv` (−A h U ∇C_i, zero
-/// at a truncated support and for non-fluid). Arrays of fields nobody asks for stay as they
+/// particles), `grads` (⟨∇ρ⟩^L, ⟨∇v⟩^L; zero for non-fluid) and `shift_dv` (−A h U ∇C_i, or
+/// the background-pressure acceleration of the transport-velocity formulation; zero at a
+/// truncated support and for non-fluid). Arrays of fields nobody asks for stay as they
 /// are (empty); nothing runs when no field is asked for.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn support_pass<T: Real, const D: usize, K: Kernel, N: NeighborVisitor<T, D>>(
@@ -99,7 +108,7 @@ pub(crate) fn support_pass<T: Real, const D: usize, K: Kernel, N: NeighborVisito
     if want_grads {
         grads.resize(n, (Vector::zeros(), Matrix::zeros()));
     }
-    if models.shift_scale.is_some() {
+    if models.shift_scale.is_some() || models.background_pressure.is_some() {
         shift_dv.resize(n, Vector::zeros());
     }
     let scale = models.shift_scale.unwrap_or_else(T::zero);
@@ -128,7 +137,13 @@ pub(crate) fn support_pass<T: Real, const D: usize, K: Kernel, N: NeighborVisito
         if let Some(dv) = dv {
             *dv = sums
                 .as_ref()
-                .and_then(|s| s.fickian_shift(scale))
+                .and_then(|s| match models.background_pressure {
+                    Some(p_b) => {
+                        let m = p.mass[i];
+                        s.background_pressure_acceleration(p_b, m, m / p.rho[i])
+                    }
+                    None => s.fickian_shift(scale),
+                })
                 .unwrap_or_else(Vector::zeros);
         }
     });

@@ -6,7 +6,7 @@
 
 use crate::models::{
     BoundaryName, DensityMode, Device, DiffusionName, EosName, InitialField, Integrator,
-    KernelCorrection, RiemannName, SchemeName, ViscosityName, WallVelocity,
+    KernelCorrection, RiemannName, SchemeName, TransportVelocity, ViscosityName, WallVelocity,
 };
 use serde::{Deserialize, Serialize};
 use sph_core::SphError;
@@ -177,6 +177,11 @@ pub struct Physics {
     pub wall_velocity: WallVelocity,
     /// Particle shifting coefficient A (0 = off; 2 is usual): δx = −A h |v| Δt ∇C.
     pub shifting: f64,
+    /// `none` (the default) | `adami`: the transport-velocity formulation of Adami, Hu & Adams
+    /// 2013 ([`TransportVelocity`]; replaces physics.shifting).
+    pub transport_velocity: TransportVelocity,
+    /// Background pressure p_b of `physics.transport_velocity = "adami"` (Pa); default ρ0 c0².
+    pub background_pressure: Option<f64>,
     /// Kernel-gradient correction of the pressure-gradient and continuity terms (lecture, "SPH -
     /// Boundary conditions - kernel corrections"): `none` (the default), `shepard`
     /// (L_i = I/Σ_j W_ij V_j) or `mls` (renormalisation, L_i = [Σ_j ∇_iW_ij ⊗ (x_j − x_i) V_j]⁻¹);
@@ -213,6 +218,8 @@ impl Default for Physics {
             surface_shepard: 0.99,
             wall_velocity: WallVelocity::Prescribed,
             shifting: 0.0,
+            transport_velocity: TransportVelocity::None,
+            background_pressure: None,
             kernel_correction: KernelCorrection::None,
             hydrostatic_init: None,
         }
@@ -628,6 +635,19 @@ impl Scene {
         p
     }
 
+    /// The background pressure p_b of the transport-velocity formulation
+    /// (`physics.background_pressure`, default ρ0 c0²), or `None` when it is off.
+    pub fn background_pressure(&self) -> Option<f64> {
+        match self.physics.transport_velocity {
+            TransportVelocity::None => None,
+            TransportVelocity::Adami => Some(
+                self.physics
+                    .background_pressure
+                    .unwrap_or_else(|| self.physics.rho0 * self.c0() * self.c0()),
+            ),
+        }
+    }
+
     /// Smoothing length h = (h/dp) dp.
     pub fn h(&self) -> f64 {
         self.physics.h_over_dp * self.dp
@@ -662,10 +682,15 @@ impl Scene {
                 ),
             ));
         }
-        if self.physics.transport == Some(Transport::Shifted) && !(self.physics.shifting > 0.0) {
+        self.validate_transport_velocity()?;
+        if self.physics.transport == Some(Transport::Shifted)
+            && !(self.physics.shifting > 0.0)
+            && self.physics.transport_velocity == TransportVelocity::None
+        {
             return Err(bad(
                 "physics.transport",
-                "`shifted` needs physics.shifting > 0 (the shifting coefficient A)",
+                "`shifted` needs physics.shifting > 0 (the shifting coefficient A) or \
+                 physics.transport_velocity = \"adami\"",
             ));
         }
         let p = &self.physics;
@@ -1031,6 +1056,60 @@ impl Scene {
     }
 
     /// Check the `[[inlet]]` and `[[outlet]]` zones.
+    /// `physics.transport_velocity` and `physics.background_pressure`.
+    fn validate_transport_velocity(&self) -> Result<(), SphError> {
+        let p = &self.physics;
+        match p.transport_velocity {
+            TransportVelocity::None => {
+                if let Some(pb) = p.background_pressure {
+                    return Err(bad(
+                        "physics.background_pressure",
+                        format!(
+                            "{pb} is set, but only physics.transport_velocity = \"adami\" has \
+                             a background pressure"
+                        ),
+                    ));
+                }
+            }
+            TransportVelocity::Adami => {
+                if let Some(pb) = p.background_pressure {
+                    if !(pb > 0.0 && pb.is_finite()) {
+                        return Err(bad(
+                            "physics.background_pressure",
+                            format!("must be positive, got {pb}"),
+                        ));
+                    }
+                }
+                if p.shifting != 0.0 {
+                    return Err(bad(
+                        "physics.shifting",
+                        format!(
+                            "{} with physics.transport_velocity = \"adami\": the transport \
+                             velocity replaces particle shifting, set physics.shifting = 0",
+                            p.shifting
+                        ),
+                    ));
+                }
+                if let (
+                    SchemeName::RaleSph,
+                    Some(t @ (Transport::Lagrangian | Transport::Eulerian)),
+                ) = (self.scheme, p.transport)
+                {
+                    return Err(bad(
+                        "physics.transport",
+                        format!(
+                            "`{}` with physics.transport_velocity = \"adami\", which is a \
+                             shifted transport (set physics.transport = \"shifted\" or leave \
+                             it out)",
+                            crate::models::word(&t)
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     fn validate_open(&self) -> Result<(), SphError> {
         let d = self.dimension;
         let support = self.kernel.support() * self.h();
@@ -1178,6 +1257,60 @@ mod tests {
     }
 
     const DAM: &str = include_str!("../../../../scenes/dam_break_2d.toml");
+
+    /// `physics.transport_velocity` is a typed word (an unknown one is an error naming the key
+    /// and listing the valid words), off by default; its background pressure defaults to
+    /// ρ0 c0² and the combinations without a meaning are errors naming the key.
+    #[test]
+    fn transport_velocity_is_a_word_and_its_conflicts_name_the_key() {
+        const TGV: &str = include_str!("../../../../scenes/taylor_green_2d.toml");
+        let parse = |sets: &[&str]| {
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            Scene::parse(TGV, &sets)
+        };
+        let off = parse(&[]).unwrap();
+        assert_eq!(off.physics.transport_velocity, TransportVelocity::None);
+        assert_eq!(off.background_pressure(), None);
+        let unknown = err(TGV, &["physics.transport_velocity=tvf"]);
+        assert!(
+            unknown.contains("physics.transport_velocity")
+                && unknown.contains("`none`")
+                && unknown.contains("`adami`"),
+            "{unknown}"
+        );
+        let (on, no_shift) = ("physics.transport_velocity=adami", "physics.shifting=0");
+        // ρ0 = 1, c0 = 10 in the scene: p_b = ρ0 c0² = 100 exactly
+        assert_eq!(
+            parse(&[on, no_shift]).unwrap().background_pressure(),
+            Some(100.0)
+        );
+        let set = parse(&[on, no_shift, "physics.background_pressure=25"]).unwrap();
+        assert_eq!(set.background_pressure(), Some(25.0));
+        // the scene shifts (A = 10): the transport velocity replaces shifting
+        assert!(err(TGV, &[on]).contains("physics.shifting"));
+        for bad in [
+            "physics.background_pressure=-1",
+            "physics.background_pressure=0",
+        ] {
+            assert!(err(TGV, &[on, no_shift, bad]).contains("physics.background_pressure"));
+        }
+        assert!(
+            err(TGV, &["physics.background_pressure=25"]).contains("physics.background_pressure")
+        );
+        let eulerian = err(
+            TGV,
+            &[
+                on,
+                no_shift,
+                "scheme=rale-sph",
+                "physics.transport=eulerian",
+            ],
+        );
+        assert!(eulerian.contains("physics.transport"), "{eulerian}");
+        // rale-sph's shifted transport takes its δv from the background pressure
+        assert!(parse(&[on, no_shift, "scheme=rale-sph", "physics.transport=shifted"]).is_ok());
+        assert!(parse(&[on, no_shift, "scheme=rsph"]).is_ok());
+    }
 
     #[test]
     fn builtins_parse() {
