@@ -69,6 +69,14 @@ pub struct SolverParams<T: Real, const D: usize> {
     /// Kernel-gradient correction of the pressure-gradient and continuity terms
     /// ([`KernelCorrection`]; default none).
     pub kernel_correction: KernelCorrection,
+    /// The background pressure p_b of the transport-velocity formulation (Adami, Hu & Adams
+    /// 2013; `sph_schemes::tvf`), or `None`. With a scheme whose transport is
+    /// [`Transport::Shifted`], `Some(p_b)` makes the shifted velocity v0 = v + ½Δt ã_i with the
+    /// background-pressure acceleration ã_i = −(p_b/m_i) Σ_j (V_i² + V_j²) ∇_iW_ij (Adami et
+    /// al. eq. 13, walls included; zero at a truncated support), in place of the Fickian
+    /// δv = −A h U ∇C. The ½Δt is that of their kick–drift–kick update: the particle drifts
+    /// by ½Δt² ã, what ã would move it from rest in one step, whatever the integrator.
+    pub background_pressure: Option<T>,
 }
 
 /// Time, step counts and the integrator's bookkeeping.
@@ -167,6 +175,7 @@ trait Discretisation<T: Real, const D: usize, N>: Sync {
         s: &mut ParticleState<T, D>,
         correction: KernelCorrection,
         shifting: T,
+        background_pressure: Option<T>,
     );
     fn dbc_wall_velocities(
         &self,
@@ -175,12 +184,14 @@ trait Discretisation<T: Real, const D: usize, N>: Sync {
         mode: WallVelocity,
         out: &mut [Vector<T, D>],
     );
+    #[allow(clippy::too_many_arguments)]
     fn force_rates(
         &self,
         nb: &N,
         s: &mut ParticleState<T, D>,
         up: Vector<T, D>,
         walls_evolve: bool,
+        drift_scale: T,
         blocks: &mut Vec<BlockScratch<T, D>>,
     ) -> T;
     fn density_rates(
@@ -189,6 +200,7 @@ trait Discretisation<T: Real, const D: usize, N>: Sync {
         s: &mut ParticleState<T, D>,
         up: Vector<T, D>,
         walls_evolve: bool,
+        drift_scale: T,
     );
     #[allow(clippy::too_many_arguments)]
     fn shift_particles(
@@ -282,14 +294,18 @@ where
         s: &mut ParticleState<T, D>,
         correction: KernelCorrection,
         shifting: T,
+        background_pressure: Option<T>,
     ) {
         let p = &s.particles;
-        let shift_scale = (self.scheme.transport() == Transport::Shifted)
+        let shifted = self.scheme.transport() == Transport::Shifted;
+        let background_pressure = background_pressure.filter(|_| shifted);
+        let shift_scale = (shifted && background_pressure.is_none())
             .then(|| shifting * self.kernel.h() * max_fluid_speed(&p.vel, &p.kind));
         let models = SupportModels {
             correction,
             gradients: self.scheme.gradients(),
             shift_scale,
+            background_pressure,
         };
         support_pass(
             nb,
@@ -316,9 +332,11 @@ where
         s: &mut ParticleState<T, D>,
         up: Vector<T, D>,
         walls_evolve: bool,
+        drift_scale: T,
         blocks: &mut Vec<BlockScratch<T, D>>,
     ) -> T {
-        pairs::force_rates(nb, &self.kernel, &self.scheme, s, up, walls_evolve, blocks)
+        let (k, sc) = (&self.kernel, &self.scheme);
+        pairs::force_rates(nb, k, sc, s, up, walls_evolve, drift_scale, blocks)
     }
     fn density_rates(
         &self,
@@ -326,8 +344,10 @@ where
         s: &mut ParticleState<T, D>,
         up: Vector<T, D>,
         walls_evolve: bool,
+        drift_scale: T,
     ) {
-        pairs::density_rates(nb, &self.kernel, &self.scheme, s, up, walls_evolve);
+        let (k, sc) = (&self.kernel, &self.scheme);
+        pairs::density_rates(nb, k, sc, s, up, walls_evolve, drift_scale);
     }
     fn shift_particles(
         &self,
@@ -506,11 +526,28 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         if !(params.cfl > T::zero()) {
             return Err(SphError::invalid("time.cfl", "must be positive"));
         }
-        if m.transport() == Transport::Shifted && !(params.shifting > T::zero()) {
-            return Err(SphError::invalid(
-                "physics.shifting",
-                "the shifted transport velocity needs a positive shifting coefficient",
-            ));
+        match (m.transport(), params.background_pressure) {
+            (Transport::Shifted, Some(p_b)) if !(p_b > T::zero()) => {
+                return Err(SphError::invalid(
+                    "physics.background_pressure",
+                    "the transport-velocity formulation needs a positive background pressure",
+                ));
+            }
+            (Transport::Shifted, None) if !(params.shifting > T::zero()) => {
+                return Err(SphError::invalid(
+                    "physics.shifting",
+                    "the shifted transport velocity needs a positive shifting coefficient \
+                     (or the background pressure of the transport-velocity formulation)",
+                ));
+            }
+            (Transport::Lagrangian | Transport::Eulerian, Some(_)) => {
+                return Err(SphError::invalid(
+                    "physics.transport_velocity",
+                    "the background pressure moves particles only with a shifted transport \
+                     (a scheme in the transport-velocity formulation)",
+                ));
+            }
+            _ => {}
         }
         let gnorm = params.gravity.norm();
         let up = if gnorm > T::zero() {
@@ -652,7 +689,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
             .clock
             .steps
             .is_multiple_of(self.params.verlet_interval as u64);
-        let update = self.update(m);
+        let update = self.update(m, dt);
         integrate::verlet(&mut self.state, &update, dt, euler);
         self.wrap_positions();
         Ok(dt)
@@ -669,7 +706,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
             self.clock.next_dt = self.evaluate(m, self.clock.time)?;
         }
         let dt = self.clock.next_dt;
-        let update = self.update(m);
+        let update = self.update(m, dt);
         integrate::kick_drift(&mut self.state, &update, dt);
         self.wrap_positions();
         self.refresh_neighbors()?;
@@ -684,7 +721,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
     /// forces there, corrector. Two force evaluations per step.
     fn step_predictor_corrector(&mut self, m: &dyn Discretisation<T, D, N>) -> SphResult<T> {
         let dt = self.evaluate(m, self.clock.time)?;
-        let update = self.update(m);
+        let update = self.update(m, dt);
         integrate::predict(&mut self.state, &update, dt, &mut self.scratch.start);
         self.wrap_positions();
         self.evaluate(m, self.clock.time + T::lit(0.5) * dt)?;
@@ -693,12 +730,23 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         Ok(dt)
     }
 
-    fn update(&self, m: &dyn Discretisation<T, D, N>) -> Update<T> {
+    fn update(&self, m: &dyn Discretisation<T, D, N>, dt: T) -> Update<T> {
         Update {
             boundary: self.boundary,
             rho0: m.rho0(),
             transport: m.transport(),
+            drift_scale: self.drift_scale(dt),
             evolves_mass: m.evolves_mass(),
+        }
+    }
+
+    /// The scale s of the shifted transport velocity v0 = v + s δv for a step Δt = `dt`: ½Δt
+    /// with the background pressure ([`SolverParams::background_pressure`]), whose δv is an
+    /// acceleration, else 1.
+    fn drift_scale(&self, dt: T) -> T {
+        match self.params.background_pressure {
+            Some(_) => T::lit(0.5) * dt,
+            None => T::one(),
         }
     }
 
@@ -761,11 +809,15 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         self.update_pressure(m);
         self.pair_fields(m);
         let walls_evolve = self.boundary.evolves_wall_density();
+        // the TVF stress sees v0 − v = ½Δt ã with the last step's Δt (this one's comes from
+        // the rates below)
+        let drift_scale = self.drift_scale(self.clock.last_dt);
         let mu_max = m.force_rates(
             &self.neighbors,
             &mut self.state,
             self.up,
             walls_evolve,
+            drift_scale,
             &mut self.scratch.blocks,
         );
         let gravity = gravity_at(self.params.gravity, self.params.gravity_ramp, t);
@@ -789,16 +841,19 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
     /// must be current): the density drift of kick–drift–kick.
     fn density_pass(&mut self, m: &dyn Discretisation<T, D, N>) {
         self.pair_fields(m);
+        let drift_scale = self.drift_scale(self.clock.last_dt);
         m.density_rates(
             &self.neighbors,
             &mut self.state,
             self.up,
             self.boundary.evolves_wall_density(),
+            drift_scale,
         );
     }
 
     /// The per-particle fields the pair terms read besides the state: the support pass
-    /// (kernel corrections, renormalised gradients, shifted-transport velocity) and the
+    /// (kernel corrections, renormalised gradients, shifted-transport velocity or the
+    /// background-pressure acceleration of the transport-velocity formulation) and the
     /// no-slip/free-slip velocities of DBC walls (mDBC sets them at its ghost nodes).
     fn pair_fields(&mut self, m: &dyn Discretisation<T, D, N>) {
         m.support_pass(
@@ -806,6 +861,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
             &mut self.state,
             self.params.kernel_correction,
             self.params.shifting,
+            self.params.background_pressure,
         );
         let mode = self.params.wall_velocity;
         if mode != WallVelocity::Prescribed && self.boundary.ghost_nodes().is_none() {
