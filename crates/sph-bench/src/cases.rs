@@ -299,13 +299,16 @@ pub fn scheme_label(scheme: SchemeName, diffusion: DiffusionName) -> String {
 /// diffusion, δ-SPH takes `diffusion`, and the Riemann schemes (R-SPH, R-ALE-SPH) take their
 /// dissipation from the Riemann solver (artificial viscosity becomes none), need a
 /// two-stage integrator (Verlet becomes symplectic) and tank walls across the kernel support of
-/// `base`'s kernel and h/dp ([`support_layers`]).
+/// `base`'s kernel and h/dp ([`support_layers`]). Their states are first-order in every case,
+/// as in the documented sweep, whatever reconstruction a scene ships (the Taylor–Green scene's
+/// van Leer states are measured in docs/accuracy.md, "Shipped defaults").
 pub fn scheme_overrides(scheme: SchemeName, diffusion: DiffusionName, base: &Scene) -> Vec<String> {
     let mut v = vec![format!("scheme={scheme}")];
     match scheme {
         SchemeName::DeltaSph => v.push(format!("physics.diffusion={diffusion}")),
         SchemeName::Rsph | SchemeName::RaleSph => {
             v.push("physics.diffusion=none".into());
+            v.push("physics.reconstruction=first-order".into());
             match base.physics.viscosity {
                 ViscosityName::Artificial => v.push("physics.viscosity=none".into()),
                 ViscosityName::Laminar | ViscosityName::None => {}

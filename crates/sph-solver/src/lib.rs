@@ -33,7 +33,7 @@ pub use models::{
 };
 pub use run::{
     build_particles, run_scene, run_scene_inspect, run_scene_on, run_simulation, DeviceBackend,
-    HostState, Inspect, Progress, RunOptions, Simulation,
+    HostState, Inspect, Inspector, Progress, RunOptions, Simulation,
 };
 pub use scene::{Scene, BUILTIN_SCENES};
 pub use solver::{Solver, SolverParams};

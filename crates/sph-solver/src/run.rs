@@ -125,30 +125,49 @@ pub fn run_scene_on(
 /// What [`run_scene_inspect`] calls with the particles at the end of a run.
 pub type Inspect<'a, const D: usize> = dyn FnMut(&Particles<f64, D>) + 'a;
 
-/// [`run_scene`] on the CPU for a scene of dimension `D`, then `inspect` the particles at the
-/// end of the run (completed or not): for tests and tools that measure a field the observables
-/// do not write.
-pub fn run_scene_inspect<const D: usize>(
+/// The particles [`run_scene_inspect`] hands over at the end of a run, by dimension.
+pub enum Inspector<'a, 'b> {
+    /// For a 2D scene.
+    Two(&'a mut Inspect<'b, 2>),
+    /// For a 3D scene.
+    Three(&'a mut Inspect<'b, 3>),
+}
+
+/// [`run_scene`] on the CPU, then inspect the particles at the end of the run (completed or
+/// not) with the closure of the scene's dimension: for tests and tools that measure a field the
+/// observables do not write. Not generic, so a caller does not compile the solvers again.
+pub fn run_scene_inspect(
     scene: &Scene,
     opts: RunOptions<'_>,
-    inspect: &mut Inspect<'_, D>,
+    inspector: Inspector<'_, '_>,
 ) -> SphResult<Summary> {
     scene.validate()?;
-    if scene.device != Device::Cpu || scene.dimension != D {
+    let d = match &inspector {
+        Inspector::Two(_) => 2,
+        Inspector::Three(_) => 3,
+    };
+    if scene.device != Device::Cpu || scene.dimension != d {
         return Err(SphError::invalid(
             "dimension",
             format!(
-                "run_scene_inspect::<{D}> runs {D}D scenes on the CPU, got {}D on `{}`",
+                "run_scene_inspect with a {d}D inspector runs {d}D scenes on the CPU, got {}D on `{}`",
                 scene.dimension, scene.device
             ),
         ));
     }
     create_out_dir(&opts.out_dir)?;
-    scene.kernel.visit(Dispatch::<D> {
-        scene,
-        opts,
-        inspect: Some(inspect),
-    })
+    match inspector {
+        Inspector::Two(inspect) => scene.kernel.visit(Dispatch::<2> {
+            scene,
+            opts,
+            inspect: Some(inspect),
+        }),
+        Inspector::Three(inspect) => scene.kernel.visit(Dispatch::<3> {
+            scene,
+            opts,
+            inspect: Some(inspect),
+        }),
+    }
 }
 
 fn create_out_dir(dir: &Path) -> SphResult<()> {

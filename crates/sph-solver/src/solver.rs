@@ -111,8 +111,8 @@ struct Scratch<T: Real, const D: usize> {
 /// run-time values. All per-particle arrays are in one [`ParticleState`].
 ///
 /// Only the passes that evaluate the kernel or the scheme's pair terms are compiled per kernel
-/// and scheme ([`KernelScheme`]); the step itself, the integrators, open boundaries, re-sorting
-/// and checks are compiled once per `T, D, N` ([`SolverCore`]) and reach those passes through
+/// and scheme (`KernelScheme`); the step itself, the integrators, open boundaries, re-sorting
+/// and checks are compiled once per `T, D, N` (`SolverCore`) and reach those passes through
 /// one virtual call per pass, never per pair.
 pub struct Solver<
     T: Real,

@@ -8,7 +8,7 @@
 
 use sph_core::{ParticleKind, Particles};
 use sph_io::{read_csv, RunStatus};
-use sph_solver::{run_scene_inspect, RunOptions, Scene};
+use sph_solver::{run_scene_inspect, Inspector, RunOptions, Scene};
 use std::f64::consts::PI;
 
 const RE: f64 = 100.0;
@@ -78,7 +78,7 @@ fn run(sets: &[&str]) -> Tgv {
     opts.write_frames = false;
     let mut field = f64::NAN;
     let t_end = scene.t_end;
-    let s = run_scene_inspect::<2>(&scene, opts, &mut |p| field = l1(p, t_end)).unwrap();
+    let s = run_scene_inspect(&scene, opts, Inspector::Two(&mut |p| field = l1(p, t_end))).unwrap();
     assert_eq!(s.status, RunStatus::Completed, "{sets:?}: {:?}", s.error);
     let csv = read_csv(dir.join("decay.csv")).unwrap();
     let (t, um) = (csv.column("t").unwrap(), csv.column("max_speed").unwrap());
