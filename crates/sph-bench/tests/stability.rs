@@ -38,7 +38,17 @@ fn out_dir(name: &str) -> PathBuf {
 /// The scene `name` for `scheme` with `sets`, or `None` (and a SKIPPED line) if this build
 /// rejects the scheme before running. Any other rejection is a test failure.
 fn scene_for(test: &str, name: &str, scheme: (&str, &str), sets: &[String]) -> Option<Scene> {
-    let base = Scene::load(name, sets).unwrap();
+    // the scene as set, or, where the sets do not suit the scene's own scheme (artificial
+    // viscosity on the Taylor–Green scene's R-ALE-SPH), the same as WCSPH, which accepts every
+    // viscosity, integrator and wall: `scheme_overrides` reads only those of it
+    let base = Scene::load(name, sets).unwrap_or_else(|_| {
+        let mut wcsph = sets.to_vec();
+        wcsph.extend([
+            "scheme=wcsph".to_string(),
+            "physics.diffusion=none".to_string(),
+        ]);
+        Scene::load(name, &wcsph).unwrap()
+    });
     let mut all: Vec<String> = sets.to_vec();
     let (s, d) = (
         sph_solver::from_word("scheme", scheme.0).unwrap(),
