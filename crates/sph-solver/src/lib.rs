@@ -20,6 +20,7 @@
 //! ```
 
 mod models;
+mod observe;
 mod passes;
 mod run;
 pub mod scene;
