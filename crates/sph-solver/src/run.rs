@@ -207,27 +207,81 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
         .physics
         .hydrostatic_init
         .unwrap_or(scene.physics.gravity_ramp.is_none());
+    let geom = scene.geometry::<D>()?;
+    // the top of the fluid as built: the boxes' upper faces (as before), and half a spacing
+    // above the highest particle of any other shape
     let top = scene
         .fluid
         .iter()
-        .map(|b| b.max[D - 1])
+        .filter_map(|f| f.box_corners().map(|(_, hi)| hi[D - 1]))
+        .chain(
+            geom.fluid
+                .iter()
+                .filter(|(n, _)| scene.fluid[*n].box_corners().is_none())
+                .map(|(_, x)| x[D - 1] + 0.5 * dp),
+        )
         .fold(f64::NEG_INFINITY, f64::max);
+    // the initial fields of each entry, compiled once
+    struct Fields {
+        velocity: Option<Vec<crate::scene::Compiled>>,
+        pressure: Option<crate::scene::Compiled>,
+        density: Option<crate::scene::Compiled>,
+    }
+    let mut fields = Vec::with_capacity(scene.fluid.len());
+    for (n, f) in scene.fluid.iter().enumerate() {
+        let key = format!("fluid[{n}]");
+        let c = |k: &str, x: &crate::scene::Formula| {
+            crate::scene::compile(&format!("{key}.{k}"), x, &scene.constants)
+        };
+        fields.push(Fields {
+            velocity: f
+                .velocity
+                .as_ref()
+                .map(|v| {
+                    v.iter()
+                        .enumerate()
+                        .map(|(k, x)| c(&format!("velocity[{k}]"), x))
+                        .collect::<SphResult<Vec<_>>>()
+                })
+                .transpose()?,
+            pressure: f.pressure.as_ref().map(|x| c("pressure", x)).transpose()?,
+            density: f.density.as_ref().map(|x| c("density", x)).transpose()?,
+        });
+    }
     let mut p = Particles::<f64, D>::new();
-    for b in &scene.fluid {
-        let v = b
+    for (n, x) in &geom.fluid {
+        let f = &fields[*n];
+        let v = f
             .velocity
             .as_ref()
-            .map(|v| vec_of::<D>(v))
+            .map(|v| Vector::<f64, D>::from_fn(|k, _| v[k].at(x.as_slice())))
             .unwrap_or_else(Vector::zeros);
-        for x in lattice_box(vec_of::<D>(&b.min), vec_of::<D>(&b.max), dp) {
-            // the equation of state carries the background pressure p0: invert p + p0
-            let rho = if hydro {
-                eos.density(rho0 * g * (top - x[D - 1]) + scene.physics.p0)
-            } else {
-                rho0
-            };
-            p.push(x, v, rho, mass, ParticleKind::Fluid);
-        }
+        // the equation of state carries the background pressure p0: invert p + p0
+        let rho = if let Some(pr) = &f.pressure {
+            eos.density(pr.at(x.as_slice()) + scene.physics.p0)
+        } else if let Some(r) = &f.density {
+            r.at(x.as_slice())
+        } else if hydro {
+            eos.density(rho0 * g * (top - x[D - 1]) + scene.physics.p0)
+        } else {
+            rho0
+        };
+        p.push(*x, v, rho, mass, ParticleKind::Fluid);
+    }
+    if let Some(i) = (0..p.len()).find(|&i| {
+        !(p.rho[i] > 0.0 && p.rho[i].is_finite()) || p.vel[i].iter().any(|v| !v.is_finite())
+    }) {
+        let n = geom.fluid[i].0;
+        return Err(SphError::invalid(
+            format!("fluid[{n}]"),
+            format!(
+                "the initial fields give particle {i} at {:?} the density {} and velocity {:?}: \
+                 densities must be positive and values finite",
+                p.pos[i].as_slice(),
+                p.rho[i],
+                p.vel[i].as_slice()
+            ),
+        ));
     }
     if let Some(tg) = TaylorGreen::of(scene) {
         // the exact velocity and pressure at t = 0, the pressure turned into density by the
@@ -246,6 +300,20 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
             p.push_wall(x, Vector::zeros(), rho0, mass, n);
         }
     }
+    for w in &geom.walls {
+        p.push_wall(w.x, Vector::zeros(), rho0, mass, w.normal);
+    }
+    // the non-box fluid shapes, for the normals of `[[wall]]` boxes next to them
+    let fluid_shapes: Vec<Option<sph_geometry::Shape<D>>> = if scene.wall.is_empty() {
+        Vec::new()
+    } else {
+        scene
+            .fluid_shapes::<D>()?
+            .into_iter()
+            .zip(&scene.fluid)
+            .map(|(s, f)| f.box_corners().is_none().then_some(s))
+            .collect()
+    };
     for b in &scene.wall {
         // A moving wall keeps its place and carries its velocity: a plate sliding in its own
         // plane looks the same at every instant (Couette flow).
@@ -257,18 +325,31 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
         for x in lattice_box(vec_of::<D>(&b.min), vec_of::<D>(&b.max), dp) {
             // the wall surface is the nearest face of the fluid the scene starts with (open
             // boundaries' buffers included: a plate alongside an inlet bounds its buffer too)
+            let shapes = fluid_shapes.iter().map(|s| match s {
+                Some(s) => {
+                    let c = s.closest(&x);
+                    if c.distance > 0.0 {
+                        c.point - x
+                    } else {
+                        Vector::zeros()
+                    }
+                }
+                None => Vector::zeros(),
+            });
             let n = scene
                 .fluid
                 .iter()
-                .map(|f| (&f.min, &f.max))
+                .filter_map(|f| f.box_corners())
+                .map(|(lo, hi)| (lo.to_vec(), hi.to_vec()))
                 .chain(
                     scene
                         .inlet
                         .iter()
                         .chain(&scene.outlet)
-                        .map(|z| (&z.min, &z.max)),
+                        .map(|z| (z.min.clone(), z.max.clone())),
                 )
-                .map(|(lo, hi)| box_wall_normal(&x, &vec_of::<D>(lo), &vec_of::<D>(hi), false))
+                .map(|(lo, hi)| box_wall_normal(&x, &vec_of::<D>(&lo), &vec_of::<D>(&hi), false))
+                .chain(shapes.filter(|n| n.norm_squared() > 0.0))
                 .min_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared()))
                 .unwrap_or_else(Vector::zeros);
             p.push_wall(x, v, rho0, mass, n);
@@ -681,9 +762,9 @@ pub fn run_simulation<const D: usize>(
             Vector::<f64, D>::repeat(f64::INFINITY),
             Vector::<f64, D>::repeat(f64::NEG_INFINITY),
         );
-        for b in &scene.fluid {
-            blo = blo.inf(&vec_of::<D>(&b.min));
-            bhi = bhi.sup(&vec_of::<D>(&b.max));
+        for (lo, hi) in scene.fluid_extents() {
+            blo = blo.inf(&vec_of::<D>(&lo));
+            bhi = bhi.sup(&vec_of::<D>(&hi));
         }
         observer.centerline = Some((blo, bhi));
     }
@@ -758,9 +839,10 @@ pub fn run_simulation<const D: usize>(
     summary.set_extra("viscosity", word(&scene.physics.viscosity));
     summary.set_extra("kernel_correction", word(&scene.physics.kernel_correction));
     if scene.observables.front {
-        let b = &scene.fluid[0];
-        summary.set_extra("column_width", b.max[0] - b.min[0]);
-        summary.set_extra("column_height", b.max[D - 1] - b.min[D - 1]);
+        if let Some((lo, hi)) = scene.fluid_extents().first() {
+            summary.set_extra("column_width", hi[0] - lo[0]);
+            summary.set_extra("column_height", hi[D - 1] - lo[D - 1]);
+        }
     }
     if scene.observables.hydrostatic {
         summary.set_extra("water_depth", scene.fluid_height());

@@ -23,9 +23,9 @@ pub const BYTES_PER_PARTICLE_3D: u64 = 10 * 24 + 11 * 8 + 6 * 4 + 1;
 /// ([`Scene::particle_estimate`]). Counts are `f64` so that a runaway `dp` cannot overflow.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ParticleEstimate {
-    /// Fluid particles of the `[[fluid]]` blocks.
+    /// Fluid particles of the `[[fluid]]` blocks and shapes (less the obstacles).
     pub fluid: f64,
-    /// Wall particles: the tank's layers and the `[[wall]]` boxes.
+    /// Wall particles: the tank's layers, the `[[wall]]` boxes and the `[[obstacle]]` shells.
     pub wall: f64,
     /// Buffer particles of the `[[inlet]]` and `[[outlet]]` zones (before `water_level`).
     pub buffer: f64,
@@ -75,6 +75,45 @@ fn bytes_text(b: f64) -> String {
 }
 
 impl Scene {
+    /// Fluid particles and obstacle wall particles. Box fluids alone: the lattice count of each
+    /// box. With shapes or obstacles: the exact count of [`Scene::geometry`] when the lattice
+    /// points of the shapes' bounding boxes stay within `max_particles`, else Σ V/dp^D over the
+    /// fluid regions and Σ S·layers·dp/dp^D over the obstacle shells (volume V, surface S): the
+    /// particles fill the volume at one per dp^D, within the lattice error at the surfaces.
+    fn shape_counts<const D: usize>(&self) -> (f64, f64) {
+        let dp = self.dp;
+        let boxes = |f: &super::FluidSpec| f.box_corners().map(|(a, b)| lattice_count(a, b, dp));
+        if self.obstacle.is_empty() && self.fluid.iter().all(|f| boxes(f).is_some()) {
+            return (self.fluid.iter().filter_map(boxes).fold(0.0, |a, b| a + b), 0.0);
+        }
+        let (Ok(fluid), Ok(obstacles)) = (self.fluid_shapes::<D>(), self.obstacle_shapes::<D>())
+        else {
+            return (0.0, 0.0); // validation names the entry
+        };
+        let lattice = self.lattice::<D>();
+        let cell = dp.powi(D as i32);
+        let mut bound = 0.0;
+        let (mut fl, mut wl) = (0.0, 0.0);
+        for (f, s) in self.fluid.iter().zip(&fluid) {
+            let (a, b) = s.bounds();
+            let n = boxes(f).unwrap_or_else(|| lattice.count_in_box(&a, &b));
+            bound += n;
+            fl += boxes(f).unwrap_or(s.volume() / cell);
+        }
+        for (o, s) in self.obstacle.iter().zip(&obstacles) {
+            let (a, b) = s.bounds();
+            let pad = o.layers as f64 * dp;
+            bound += lattice.count_in_box(&a.add_scalar(-pad), &b.add_scalar(pad));
+            wl += s.surface_measure() * pad / cell;
+        }
+        if bound <= self.max_particles as f64 {
+            if let Ok(g) = self.geometry::<D>() {
+                return (g.fluid.len() as f64, g.walls.len() as f64);
+            }
+        }
+        (fl, wl)
+    }
+
     /// The particles the scene will create and the memory a CPU run of them needs, from the
     /// geometry alone (fluid blocks, tank walls with their layers, wall boxes, inlet and outlet
     /// buffers; an open boundary reserves room for twice its buffer particles). Call it on a
@@ -83,12 +122,12 @@ impl Scene {
         let dp = self.dp;
         let d = self.dimension;
         // (a fold from +0: an empty f64 `sum` is −0)
-        let fluid = self
-            .fluid
-            .iter()
-            .map(|b| lattice_count(&b.min, &b.max, dp))
-            .fold(0.0, |a, b| a + b);
-        let mut wall = self
+        let (fluid, shape_walls) = match d {
+            3 => self.shape_counts::<3>(),
+            _ => self.shape_counts::<2>(),
+        };
+        let mut wall = shape_walls
+            + self
             .wall
             .iter()
             .map(|b| lattice_count(&b.min, &b.max, dp))

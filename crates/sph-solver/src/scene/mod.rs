@@ -20,6 +20,10 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
         include_str!("../../../../scenes/dam_break_2d.toml"),
     ),
     (
+        "dam_break_cylinder_2d",
+        include_str!("../../../../scenes/dam_break_cylinder_2d.toml"),
+    ),
+    (
         "dam_break_3d",
         include_str!("../../../../scenes/dam_break_3d.toml"),
     ),
@@ -81,9 +85,23 @@ pub struct Scene {
     /// Output control.
     #[serde(default)]
     pub output: OutputParams,
-    /// Fluid blocks, each filled on a lattice of spacing dp.
+    /// Fluid regions, each filled on a lattice of spacing dp: boxes (`min`, `max`) or shapes
+    /// (`shape = "circle" | "sphere" | "cylinder" | "polygon" | "mesh"`, [`FluidSpec`]), with
+    /// initial velocity, pressure or density as numbers or formulas.
     #[serde(default)]
-    pub fluid: Vec<BoxSpec>,
+    pub fluid: Vec<FluidSpec>,
+    /// Obstacles and containers (`[[obstacle]]`, [`ObstacleSpec`]): a shape removed from the
+    /// fluid and sampled as a wall shell of `layers` layers inside (`side = "inside"`, a solid
+    /// body) or outside (`side = "outside"`, a container) its surface.
+    #[serde(default)]
+    pub obstacle: Vec<ObstacleSpec>,
+    /// Named constants for the formulas of the initial fields (`[constants]`, `U = 0.5`).
+    #[serde(default)]
+    pub constants: std::collections::BTreeMap<String, f64>,
+    /// The directory relative mesh files are read from: the scene file's (set by
+    /// [`Scene::load`]; the current directory otherwise).
+    #[serde(skip)]
+    pub base_dir: Option<std::path::PathBuf>,
     /// The tank (inner faces; open at the top).
     pub tank: Option<TankSpec>,
     /// The computational box and its periodic axes (for scenes without a tank, or to make
@@ -111,6 +129,11 @@ pub struct Scene {
 }
 
 mod estimate;
+mod shapes;
+pub use shapes::{
+    compile, Compiled, FluidSpec, Formula, ObstacleSpec, SceneGeometry, ShapeKeys, ShapeName,
+    SideName,
+};
 pub use estimate::{
     ParticleEstimate, BYTES_PER_PARTICLE_2D, BYTES_PER_PARTICLE_3D, DEFAULT_MAX_PARTICLES,
 };
@@ -517,6 +540,17 @@ impl Scene {
     /// [`parse`](Self::parse) with the name of the text's source (a file path), which a TOML
     /// syntax error names with the line and column: `scenes/x.toml:3:7: TOML syntax error: …`.
     pub fn parse_from(text: &str, source: &str, overrides: &[String]) -> Result<Scene, SphError> {
+        Scene::parse_from_dir(text, source, overrides, None)
+    }
+
+    /// [`parse_from`](Self::parse_from) with the directory relative mesh files are read from
+    /// (the scene file's), which [`Scene::base_dir`] keeps.
+    pub fn parse_from_dir(
+        text: &str,
+        source: &str,
+        overrides: &[String],
+        base_dir: Option<&std::path::Path>,
+    ) -> Result<Scene, SphError> {
         let mut value: toml::Value = toml::from_str(text).map_err(|e| {
             let at = e
                 .span()
@@ -560,6 +594,7 @@ impl Scene {
             let u0 = scene.initial.as_ref().map_or(1.0, |i| i.u0);
             scene.physics.nu = u0 * (hi[0] - lo[0]) / re;
         }
+        scene.base_dir = base_dir.map(|d| d.to_path_buf());
         scene.validate()?;
         Ok(scene)
     }
@@ -579,7 +614,16 @@ impl Scene {
                     .join(", ")
             ))
         })?;
-        Scene::parse_from(&text, name_or_path, overrides)
+        let mut scene = Scene::parse_from_dir(
+            &text,
+            name_or_path,
+            overrides,
+            std::path::Path::new(name_or_path).parent(),
+        )?;
+        scene.base_dir = std::path::Path::new(name_or_path)
+            .parent()
+            .map(|p| p.to_path_buf());
+        Ok(scene)
     }
 
     /// Gravity vector (defaulted by dimension).
@@ -593,18 +637,17 @@ impl Scene {
         })
     }
 
-    /// Height of the fluid (extent along the last axis over all blocks).
+    /// Height of the fluid (extent along the last axis over all blocks and shapes).
     pub fn fluid_height(&self) -> f64 {
         let d = self.dimension;
-        let lo = self
-            .fluid
+        let ext = self.fluid_extents();
+        let lo = ext
             .iter()
-            .map(|b| b.min[d - 1])
+            .filter_map(|(a, _)| a.get(d - 1).copied())
             .fold(f64::INFINITY, f64::min);
-        let hi = self
-            .fluid
+        let hi = ext
             .iter()
-            .map(|b| b.max[d - 1])
+            .filter_map(|(_, b)| b.get(d - 1).copied())
             .fold(f64::NEG_INFINITY, f64::max);
         (hi - lo).max(0.0)
     }
@@ -694,6 +737,11 @@ impl Scene {
                 "`shifted` needs physics.shifting > 0 (the shifting coefficient A) or \
                  physics.transport_velocity = \"adami\"",
             ));
+        }
+        // the shapes first: the speed of sound needs the fluid's height
+        match d {
+            2 => self.validate_shapes::<2>()?,
+            _ => self.validate_shapes::<3>()?,
         }
         let p = &self.physics;
         let positive = |name: &str, v: f64| {
@@ -907,8 +955,19 @@ impl Scene {
                 format!("times must be ≥ 0, got {t}"),
             ));
         }
-        for (n, b) in self.fluid.iter().enumerate() {
+        for (n, f) in self.fluid.iter().enumerate() {
             let key = format!("fluid[{n}]");
+            let Some((min, max)) = f.box_corners() else {
+                if f.shape == ShapeName::Box {
+                    return Err(bad(&key, "shape = \"box\" needs `min` and `max`"));
+                }
+                continue;
+            };
+            let b = BoxSpec {
+                min: min.to_vec(),
+                max: max.to_vec(),
+                velocity: None,
+            };
             if b.min.len() != d || b.max.len() != d {
                 return Err(bad(&key, format!("min and max need {d} components")));
             }
@@ -935,13 +994,22 @@ impl Scene {
                     ),
                 ));
             }
-            if let Some(v) = &b.velocity {
-                if v.len() != d {
-                    return Err(bad(
-                        &format!("{key}.velocity"),
-                        format!("needs {d} components"),
-                    ));
-                }
+        }
+        if let (need, Some(who)) = self.required_wall_layers() {
+            if let Some((n, o)) = self
+                .obstacle
+                .iter()
+                .enumerate()
+                .find(|(_, o)| o.layers < need)
+            {
+                return Err(bad(
+                    &format!("obstacle[{n}].layers"),
+                    format!(
+                        "{who} needs wall layers across the whole kernel support: at least \
+                         {need}, got {}",
+                        o.layers
+                    ),
+                ));
             }
         }
         // last: the count needs every box checked
