@@ -21,6 +21,7 @@
 
 pub use sph_boundary as boundary;
 pub use sph_core as core;
+pub use sph_geometry as geometry;
 pub use sph_io as io;
 pub use sph_kernels as kernels;
 pub use sph_neighbors as neighbors;

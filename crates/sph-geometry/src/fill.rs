@@ -47,11 +47,7 @@ impl<const D: usize> Lattice<D> {
 
     /// The index range [lo, hi] (inclusive) of lattice points in the box [min, max], as `f64`
     /// counts per axis so that a runaway dp cannot overflow (zero where the box holds none).
-    pub fn index_range(
-        &self,
-        min: &Vector<f64, D>,
-        max: &Vector<f64, D>,
-    ) -> ([f64; D], [f64; D]) {
+    pub fn index_range(&self, min: &Vector<f64, D>, max: &Vector<f64, D>) -> ([f64; D], [f64; D]) {
         let mut lo = [0.0; D];
         let mut hi = [0.0; D];
         for a in 0..D {

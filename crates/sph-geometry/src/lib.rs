@@ -81,7 +81,10 @@ fn finite<const D: usize>(what: &str, v: &Vector<f64, D>) -> SphResult<()> {
     if v.iter().all(|x| x.is_finite()) {
         Ok(())
     } else {
-        Err(SphError::invalid(what, format!("must be finite, got {:?}", v.as_slice())))
+        Err(SphError::invalid(
+            what,
+            format!("must be finite, got {:?}", v.as_slice()),
+        ))
     }
 }
 
@@ -120,10 +123,7 @@ impl<const D: usize> Shape<D> {
         finite("min", &min)?;
         finite("max", &max)?;
         if (0..D).any(|k| !(max[k] > min[k])) {
-            return Err(SphError::invalid(
-                "max",
-                "must exceed min on every axis",
-            ));
+            return Err(SphError::invalid("max", "must exceed min on every axis"));
         }
         Ok(Self::Cuboid { min, max })
     }
@@ -207,10 +207,9 @@ impl<const D: usize> Shape<D> {
     pub fn bounds(&self) -> (Vector<f64, D>, Vector<f64, D>) {
         match self {
             Self::Cuboid { min, max } => (*min, *max),
-            Self::Ball { center, radius } => (
-                center.map(|c| c - radius),
-                center.map(|c| c + radius),
-            ),
+            Self::Ball { center, radius } => {
+                (center.map(|c| c - radius), center.map(|c| c + radius))
+            }
             Self::Polygon(p) => {
                 let (lo, hi) = p.bounds();
                 (down2(&lo), down2(&hi))
@@ -252,7 +251,14 @@ impl<const D: usize> Shape<D> {
                     2.0 * (e[0] + e[1])
                 } else {
                     (0..D)
-                        .map(|k| 2.0 * e.iter().enumerate().filter(|(j, _)| *j != k).map(|(_, x)| x).product::<f64>())
+                        .map(|k| {
+                            2.0 * e
+                                .iter()
+                                .enumerate()
+                                .filter(|(j, _)| *j != k)
+                                .map(|(_, x)| x)
+                                .product::<f64>()
+                        })
                         .sum()
                 }
             }

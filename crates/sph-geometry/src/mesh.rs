@@ -168,9 +168,8 @@ impl TriMesh {
                 )));
             }
         }
-        let mesh = stl_io::read_stl(read).map_err(|e| {
-            SphError::Other(format!("{source}: cannot read the STL file: {e}"))
-        })?;
+        let mesh = stl_io::read_stl(read)
+            .map_err(|e| SphError::Other(format!("{source}: cannot read the STL file: {e}")))?;
         let t = V3::from(translate);
         let vertices: Vec<V3> = mesh
             .vertices
@@ -284,19 +283,27 @@ impl TriMesh {
                  inconsistently (a Möbius-like or self-overlapping surface)"
             )));
         }
-        let flipped: Vec<usize> = (0..faces.len()).filter(|&f| flip[f] == Some(true)).collect();
+        let flipped: Vec<usize> = (0..faces.len())
+            .filter(|&f| flip[f] == Some(true))
+            .collect();
         if !flipped.is_empty() {
             // the minority is the flipped set
             let kept = faces.len() - flipped.len();
             let bad: Vec<usize> = if flipped.len() <= kept {
                 flipped
             } else {
-                (0..faces.len()).filter(|&f| flip[f] != Some(true)).collect()
+                (0..faces.len())
+                    .filter(|&f| flip[f] != Some(true))
+                    .collect()
             };
             let f = bad[0];
             let (a, b) = (faces[f][0], faces[f][1]);
             let users = &edges[&(a.min(b), a.max(b))];
-            let g = if users[0].0 == f { users[1].0 } else { users[0].0 };
+            let g = if users[0].0 == f {
+                users[1].0
+            } else {
+                users[0].0
+            };
             return Err(err(format!(
                 "inconsistent orientation: face {f} is flipped against its neighbour face {g} \
                  (both run edge ({a}, {b}) the same way; {} face(s) flipped in all)",

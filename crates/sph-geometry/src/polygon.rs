@@ -74,7 +74,11 @@ impl Polygon {
                 let (a, b) = (v[i], v[(i + 1) % n]);
                 let (c, d) = (v[j], v[(j + 1) % n]);
                 let hit = if adjacent {
-                    let (e1, e2) = if j == i + 1 { (a - b, d - b) } else { (b - a, c - a) };
+                    let (e1, e2) = if j == i + 1 {
+                        (a - b, d - b)
+                    } else {
+                        (b - a, c - a)
+                    };
                     cross(&e1, &e2) == 0.0 && e1.dot(&e2) > 0.0
                 } else {
                     segments_intersect(&a, &b, &c, &d)
@@ -106,7 +110,9 @@ impl Polygon {
     /// Shoelace formula ½ Σ (x_i y_{i+1} − x_{i+1} y_i) (positive counter-clockwise).
     fn signed_area(&self) -> f64 {
         let n = self.v.len();
-        0.5 * (0..n).map(|i| cross(&self.v[i], &self.v[(i + 1) % n])).sum::<f64>()
+        0.5 * (0..n)
+            .map(|i| cross(&self.v[i], &self.v[(i + 1) % n]))
+            .sum::<f64>()
     }
 
     /// Area.
@@ -117,7 +123,9 @@ impl Polygon {
     /// Perimeter.
     pub fn perimeter(&self) -> f64 {
         let n = self.v.len();
-        (0..n).map(|i| (self.v[(i + 1) % n] - self.v[i]).norm()).sum()
+        (0..n)
+            .map(|i| (self.v[(i + 1) % n] - self.v[i]).norm())
+            .sum()
     }
 
     /// Bounding box.

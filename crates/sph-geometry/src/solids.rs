@@ -133,11 +133,10 @@ impl Cylinder {
     /// Bounding box: per axis k the end centres ± R sqrt(1 − a_k²).
     pub fn bounds(&self) -> (Vector3<f64>, Vector3<f64>) {
         let top = self.base + self.axis * self.length;
-        let ext = self.axis.map(|a| self.radius * (1.0 - a * a).max(0.0).sqrt());
-        (
-            self.base.inf(&top) - ext,
-            self.base.sup(&top) + ext,
-        )
+        let ext = self
+            .axis
+            .map(|a| self.radius * (1.0 - a * a).max(0.0).sqrt());
+        (self.base.inf(&top) - ext, self.base.sup(&top) + ext)
     }
 
     /// Nearest surface point, signed distance and outward normal. With t = (x − b)·a the axial

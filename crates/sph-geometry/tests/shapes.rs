@@ -84,7 +84,14 @@ fn cylinder_of_any_axis() {
 #[test]
 fn polygon_either_orientation() {
     // an L-shape (non-convex), area 3, given clockwise and counter-clockwise
-    let ccw = [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0], [1.0, 2.0], [0.0, 2.0]];
+    let ccw = [
+        [0.0, 0.0],
+        [2.0, 0.0],
+        [2.0, 1.0],
+        [1.0, 1.0],
+        [1.0, 2.0],
+        [0.0, 2.0],
+    ];
     let mut cw = ccw;
     cw.reverse();
     for v in [&ccw, &cw] {
@@ -95,7 +102,9 @@ fn polygon_either_orientation() {
         assert!((cl.distance - 0.5).abs() < 1e-14, "{cl:?}");
         // inside the foot, nearest the bottom edge: normal −y
         let cl = p.closest(&V2::new(1.5, 0.1));
-        assert!((cl.distance + 0.1).abs() < 1e-14 && (cl.normal - V2::new(0.0, -1.0)).norm() < 1e-14);
+        assert!(
+            (cl.distance + 0.1).abs() < 1e-14 && (cl.normal - V2::new(0.0, -1.0)).norm() < 1e-14
+        );
         // beyond a convex corner: the corner distance, normal along the diagonal
         let cl = p.closest(&V2::new(3.0, -1.0));
         assert!((cl.distance - 2f64.sqrt()).abs() < 1e-14);
@@ -116,12 +125,18 @@ fn cube() -> (Vec<Vector3<f64>>, Vec<[usize; 3]>) {
         .map(|i| Vector3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64))
         .collect();
     let f = vec![
-        [0, 2, 1], [1, 2, 3], // z = 0
-        [4, 5, 6], [5, 7, 6], // z = 1
-        [0, 1, 4], [1, 5, 4], // y = 0
-        [2, 6, 3], [3, 6, 7], // y = 1
-        [0, 4, 2], [2, 4, 6], // x = 0
-        [1, 3, 5], [3, 7, 5], // x = 1
+        [0, 2, 1],
+        [1, 2, 3], // z = 0
+        [4, 5, 6],
+        [5, 7, 6], // z = 1
+        [0, 1, 4],
+        [1, 5, 4], // y = 0
+        [2, 6, 3],
+        [3, 6, 7], // y = 1
+        [0, 4, 2],
+        [2, 4, 6], // x = 0
+        [1, 3, 5],
+        [3, 7, 5], // x = 1
     ];
     (v, f)
 }
@@ -131,18 +146,43 @@ fn cube() -> (Vec<Vector3<f64>>, Vec<[usize; 3]>) {
 fn icosphere(r: f64, levels: u32) -> (Vec<Vector3<f64>>, Vec<[usize; 3]>) {
     let t = (1.0 + 5f64.sqrt()) / 2.0;
     let mut v: Vec<Vector3<f64>> = [
-        [-1.0, t, 0.0], [1.0, t, 0.0], [-1.0, -t, 0.0], [1.0, -t, 0.0],
-        [0.0, -1.0, t], [0.0, 1.0, t], [0.0, -1.0, -t], [0.0, 1.0, -t],
-        [t, 0.0, -1.0], [t, 0.0, 1.0], [-t, 0.0, -1.0], [-t, 0.0, 1.0],
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
     ]
     .iter()
     .map(|p| Vector3::from(*p).normalize())
     .collect();
     let mut f: Vec<[usize; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
-        [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
-        [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for _ in 0..levels {
         let mut mid = std::collections::HashMap::new();
@@ -218,7 +258,10 @@ fn stl_cube_binary_and_ascii_with_scale_and_shift() {
             V3::new(1.5, 0.25, 2.25),
         ] {
             let (a, e) = (s.closest(&x), b.closest(&x));
-            assert!((a.distance - e.distance).abs() < 1e-6, "{x:?}: {a:?} vs {e:?}");
+            assert!(
+                (a.distance - e.distance).abs() < 1e-6,
+                "{x:?}: {a:?} vs {e:?}"
+            );
             assert!((a.normal - e.normal).norm() < 1e-6, "{x:?}: {a:?} vs {e:?}");
         }
         check_fill(&s, 0.05, 0.125);
@@ -237,13 +280,20 @@ fn icosphere_against_the_sphere() {
             .map(|t| ((v[t[0]] + v[t[1]] + v[t[2]]) / 3.0).norm())
             .fold(f64::INFINITY, f64::min);
         let vs = |r: f64| 4.0 / 3.0 * PI * r.powi(3);
-        assert!(m.volume() > vs(r_in) && m.volume() < vs(r), "{}", m.volume());
+        assert!(
+            m.volume() > vs(r_in) && m.volume() < vs(r),
+            "{}",
+            m.volume()
+        );
         let s = Shape::<3>::mesh(m).unwrap();
         let ball = Shape::<3>::ball(V3::zeros(), r).unwrap();
         let lattice = Lattice::new(V3::zeros(), 0.037);
         lattice.for_each_in_box(&V3::from_element(-0.7), &V3::from_element(0.7), |x| {
             let (a, b) = (s.signed_distance(&x), ball.signed_distance(&x));
-            assert!(a - b >= -1e-6 && a - b <= r - r_in + 1e-6, "{x:?}: {a} vs {b}");
+            assert!(
+                a - b >= -1e-6 && a - b <= r - r_in + 1e-6,
+                "{x:?}: {a} vs {b}"
+            );
         });
         let vol = s.volume();
         check_fill(&s, 0.04, vol);
@@ -317,12 +367,18 @@ fn broken_meshes_are_named_errors() {
     let mut open = f.clone();
     open.remove(5);
     let e = err_of(&v, &open);
-    assert!(e.contains("not closed") && e.contains("face ") && e.contains("edge ("), "{e}");
+    assert!(
+        e.contains("not closed") && e.contains("face ") && e.contains("edge ("),
+        "{e}"
+    );
     // one flipped face
     let mut flipped = f.clone();
     flipped[7].swap(1, 2);
     let e = err_of(&v, &flipped);
-    assert!(e.contains("face 7 is flipped") && e.contains("edge ("), "{e}");
+    assert!(
+        e.contains("face 7 is flipped") && e.contains("edge ("),
+        "{e}"
+    );
     // every face flipped: inverted
     let inverted: Vec<[usize; 3]> = f.iter().map(|t| [t[0], t[2], t[1]]).collect();
     let e = err_of(&v, &inverted);
@@ -337,12 +393,20 @@ fn broken_meshes_are_named_errors() {
     let mut zero = f.clone();
     zero.push([0, 8, 1]);
     let e = TriMesh::new("zero.stl", vz, zero).unwrap_err().to_string();
-    assert!(e.contains("zero.stl") && e.contains("face 12 is degenerate: zero area"), "{e}");
+    assert!(
+        e.contains("zero.stl") && e.contains("face 12 is degenerate: zero area"),
+        "{e}"
+    );
     // non-finite coordinates
     let mut vn = v.clone();
     vn[6].x = f64::NAN;
-    let e = TriMesh::new("nan.stl", vn, f.clone()).unwrap_err().to_string();
-    assert!(e.contains("nan.stl") && e.contains("vertex 6") && e.contains("non-finite"), "{e}");
+    let e = TriMesh::new("nan.stl", vn, f.clone())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("nan.stl") && e.contains("vertex 6") && e.contains("non-finite"),
+        "{e}"
+    );
     // truncated binary and ASCII files, an empty file and garbage: errors, never a panic
     let b = binary_stl(&v, &f);
     for cut in [0, 10, 83, 84, 100, b.len() - 1] {

@@ -28,12 +28,16 @@ fn scene(extra: &str) -> Result<Scene, String> {
 
 #[test]
 fn a_box_as_a_shape_gives_the_old_box() {
-    let old = scene("[[fluid]]\nmin = [0.1, 0.0]\nmax = [0.5, 0.37]\nvelocity = [0.5, 0]\n").unwrap();
+    let old =
+        scene("[[fluid]]\nmin = [0.1, 0.0]\nmax = [0.5, 0.37]\nvelocity = [0.5, 0]\n").unwrap();
     let new = scene(
         "[[fluid]]\nshape = \"box\"\nmin = [0.1, 0.0]\nmax = [0.5, 0.37]\nvelocity = [\"0.5\", \"0\"]\n",
     )
     .unwrap();
-    let (a, b) = (build_particles::<2>(&old).unwrap(), build_particles::<2>(&new).unwrap());
+    let (a, b) = (
+        build_particles::<2>(&old).unwrap(),
+        build_particles::<2>(&new).unwrap(),
+    );
     assert_eq!(a.pos, b.pos);
     assert_eq!(a.vel, b.vel);
     assert_eq!(a.rho, b.rho);
@@ -70,9 +74,22 @@ density = "1000 + x"
     assert!((area - pi_r2).abs() <= 2.0 * std::f64::consts::PI * 0.2 * 2f64.sqrt() * 0.02);
     // hydrostatic density from the top of the built fluid: the highest particle + dp/2
     let top = circle.iter().map(|&i| p.pos[i].y).fold(f64::MIN, f64::max) + 0.01;
-    let high = circle.iter().copied().max_by(|&a, &b| p.pos[a].y.total_cmp(&p.pos[b].y)).unwrap();
-    let low = circle.iter().copied().min_by(|&a, &b| p.pos[a].y.total_cmp(&p.pos[b].y)).unwrap();
-    assert!(p.rho[low] > p.rho[high] && p.rho[high] > 1000.0, "{} {}", p.rho[low], p.rho[high]);
+    let high = circle
+        .iter()
+        .copied()
+        .max_by(|&a, &b| p.pos[a].y.total_cmp(&p.pos[b].y))
+        .unwrap();
+    let low = circle
+        .iter()
+        .copied()
+        .min_by(|&a, &b| p.pos[a].y.total_cmp(&p.pos[b].y))
+        .unwrap();
+    assert!(
+        p.rho[low] > p.rho[high] && p.rho[high] > 1000.0,
+        "{} {}",
+        p.rho[low],
+        p.rho[high]
+    );
     assert!((top - 0.5).abs() < 0.02, "{top}");
     for &i in &circle {
         let x = p.pos[i];
@@ -87,11 +104,19 @@ density = "1000 + x"
 
 #[test]
 fn formula_errors_name_the_key_and_the_position() {
-    let f = |v: &str| scene(&format!("[constants]\nU = 1.0\n[[fluid]]\nmin = [0.0, 0.0]\nmax = [0.4, 0.4]\nvelocity = [{v}]\n")).unwrap_err();
+    let f = |v: &str| {
+        scene(&format!("[constants]\nU = 1.0\n[[fluid]]\nmin = [0.0, 0.0]\nmax = [0.4, 0.4]\nvelocity = [{v}]\n")).unwrap_err()
+    };
     let e = f(r#""U * sin(", 0"#);
-    assert!(e.contains("fluid[0].velocity[0]") && e.contains("position 9"), "{e}");
+    assert!(
+        e.contains("fluid[0].velocity[0]") && e.contains("position 9"),
+        "{e}"
+    );
     let e = f(r#"0, "U * * 2""#);
-    assert!(e.contains("fluid[0].velocity[1]") && e.contains("position 5"), "{e}");
+    assert!(
+        e.contains("fluid[0].velocity[1]") && e.contains("position 5"),
+        "{e}"
+    );
     let e = f(r#"0, "2 * V + y""#);
     assert!(
         e.contains("fluid[0].velocity[1]") && e.contains("unknown name `V` at position 5"),
@@ -99,25 +124,49 @@ fn formula_errors_name_the_key_and_the_position() {
     );
     let e = f(r#"0, "foo(x)""#);
     assert!(e.contains("function `foo` at position 1"), "{e}");
-    let e = scene("[[fluid]]\nmin = [0.0, 0.0]\nmax = [0.4, 0.4]\npressure = \"1 +\"\n").unwrap_err();
-    assert!(e.contains("fluid[0].pressure") && e.contains("position 4"), "{e}");
-    let e = scene("[constants]\nx = 1.0\n[[fluid]]\nmin = [0.0, 0.0]\nmax = [0.4, 0.4]\n").unwrap_err();
+    let e =
+        scene("[[fluid]]\nmin = [0.0, 0.0]\nmax = [0.4, 0.4]\npressure = \"1 +\"\n").unwrap_err();
+    assert!(
+        e.contains("fluid[0].pressure") && e.contains("position 4"),
+        "{e}"
+    );
+    let e =
+        scene("[constants]\nx = 1.0\n[[fluid]]\nmin = [0.0, 0.0]\nmax = [0.4, 0.4]\n").unwrap_err();
     assert!(e.contains("constants.x"), "{e}");
 }
 
 #[test]
 fn shape_key_errors_name_the_key() {
     let e = scene("[[fluid]]\nshape = \"circle\"\ncenter = [0.5, 0.3]\n").unwrap_err();
-    assert!(e.contains("fluid[0].radius") && e.contains("needs `radius`"), "{e}");
-    let e = scene("[[fluid]]\nshape = \"circle\"\ncenter = [0.5, 0.3]\nradius = 0.1\nmin = [0.0, 0.0]\n")
-        .unwrap_err();
-    assert!(e.contains("fluid[0].min") && e.contains("not a key of shape = \"circle\""), "{e}");
-    let e = scene("[[fluid]]\nshape = \"sphere\"\ncenter = [0.5, 0.3]\nradius = 0.1\n").unwrap_err();
-    assert!(e.contains("fluid[0].shape") && e.contains("3D shape"), "{e}");
-    let e = scene("[[fluid]]\nshape = \"circle\"\ncenter = [0.5, 0.3]\nradius = 0.5\n").unwrap_err();
-    assert!(e.contains("fluid[0]") && e.contains("outside the tank"), "{e}");
+    assert!(
+        e.contains("fluid[0].radius") && e.contains("needs `radius`"),
+        "{e}"
+    );
+    let e = scene(
+        "[[fluid]]\nshape = \"circle\"\ncenter = [0.5, 0.3]\nradius = 0.1\nmin = [0.0, 0.0]\n",
+    )
+    .unwrap_err();
+    assert!(
+        e.contains("fluid[0].min") && e.contains("not a key of shape = \"circle\""),
+        "{e}"
+    );
+    let e =
+        scene("[[fluid]]\nshape = \"sphere\"\ncenter = [0.5, 0.3]\nradius = 0.1\n").unwrap_err();
+    assert!(
+        e.contains("fluid[0].shape") && e.contains("3D shape"),
+        "{e}"
+    );
+    let e =
+        scene("[[fluid]]\nshape = \"circle\"\ncenter = [0.5, 0.3]\nradius = 0.5\n").unwrap_err();
+    assert!(
+        e.contains("fluid[0]") && e.contains("outside the tank"),
+        "{e}"
+    );
     let e = scene("[[fluid]]\nmin = [0.0, 0.0]\nmax = [0.4, 0.4]\n[[obstacle]]\nshape = \"circle\"\ncenter = [0.6, 0.1]\nradius = 0.05\nlayers = 1\n").unwrap_err();
-    assert!(e.contains("obstacle[0].layers") && e.contains("mdbc"), "{e}");
+    assert!(
+        e.contains("obstacle[0].layers") && e.contains("mdbc"),
+        "{e}"
+    );
     let e = scene("[[fluid]]\nmin = [0.0, 0.0]\nmax = [0.4, 0.4]\n[[obstacle]]\nshape = \"circle\"\ncenter = [0.6, 0.1]\nradius = 0.05\nlayers = 3\nsides = \"inside\"\n").unwrap_err();
     assert!(e.contains("obstacle[0]") && e.contains("sides"), "{e}");
 }
@@ -140,7 +189,12 @@ fn obstacle_walls_and_their_normals() {
             ParticleKind::Boundary if d <= r => {
                 on_obstacle += 1;
                 let nv = p.normal[i];
-                assert!((nv.norm() - (r - d)).abs() < 1e-12, "{i}: |n| {} vs {}", nv.norm(), r - d);
+                assert!(
+                    (nv.norm() - (r - d)).abs() < 1e-12,
+                    "{i}: |n| {} vs {}",
+                    nv.norm(),
+                    r - d
+                );
                 assert!(nv.dot(&(p.pos[i] - c)) >= 0.0, "{i}: normal points inward");
                 assert!(r - d <= 3.0 * s.dp);
             }
@@ -150,12 +204,17 @@ fn obstacle_walls_and_their_normals() {
     }
     // the shell: the lattice points of the annulus r − 3dp ≤ |x − c| ≤ r, about its area / dp²
     let annulus = std::f64::consts::PI * (r * r - (r - 3.0 * s.dp).powi(2)) / s.dp.powi(2);
-    assert!((on_obstacle as f64 - annulus).abs() < 0.5 * annulus, "{on_obstacle} vs {annulus}");
+    assert!(
+        (on_obstacle as f64 - annulus).abs() < 0.5 * annulus,
+        "{on_obstacle} vs {annulus}"
+    );
     let e = s.particle_estimate();
     assert_eq!(e.fluid, p.count(ParticleKind::Fluid) as f64);
     assert_eq!(e.wall, p.count(ParticleKind::Boundary) as f64);
     // an absurd dp is refused before anything is built, naming dp
-    let e = Scene::load("dam_break_cylinder_2d", &["dp=1e-6".into()]).unwrap_err().to_string();
+    let e = Scene::load("dam_break_cylinder_2d", &["dp=1e-6".into()])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("`dp`"), "{e}");
 }
 
@@ -166,8 +225,18 @@ fn stl_meshes_from_scene_files() {
     // the unit cube, outward, scaled to 0.2 m and placed at (0.3, 0.3, 0)
     let v = |i: usize| [(i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32];
     let faces = [
-        [0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4],
-        [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5],
+        [0, 2, 1],
+        [1, 2, 3],
+        [4, 5, 6],
+        [5, 7, 6],
+        [0, 1, 4],
+        [1, 5, 4],
+        [2, 6, 3],
+        [3, 6, 7],
+        [0, 4, 2],
+        [2, 4, 6],
+        [1, 3, 5],
+        [3, 7, 5],
     ];
     let tri = |f: &[usize; 3]| stl_io::Triangle {
         normal: stl_io::Normal::new([0.0; 3]),
@@ -213,19 +282,37 @@ translate = {shift}
     let obst = (0..p.len())
         .filter(|&i| {
             p.kind[i] == ParticleKind::Boundary
-                && p.pos[i].iter().zip([0.3, 0.3, 0.0]).all(|(x, lo)| *x > lo && *x < lo + 0.2)
+                && p.pos[i]
+                    .iter()
+                    .zip([0.3, 0.3, 0.0])
+                    .all(|(x, lo)| *x > lo && *x < lo + 0.2)
         })
         .count();
     assert_eq!(obst, 64 - 8, "the 8 points 0.075 deep lie beyond one layer");
     // errors name the key, the file and the face
     std::fs::write(&path, text("open.stl", "[0.3, 0.3, 0.0]")).unwrap();
-    let e = Scene::load(path.to_str().unwrap(), &[]).unwrap_err().to_string();
-    assert!(e.contains("obstacle[0].file") && e.contains("open.stl") && e.contains("not closed") && e.contains("face "), "{e}");
+    let e = Scene::load(path.to_str().unwrap(), &[])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("obstacle[0].file")
+            && e.contains("open.stl")
+            && e.contains("not closed")
+            && e.contains("face "),
+        "{e}"
+    );
     std::fs::write(&path, text("cube.stl", "[0.7, 0.3, 0.0]")).unwrap();
-    let e = Scene::load(path.to_str().unwrap(), &[]).unwrap_err().to_string();
-    assert!(e.contains("cube.stl") && e.contains("face ") && e.contains("outside the tank"), "{e}");
+    let e = Scene::load(path.to_str().unwrap(), &[])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("cube.stl") && e.contains("face ") && e.contains("outside the tank"),
+        "{e}"
+    );
     std::fs::write(&path, text("missing.stl", "[0.3, 0.3, 0.0]")).unwrap();
-    let e = Scene::load(path.to_str().unwrap(), &[]).unwrap_err().to_string();
+    let e = Scene::load(path.to_str().unwrap(), &[])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("missing.stl"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -237,7 +324,11 @@ fn dam_break_hits_the_cylinder() {
     let dir = std::env::temp_dir().join(format!("sph_geom_cyl_{}", std::process::id()));
     let s = Scene::load(
         "dam_break_cylinder_2d",
-        &["dp=0.02".into(), "t_end=0.25".into(), "output.frame_interval=0".into()],
+        &[
+            "dp=0.02".into(),
+            "t_end=0.25".into(),
+            "output.frame_interval=0".into(),
+        ],
     )
     .unwrap();
     let c = Vector::<f64, 2>::new(0.7, 0.1);
@@ -245,7 +336,10 @@ fn dam_break_hits_the_cylinder() {
     let mut front = 0.0;
     let mut check = |p: &sph_core::Particles<f64, 2>| {
         let fluid = (0..p.len()).filter(|&i| p.kind[i] == ParticleKind::Fluid);
-        inside = fluid.clone().filter(|&i| (p.pos[i] - c).norm() < 0.06 - 0.5 * 0.02).count();
+        inside = fluid
+            .clone()
+            .filter(|&i| (p.pos[i] - c).norm() < 0.06 - 0.5 * 0.02)
+            .count();
         front = fluid.map(|i| p.pos[i].x).fold(0.0, f64::max);
     };
     let sum = run_scene_inspect(&s, RunOptions::new(&dir), Inspector::Two(&mut check)).unwrap();

@@ -84,7 +84,10 @@ impl Scene {
         let dp = self.dp;
         let boxes = |f: &super::FluidSpec| f.box_corners().map(|(a, b)| lattice_count(a, b, dp));
         if self.obstacle.is_empty() && self.fluid.iter().all(|f| boxes(f).is_some()) {
-            return (self.fluid.iter().filter_map(boxes).fold(0.0, |a, b| a + b), 0.0);
+            return (
+                self.fluid.iter().filter_map(boxes).fold(0.0, |a, b| a + b),
+                0.0,
+            );
         }
         let (Ok(fluid), Ok(obstacles)) = (self.fluid_shapes::<D>(), self.obstacle_shapes::<D>())
         else {
@@ -128,10 +131,10 @@ impl Scene {
         };
         let mut wall = shape_walls
             + self
-            .wall
-            .iter()
-            .map(|b| lattice_count(&b.min, &b.max, dp))
-            .fold(0.0, |a, b| a + b);
+                .wall
+                .iter()
+                .map(|b| lattice_count(&b.min, &b.max, dp))
+                .fold(0.0, |a, b| a + b);
         if let Some(t) = &self.tank {
             // the layers around the inner box, open at the top (as `sph_boundary::tank_walls`)
             let pad = t.layers as f64 * dp;

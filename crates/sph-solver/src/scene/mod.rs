@@ -130,12 +130,12 @@ pub struct Scene {
 
 mod estimate;
 mod shapes;
+pub use estimate::{
+    ParticleEstimate, BYTES_PER_PARTICLE_2D, BYTES_PER_PARTICLE_3D, DEFAULT_MAX_PARTICLES,
+};
 pub use shapes::{
     compile, Compiled, FluidSpec, Formula, ObstacleSpec, SceneGeometry, ShapeKeys, ShapeName,
     SideName,
-};
-pub use estimate::{
-    ParticleEstimate, BYTES_PER_PARTICLE_2D, BYTES_PER_PARTICLE_3D, DEFAULT_MAX_PARTICLES,
 };
 
 fn default_max_particles() -> u64 {

@@ -411,7 +411,10 @@ fn ident_pos(s: &str, name: &str) -> usize {
     while let Some(i) = s[from..].find(name) {
         let at = from + i;
         let before = s[..at].chars().next_back().is_none_or(|c| !is_id(c));
-        let after = s[at + name.len()..].chars().next().is_none_or(|c| !is_id(c));
+        let after = s[at + name.len()..]
+            .chars()
+            .next()
+            .is_none_or(|c| !is_id(c));
         if before && after {
             return char_pos(s, at);
         }
@@ -546,9 +549,8 @@ impl Scene {
         let inner = |x: &Vector<f64, D>| -> bool {
             let eps = 1e-9 * dp;
             if let Some(t) = &self.tank {
-                return (0..D).all(|k| {
-                    x[k] > t.min[k] - eps && (k + 1 == D || x[k] < t.max[k] + eps)
-                });
+                return (0..D)
+                    .all(|k| x[k] > t.min[k] - eps && (k + 1 == D || x[k] < t.max[k] + eps));
             }
             match &self.domain {
                 Some(d) => (0..D).all(|k| x[k] > d.min[k] - eps && x[k] < d.max[k] + eps),
@@ -611,7 +613,7 @@ impl Scene {
     /// degenerate) and that each shape lies in the tank (open at the top) or the domain,
     /// naming the key (and for a mesh the file and a face outside).
     pub(super) fn validate_shapes<const D: usize>(&self) -> SphResult<()> {
-        for (k, _) in &self.constants {
+        for k in self.constants.keys() {
             if COORDS.contains(&k.as_str()) || k == "pi" || k == "e" {
                 return Err(bad(
                     &format!("constants.{k}"),
@@ -630,15 +632,12 @@ impl Scene {
             }
         }
         let obstacles = self.obstacle_shapes::<D>()?;
-        let named = fluid
-            .iter()
-            .map(|(n, s)| (format!("fluid[{n}]"), s))
-            .chain(
-                obstacles
-                    .iter()
-                    .enumerate()
-                    .map(|(n, s)| (format!("obstacle[{n}]"), s)),
-            );
+        let named = fluid.iter().map(|(n, s)| (format!("fluid[{n}]"), s)).chain(
+            obstacles
+                .iter()
+                .enumerate()
+                .map(|(n, s)| (format!("obstacle[{n}]"), s)),
+        );
         let eps = 1e-9 * self.dp;
         let outside = |x: &Vector<f64, D>| {
             (0..D).any(|k| x[k] < lo[k] - eps || (x[k] > hi[k] + eps && (k + 1 < D || !open_top)))
@@ -650,9 +649,10 @@ impl Scene {
             }
             if let Shape::Mesh(m) = s {
                 for (f, face) in m.faces().iter().enumerate() {
-                    if let Some(&v) = face.iter().find(|&&v| {
-                        outside(&Vector::<f64, D>::from_fn(|k, _| m.vertices()[v][k]))
-                    }) {
+                    if let Some(&v) = face
+                        .iter()
+                        .find(|&&v| outside(&Vector::<f64, D>::from_fn(|k, _| m.vertices()[v][k])))
+                    {
                         return Err(bad(
                             &format!("{key}.file"),
                             format!(
@@ -679,14 +679,20 @@ impl Scene {
         }
         for (n, o) in self.obstacle.iter().enumerate() {
             if o.layers == 0 {
-                return Err(bad(&format!("obstacle[{n}].layers"), "at least one wall layer"));
+                return Err(bad(
+                    &format!("obstacle[{n}].layers"),
+                    "at least one wall layer",
+                ));
             }
         }
         for (n, f) in self.fluid.iter().enumerate() {
             let key = format!("fluid[{n}]");
             if let Some(v) = &f.velocity {
                 if v.len() != D {
-                    return Err(bad(&format!("{key}.velocity"), format!("needs {D} components")));
+                    return Err(bad(
+                        &format!("{key}.velocity"),
+                        format!("needs {D} components"),
+                    ));
                 }
                 for (k, c) in v.iter().enumerate() {
                     compile(&format!("{key}.velocity[{k}]"), c, &self.constants)?;
