@@ -211,6 +211,34 @@ fn obstacle_walls_and_their_normals() {
     let e = s.particle_estimate();
     assert_eq!(e.fluid, p.count(ParticleKind::Fluid) as f64);
     assert_eq!(e.wall, p.count(ParticleKind::Boundary) as f64);
+    // fluid around the obstacle: none inside it, none closer than dp to a wall particle
+    let s = scene(
+        "[[fluid]]\nmin = [0.0, 0.0]\nmax = [1.0, 0.4]\n[[obstacle]]\nshape = \"circle\"\n\
+         center = [0.5, 0.2]\nradius = 0.1\nlayers = 3\n",
+    )
+    .unwrap();
+    let p = build_particles::<2>(&s).unwrap();
+    let c = Vector::<f64, 2>::new(0.5, 0.2);
+    let fluid: Vec<usize> = (0..p.len())
+        .filter(|&i| p.kind[i] == ParticleKind::Fluid)
+        .collect();
+    assert!(fluid.iter().all(|&i| (p.pos[i] - c).norm() > 0.1));
+    let walls: Vec<usize> = (0..p.len())
+        .filter(|&i| p.kind[i] == ParticleKind::Boundary && (p.pos[i] - c).norm() <= 0.1)
+        .collect();
+    for &i in &fluid {
+        for &j in &walls {
+            assert!(
+                (p.pos[i] - p.pos[j]).norm() > 0.02 * (1.0 - 1e-9),
+                "{i} {j}"
+            );
+        }
+    }
+    // the fluid lost the lattice points of the disc, about π r² / dp²
+    let lost = 50.0 * 20.0 - fluid.len() as f64;
+    let disc = std::f64::consts::PI * 0.01 / 0.02f64.powi(2);
+    assert!((lost - disc).abs() <= 2.0 * std::f64::consts::PI * 0.1 * 2f64.sqrt() / 0.02);
+    assert_eq!(s.particle_estimate().fluid, fluid.len() as f64);
     // an absurd dp is refused before anything is built, naming dp
     let e = Scene::load("dam_break_cylinder_2d", &["dp=1e-6".into()])
         .unwrap_err()
