@@ -6,7 +6,9 @@
 //!
 //! Each test prints `STABILITY <test> <scheme>: PASS|SKIPPED …` lines (run with
 //! `--nocapture` to see them). `SPH_STABILITY_STEPS=100000` runs the long hydrostatic test at
-//! the full length (about a minute per scheme in release mode).
+//! the full length (about a minute per scheme in release mode). `SPH_STABILITY_FULL=1`
+//! runs the Mach test at c0 = 40 too and the h/dx test at 1.5 and 2.5 too (the sets of
+//! docs/stability.md's tables); CI runs the subsets, which keep both ends of each range.
 
 use sph_bench::cases::scheme_overrides;
 use sph_boundary::Dbc;
@@ -28,6 +30,11 @@ const SCHEMES: &[(&str, &str)] = &[
     ("rsph", "none"),
     ("rale-sph", "none"),
 ];
+
+/// `SPH_STABILITY_FULL` set: the full parameter sets of docs/stability.md.
+fn full_sets() -> bool {
+    std::env::var_os("SPH_STABILITY_FULL").is_some()
+}
 
 fn out_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("sph_stability_{name}_{}", std::process::id()));
@@ -113,7 +120,13 @@ fn density_variation_scales_as_mach_squared() {
     for &scheme in SCHEMES {
         let mut dev = Vec::new();
         let mut tgv = Vec::new();
-        for k in [5.0, 10.0, 20.0, 40.0] {
+        // c0 = 40 U takes as many steps as the other three together; CI keeps two halvings
+        let ks: &[f64] = if full_sets() {
+            &[5.0, 10.0, 20.0, 40.0]
+        } else {
+            &[5.0, 10.0, 20.0]
+        };
+        for &k in ks {
             let s = sets(&[
                 "dp=0.1",
                 "t_end=3.0",
@@ -759,11 +772,18 @@ fn every_kernel_from_h_over_dx_1_to_3_completes() {
     // docs/stability.md ("h/dx and kernels"): the Taylor–Green vortex at dp = 0.05 to t = 0.2
     // completes for every scheme, kernel and h/dx ∈ [1, 3] (25/25 per scheme), with no energy
     // growth and no NaN. A divergence, or a skipped scheme, fails the test.
+    // CI: both ends and the middle of the range (a run costs ∝ (h/dx)², so 1.5 and 2.5 are over a
+    // third of the time); SPH_STABILITY_FULL adds them
+    let hdxs: &[f64] = if full_sets() {
+        &[1.0, 1.5, 2.0, 2.5, 3.0]
+    } else {
+        &[1.0, 2.0, 3.0]
+    };
     let mut completed = 0;
     for &scheme in SCHEMES {
         let mut line = Vec::new();
         for k in KernelName::ALL {
-            for hdx in [1.0, 1.5, 2.0, 2.5, 3.0] {
+            for &hdx in hdxs {
                 let s = sets(&[
                     "dp=0.05",
                     "t_end=0.2",
@@ -801,7 +821,10 @@ fn every_kernel_from_h_over_dx_1_to_3_completes() {
         }
         println!("STABILITY h_over_dx {}: PASS {}", scheme.0, line.join(" "));
     }
-    assert_eq!(completed, SCHEMES.len() * KernelName::ALL.len() * 5);
+    assert_eq!(
+        completed,
+        SCHEMES.len() * KernelName::ALL.len() * hdxs.len()
+    );
 }
 
 #[test]

@@ -128,7 +128,7 @@ fn tvf_transport_of_rale_sph_beats_pysph_edac_at_nx_25() {
 
 /// The measurement table of docs/accuracy.md ("Transport-velocity formulation"): every scheme
 /// with and without the transport-velocity formulation, nx = 25, 50, 100. Slow (minutes);
-/// `cargo test --release -p sph-solver --test tvf -- --ignored --nocapture`.
+/// `cargo test --release -p sph-solver --test integration tvf:: -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn measurement_table() {
