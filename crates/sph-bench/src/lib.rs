@@ -33,5 +33,6 @@
 
 pub mod cases;
 pub mod memory;
+pub mod perf;
 pub mod report;
 pub mod sweep;

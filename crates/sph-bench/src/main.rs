@@ -1,4 +1,5 @@
-//! `sph-bench`: the accuracy-against-cost sweep (`sph-bench accuracy`).
+//! `sph-bench`: the accuracy-against-cost sweep (`sph-bench accuracy`) and the speed comparison
+//! with DualSPHysics (`sph-bench perf`).
 
 use clap::{Args, Parser, Subcommand};
 use sph_bench::cases::{scheme_label, Case, RunSpec};
@@ -25,6 +26,23 @@ enum Cmd {
     Report {
         /// The sweep's output directory.
         #[arg(long, default_value = "out/accuracy")]
+        out: PathBuf,
+    },
+    /// The solver's speed on DualSPHysics' 2D and 3D dam breaks: particle-steps/s, force
+    /// evaluations/s, peak memory per particle and the ratio to DualSPHysics' figures (medians
+    /// of --repeats interleaved runs, each in its own process); writes perf.md and perf.json.
+    Perf(PerfArgs),
+    /// Run one perf case in this process and print its PerfRun as JSON (used by `perf`).
+    #[command(hide = true)]
+    PerfOne {
+        /// Case name.
+        #[arg(long)]
+        case: String,
+        /// Rayon threads.
+        #[arg(long)]
+        threads: usize,
+        /// Output directory of the run.
+        #[arg(long)]
         out: PathBuf,
     },
     /// Run one spec (JSON) and write result.json into --out (used by `accuracy`).
@@ -70,6 +88,23 @@ struct AccuracyArgs {
     timeout: u64,
 }
 
+#[derive(Args)]
+struct PerfArgs {
+    /// Cases, comma-separated: 2d (README.md's DualSPHysics 2D dam break, 21,002 particles),
+    /// 3d (dam_break_building_3d to t = 0.03 s, about 171,000 particles).
+    #[arg(long, value_delimiter = ',', default_value = "2d,3d")]
+    cases: Vec<String>,
+    /// Thread counts, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "2")]
+    threads: Vec<usize>,
+    /// Runs of each case and thread count (interleaved); the report gives their median.
+    #[arg(long, default_value_t = 3)]
+    repeats: usize,
+    /// Output directory.
+    #[arg(long, default_value = "out/perf")]
+    out: PathBuf,
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
@@ -81,6 +116,33 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
+        Cmd::Perf(a) => match perf(a) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        },
+        Cmd::PerfOne { case, threads, out } => {
+            match sph_bench::perf::case(&case)
+                .and_then(|c| sph_bench::perf::run_case(c, threads, &out))
+            {
+                Ok(r) => match serde_json::to_string(&r) {
+                    Ok(t) => {
+                        println!("{t}");
+                        ExitCode::SUCCESS
+                    }
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        ExitCode::FAILURE
+                    }
+                },
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
         Cmd::Accuracy(a) => match accuracy(a) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
@@ -291,5 +353,65 @@ fn write_reports(
         }
     }
     write("accuracy.md", &md)?;
+    Ok(())
+}
+
+fn perf(a: PerfArgs) -> Result<(), String> {
+    use sph_bench::perf::{case, report, PerfRun};
+    let cases = a
+        .cases
+        .iter()
+        .map(|c| case(c.trim()))
+        .collect::<Result<Vec<_>, _>>()?;
+    if a.repeats == 0 || a.threads.iter().any(|&t| t == 0) {
+        return Err("--repeats and --threads must be at least 1".into());
+    }
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
+    std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
+    let mut runs: Vec<PerfRun> = Vec::new();
+    for k in 0..a.repeats {
+        for c in &cases {
+            for &threads in &a.threads {
+                let dir = a.out.join(format!("{}_{threads}t_{k}", c.name));
+                let out = std::process::Command::new(&exe)
+                    .args(["perf-one", "--case", c.name, "--threads"])
+                    .arg(threads.to_string())
+                    .arg("--out")
+                    .arg(&dir)
+                    .output()
+                    .map_err(|e| format!("cannot start {}: {e}", exe.display()))?;
+                if !out.status.success() {
+                    return Err(format!(
+                        "case {} with {threads} threads: {}",
+                        c.name,
+                        String::from_utf8_lossy(&out.stderr).trim()
+                    ));
+                }
+                let r: PerfRun = serde_json::from_slice(&out.stdout)
+                    .map_err(|e| format!("case {}: bad perf-one output: {e}", c.name))?;
+                eprintln!(
+                    "[{}/{}] {} {threads} threads: {} particles, {} steps, {:.1} s, {:.3e} particle-steps/s",
+                    k + 1,
+                    a.repeats,
+                    c.name,
+                    r.particles,
+                    r.steps,
+                    r.wall_seconds,
+                    r.particle_steps_per_second
+                );
+                runs.push(r);
+            }
+        }
+    }
+    let md = format!(
+        "# Speed against DualSPHysics\n\n{} repeats, interleaved; DualSPHysics 5.4 CPU figures \
+         measured on the same kind of 2-core machine (issue 19).\n\n{}",
+        a.repeats,
+        report(&runs)
+    );
+    let json = serde_json::to_string_pretty(&runs).map_err(|e| e.to_string())?;
+    sph_io::write_atomic(a.out.join("perf.json"), json.as_bytes()).map_err(|e| e.to_string())?;
+    sph_io::write_atomic(a.out.join("perf.md"), md.as_bytes()).map_err(|e| e.to_string())?;
+    println!("{md}");
     Ok(())
 }

@@ -24,6 +24,10 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
         include_str!("../../../../scenes/dam_break_cylinder_2d.toml"),
     ),
     (
+        "dam_break_building_3d",
+        include_str!("../../../../scenes/dam_break_building_3d.toml"),
+    ),
+    (
         "dam_break_3d",
         include_str!("../../../../scenes/dam_break_3d.toml"),
     ),
