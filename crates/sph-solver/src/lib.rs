@@ -22,6 +22,7 @@
 mod models;
 mod observe;
 mod passes;
+pub mod probes;
 mod run;
 pub mod scene;
 mod solver;

@@ -443,7 +443,7 @@ pub fn open_zones_of<const D: usize>(scene: &Scene) -> SphResult<Vec<OpenBoundar
     Ok(out)
 }
 
-fn periodicity_of<const D: usize>(scene: &Scene) -> SphResult<Periodicity<f64, D>> {
+pub(crate) fn periodicity_of<const D: usize>(scene: &Scene) -> SphResult<Periodicity<f64, D>> {
     let axes = scene.periodic_axes();
     match &scene.domain {
         Some(d) if axes.iter().any(|p| *p) => Periodicity::new(
@@ -798,6 +798,8 @@ pub fn run_simulation<const D: usize>(
             .map_err(io)?,
         );
     }
+    let mut probes =
+        crate::probes::Probes::<D>::new(scene, &out, periodicity_of::<D>(scene)?)?;
     let mut frames = if opts.write_frames && scene.output.frame_interval > 0.0 {
         Some(FrameWriter::create(&out).map_err(io)?)
     } else {
@@ -862,6 +864,9 @@ pub fn run_simulation<const D: usize>(
             if observer.profile_wanted(t, done) {
                 let host = sim.host()?;
                 observer.observe_profile(host.particles, t, scene.dp, done)?;
+            }
+            if probes.due(t) {
+                probes.sample(sim.host()?.particles, t)?;
             }
             let obs_due = t >= next_obs - 1e-12;
             let frame_due = frames.is_some() && t >= next_frame - 1e-12;

@@ -121,6 +121,17 @@ pub struct Scene {
     /// Which observables to record.
     #[serde(default)]
     pub observables: Observables,
+    /// Pressure probes (`[[probe]]`, [`ProbeSpec`]): named points or lines of points where
+    /// pressure, velocity and density are sampled into `probes.csv`.
+    #[serde(default)]
+    pub probe: Vec<ProbeSpec>,
+    /// Free-surface gauges (`[[gauge]]`, [`GaugeSpec`]): vertical lines whose water level is
+    /// written to `gauges.csv`.
+    #[serde(default)]
+    pub gauge: Vec<GaugeSpec>,
+    /// Pressure forces on wall bodies (`[[force]]`, [`ForceSpec`]): `forces.csv`.
+    #[serde(default)]
+    pub force: Vec<ForceSpec>,
     /// The most particles (fluid, wall and buffer) the scene may create; more is an error
     /// before anything is allocated, naming `dp`, the count and the memory they need. Default
     /// [`DEFAULT_MAX_PARTICLES`]; `sph run --max-particles N` sets it.
@@ -133,6 +144,7 @@ mod shapes;
 pub use estimate::{
     ParticleEstimate, BYTES_PER_PARTICLE_2D, BYTES_PER_PARTICLE_3D, DEFAULT_MAX_PARTICLES,
 };
+pub use crate::probes::{ForceSpec, GaugeSpec, ProbeSpec};
 pub use shapes::{
     compile, Compiled, FluidSpec, Formula, ObstacleSpec, SceneGeometry, ShapeKeys, ShapeName,
     SideName,
@@ -285,6 +297,9 @@ pub struct OutputParams {
     pub frame_interval: f64,
     /// Time between observable rows (s).
     pub observe_interval: f64,
+    /// Time between rows of `probes.csv`, `gauges.csv` and `forces.csv` (s; default
+    /// `observe_interval`).
+    pub probe_interval: Option<f64>,
 }
 
 impl Default for OutputParams {
@@ -292,6 +307,7 @@ impl Default for OutputParams {
         Self {
             frame_interval: 0.05,
             observe_interval: 0.01,
+            probe_interval: None,
         }
     }
 }
@@ -728,6 +744,7 @@ impl Scene {
             ));
         }
         self.validate_transport_velocity()?;
+        crate::probes::validate(self)?;
         if self.physics.transport == Some(Transport::Shifted)
             && !(self.physics.shifting > 0.0)
             && self.physics.transport_velocity == TransportVelocity::None
