@@ -556,11 +556,18 @@ fn vec_of<const D: usize>(v: &[f64]) -> Vector<f64, D> {
     Vector::<f64, D>::from_fn(|k, _| v[k])
 }
 
+/// A relative reference path: against the scene file's directory; for a scene without a file
+/// (a built-in), against the working directory, then against the `scenes/` directory of the
+/// source tree the program was built from (where the built-in scene files live).
 fn resolve(scene: &Scene, file: &str) -> PathBuf {
     let p = Path::new(file);
     match &scene.base_dir {
-        Some(d) if p.is_relative() => d.join(p),
-        _ => p.to_path_buf(),
+        _ if p.is_absolute() => p.to_path_buf(),
+        Some(d) => d.join(p),
+        None if p.exists() => p.to_path_buf(),
+        None => Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenes")
+            .join(p),
     }
 }
 

@@ -48,6 +48,14 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
         include_str!("../../../../scenes/lid_driven_cavity_2d.toml"),
     ),
     (
+        "dam_break_lobovsky_2d",
+        include_str!("../../../../scenes/dam_break_lobovsky_2d.toml"),
+    ),
+    (
+        "spheric_test2_3d",
+        include_str!("../../../../scenes/spheric_test2_3d.toml"),
+    ),
+    (
         "channel_inlet_outlet_2d",
         include_str!("../../../../scenes/channel_inlet_outlet_2d.toml"),
     ),
