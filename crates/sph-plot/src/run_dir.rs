@@ -108,7 +108,11 @@ fn plot_profiles(
 ///   (first, two between, last), coloured by pressure and by speed:
 ///   `plots/pressure_frame_NNNNN.png`, `plots/speed_frame_NNNNN.png`.
 /// * For each `*.csv` in `dir`: each column against the first, `plots/<file>_<column>.png`;
-///   velocity profiles (`t,y,u`) as one line per time instead, `plots/<file>.png`.
+///   velocity profiles (`t,y,u`) as one line per time instead, `plots/<file>.png`. This covers
+///   the probes, gauges and forces (`probes.csv`, `gauges.csv`, `forces.csv`): every column
+///   against t. A file `reference_<column>.csv` (`t,<column>`, which the run writes for a
+///   `[[probe]]` with a `reference`) is drawn as markers over the plot of `<column>`, not on
+///   its own.
 /// * Dam break: if `front.csv` exists and the summary's extra values hold `column_width` (a, m)
 ///   and `gravity` (g, m/s², magnitude), also `plots/front_martin_moyce.png`: Z = front/a
 ///   against T = t·sqrt(2g/a) with the Martin & Moyce (1952) points (no time shift applied).
@@ -160,10 +164,13 @@ pub fn plot_run_dir(dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
         .collect();
     csvs.sort();
     for csv in &csvs {
-        let table = read_csv(csv)?;
         let stem = csv
             .file_stem()
             .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+        if stem.starts_with("reference_") {
+            continue; // drawn over the column it names
+        }
+        let table = read_csv(csv)?;
         let Some(x_name) = table.header.first() else {
             continue;
         };
@@ -175,15 +182,28 @@ pub fn plot_run_dir(dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
         for (k, name) in table.header.iter().enumerate().skip(1) {
             let y = table.column_at(k).unwrap_or_default();
             let out = plots.join(format!("{}_{}.png", slug(&stem), slug(name)));
+            let mut series = vec![Series::line(
+                name.clone(),
+                x.iter().copied().zip(y).collect(),
+            )];
+            let reference = dir.join(format!("reference_{name}.csv"));
+            if reference.is_file() {
+                let r = read_csv(&reference)?;
+                let (rx, ry) = (
+                    r.column_at(0).unwrap_or_default(),
+                    r.column_at(1).unwrap_or_default(),
+                );
+                series.push(Series::markers(
+                    format!("{name} (reference)"),
+                    rx.into_iter().zip(ry).collect(),
+                ));
+            }
             plot_series(
                 &out,
                 &format!("{scene}: {name} ({stem}.csv)"),
                 x_name,
                 name,
-                &[Series::line(
-                    name.clone(),
-                    x.iter().copied().zip(y).collect(),
-                )],
+                &series,
             )?;
             written.push(out);
         }

@@ -208,7 +208,10 @@ pub(crate) fn validate(scene: &Scene) -> SphResult<()> {
                 check_point(key("from"), a, d)?;
                 check_point(key("to"), b, d)?;
                 if c < 2 {
-                    return Err(bad(key("count"), format!("a line needs ≥ 2 points, got {c}")));
+                    return Err(bad(
+                        key("count"),
+                        format!("a line needs ≥ 2 points, got {c}"),
+                    ));
                 }
             }
             _ => {
@@ -226,7 +229,10 @@ pub(crate) fn validate(scene: &Scene) -> SphResult<()> {
             p.reference_value_scale.is_some(),
         ];
         if p.reference.is_none() && refs.iter().any(|&r| r) {
-            return Err(bad(key("reference"), "the reference_* keys need a reference file"));
+            return Err(bad(
+                key("reference"),
+                "the reference_* keys need a reference file",
+            ));
         }
         if p.reference.is_some() {
             if p.point.is_none() {
@@ -345,14 +351,17 @@ pub fn read_reference(
             }
         }
         let num = |k: usize| {
-            cells.get(k).and_then(|c| c.parse::<f64>().ok()).ok_or_else(|| {
-                SphError::Other(format!(
-                    "{}:{}: column {} is not a number",
-                    path.display(),
-                    l + 1,
-                    k + 1
-                ))
-            })
+            cells
+                .get(k)
+                .and_then(|c| c.parse::<f64>().ok())
+                .ok_or_else(|| {
+                    SphError::Other(format!(
+                        "{}:{}: column {} is not a number",
+                        path.display(),
+                        l + 1,
+                        k + 1
+                    ))
+                })
         };
         out.push((num(kt)? * time_scale, num(kv)? * value_scale));
     }
@@ -502,8 +511,15 @@ impl<const D: usize> FluidCopy<D> {
 
     /// The first-order fit at `x` (two [`MlsMoments`], pressure and density, sharing the
     /// velocity).
-    fn sample(&self, k: &ScaledKernel<WendlandC2, f64, D>, x: &Vector<f64, D>) -> Option<Sample<D>> {
-        let (mut mp, mut mr) = (MlsMoments::<f64, D>::default(), MlsMoments::<f64, D>::default());
+    fn sample(
+        &self,
+        k: &ScaledKernel<WendlandC2, f64, D>,
+        x: &Vector<f64, D>,
+    ) -> Option<Sample<D>> {
+        let (mut mp, mut mr) = (
+            MlsMoments::<f64, D>::default(),
+            MlsMoments::<f64, D>::default(),
+        );
         let mut support = 0.0;
         self.cells.for_each_near_point(x, |j, d, r2| {
             // d = x − x_j: ∇_xW = −d F(r), and the moments want x_j − x = −d
@@ -575,7 +591,11 @@ impl<const D: usize> Probes<D> {
     /// Set up the scene's measurements (nothing when it has none): create the CSV files in
     /// `out`, and write each probe's reference series, in SI units, as
     /// `reference_<name>_p.csv` (`t,<name>_p`), which `sph plot` draws over `probes.csv`.
-    pub(crate) fn new(scene: &Scene, out: &Path, periodicity: Periodicity<f64, D>) -> SphResult<Self> {
+    pub(crate) fn new(
+        scene: &Scene,
+        out: &Path,
+        periodicity: Periodicity<f64, D>,
+    ) -> SphResult<Self> {
         let kernel = ScaledKernel::<WendlandC2, f64, D>::new(scene.h());
         let radius = kernel.radius();
         let mut points = Vec::new();
@@ -612,11 +632,9 @@ impl<const D: usize> Probes<D> {
                 )
                 .map_err(|e| bad(format!("probe `{}`.reference", p.name), e.to_string()))?;
                 let column = format!("{}_p", p.name);
-                let mut w = CsvWriter::create(
-                    out.join(format!("reference_{column}.csv")),
-                    &["t", &column],
-                )
-                .map_err(io)?;
+                let mut w =
+                    CsvWriter::create(out.join(format!("reference_{column}.csv")), &["t", &column])
+                        .map_err(io)?;
                 for (t, v) in rows {
                     w.write_row(&[t, v]).map_err(io)?;
                 }
@@ -732,7 +750,7 @@ impl<const D: usize> Probes<D> {
                         self.row.push(s.rho);
                     }
                     // no fluid: p = 0, v = 0, ρ = 0 (see the module documentation)
-                    None => self.row.extend(std::iter::repeat(0.0).take(D + 2)),
+                    None => self.row.extend(std::iter::repeat_n(0.0, D + 2)),
                 }
             }
             w.write_row(&self.row).map_err(io)?;
@@ -741,7 +759,8 @@ impl<const D: usize> Probes<D> {
             self.row.clear();
             self.row.push(t);
             for (line, bottom) in &self.gauges {
-                self.row.push(elevation(line, *bottom, |x| self.fluid.fraction(&k, x)));
+                self.row
+                    .push(elevation(line, *bottom, |x| self.fluid.fraction(&k, x)));
             }
             w.write_row(&self.row).map_err(io)?;
         }
@@ -817,8 +836,11 @@ mod tests {
 
     #[test]
     fn box_surface_quadrature_is_exact() {
-        let s = Shape::<2>::cuboid(Vector::<f64, 2>::new(0.1, 0.2), Vector::<f64, 2>::new(0.4, 0.35))
-            .unwrap();
+        let s = Shape::<2>::cuboid(
+            Vector::<f64, 2>::new(0.1, 0.2),
+            Vector::<f64, 2>::new(0.4, 0.35),
+        )
+        .unwrap();
         let pts = surface_points(&s, 0.02);
         let perim: f64 = pts.iter().map(|p| p.area).sum();
         assert!((perim - 2.0 * (0.3 + 0.15)).abs() < 1e-12);
@@ -828,7 +850,10 @@ mod tests {
             Some(1000.0 * 9.81 * (1.0 - x[1]))
         });
         let buoy = 1000.0 * 9.81 * 0.3 * 0.15;
-        assert!(f[0].abs() < 1e-9 && (f[1] - buoy).abs() < 1e-9 * buoy, "{f:?}");
+        assert!(
+            f[0].abs() < 1e-9 && (f[1] - buoy).abs() < 1e-9 * buoy,
+            "{f:?}"
+        );
         assert!(m[0].abs() < 1e-9, "{m:?}");
     }
 

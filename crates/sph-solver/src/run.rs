@@ -798,8 +798,7 @@ pub fn run_simulation<const D: usize>(
             .map_err(io)?,
         );
     }
-    let mut probes =
-        crate::probes::Probes::<D>::new(scene, &out, periodicity_of::<D>(scene)?)?;
+    let mut probes = crate::probes::Probes::<D>::new(scene, &out, periodicity_of::<D>(scene)?)?;
     let mut frames = if opts.write_frames && scene.output.frame_interval > 0.0 {
         Some(FrameWriter::create(&out).map_err(io)?)
     } else {

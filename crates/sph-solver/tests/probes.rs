@@ -120,7 +120,12 @@ fn hydrostatic_probes_gauge_and_buoyancy() {
             level[k]
         );
         let p = |c: &str| probes.column(c).unwrap()[k];
-        for (c, y) in [("deep_p", 0.2), ("col_0_p", 0.1), ("col_1_p", 0.3), ("col_2_p", 0.5)] {
+        for (c, y) in [
+            ("deep_p", 0.2),
+            ("col_0_p", 0.1),
+            ("col_1_p", 0.3),
+            ("col_2_p", 0.5),
+        ] {
             let exact = rho0 * g * (depth - y);
             assert!(
                 (p(c) - exact).abs() <= tol * rho0 * g * depth,
@@ -137,8 +142,16 @@ fn hydrostatic_probes_gauge_and_buoyancy() {
         let fx = forces.column("box_fx").unwrap()[k];
         let mz = forces.column("box_mz").unwrap()[k];
         // symmetric about x = 1: no horizontal force and no moment beyond noise
-        assert!(fx.abs() <= 0.01 * rho0 * g * 0.08, "t = {}: fx = {fx}", t[k]);
-        assert!(mz.abs() <= 0.01 * rho0 * g * 0.08 * 0.2, "t = {}: M = {mz}", t[k]);
+        assert!(
+            fx.abs() <= 0.01 * rho0 * g * 0.08,
+            "t = {}: fx = {fx}",
+            t[k]
+        );
+        assert!(
+            mz.abs() <= 0.01 * rho0 * g * 0.08 * 0.2,
+            "t = {}: M = {mz}",
+            t[k]
+        );
         if t[k] >= 0.5 {
             f_mean += forces.column("box_fy").unwrap()[k];
             grad_mean += (p("col_0_p") - p("col_2_p")) / 0.4;
@@ -180,7 +193,10 @@ fn bad_probe_gauge_and_force_entries_name_the_key() {
     let e = err("[[probe]]\nname = \"a-b\"\npoint = [0.1, 0.1]\n");
     assert!(e.contains("probe[3].name"), "{e}");
     let e = err("[[probe]]\nname = \"p3\"\npoint = [0.1, 0.1, 0.1]\n");
-    assert!(e.contains("probe[3].point") && e.contains("2 coordinates"), "{e}");
+    assert!(
+        e.contains("probe[3].point") && e.contains("2 coordinates"),
+        "{e}"
+    );
     let e = err("[[probe]]\nname = \"l\"\nfrom = [0.1, 0.1]\nto = [0.2, 0.1]\ncount = 1\n");
     assert!(e.contains("probe[3].count"), "{e}");
     let e = err("[[probe]]\nname = \"l\"\npoint = [0.1, 0.1]\nfrom = [0.1, 0.1]\n");
@@ -192,7 +208,10 @@ fn bad_probe_gauge_and_force_entries_name_the_key() {
     let e = err("[[gauge]]\nname = \"g2\"\nx = [0.1]\nbottom = 1.0\ntop = 0.5\n");
     assert!(e.contains("gauge[1].top"), "{e}");
     let e = err("[[force]]\nname = \"f2\"\nobstacle = 3\n");
-    assert!(e.contains("force[1].obstacle") && e.contains("1 [[obstacle]]"), "{e}");
+    assert!(
+        e.contains("force[1].obstacle") && e.contains("1 [[obstacle]]"),
+        "{e}"
+    );
     let e = err("[[force]]\nname = \"f2\"\n");
     assert!(e.contains("force[1]"), "{e}");
     let e = err("[[force]]\nname = \"f2\"\nobstacle = 0\nmin = [0.0, 0.0]\n");
@@ -209,6 +228,8 @@ fn a_missing_reference_file_is_an_error_before_the_run() {
     );
     let scene = Scene::parse(&text, &[]).unwrap();
     let dir = std::env::temp_dir().join(format!("sph_probes_noref_{}", std::process::id()));
-    let e = run_scene(&scene, RunOptions::new(&dir)).unwrap_err().to_string();
+    let e = run_scene(&scene, RunOptions::new(&dir))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("air") && e.contains("no/such/file.csv"), "{e}");
 }

@@ -35,7 +35,10 @@ fn time_mean(s: &[(f64, f64)], a: f64, b: f64) -> f64 {
 
 /// `dp=…` from the environment variable `var` (finer runs for docs/accuracy.md), else `coarse`.
 fn dp_set(var: &str, coarse: &str) -> String {
-    format!("dp={}", std::env::var(var).unwrap_or_else(|_| coarse.to_string()))
+    format!(
+        "dp={}",
+        std::env::var(var).unwrap_or_else(|_| coarse.to_string())
+    )
 }
 
 fn run(name: &str, sets: &[&str]) -> std::path::PathBuf {
@@ -64,7 +67,12 @@ fn lobovsky_2014_sensor_1_impact_time_and_mean_pressure() {
     let dp = dp_set("SPH_LOBOVSKY_DP", "0.015");
     let dir = run(
         "dam_break_lobovsky_2d",
-        &[&dp, "t_end=0.91", "output.frame_interval=0", "observables.front=false"],
+        &[
+            &dp,
+            "t_end=0.91",
+            "output.frame_interval=0",
+            "observables.front=false",
+        ],
     );
     let sim = series(&dir.join("probes.csv"), "P1_p");
     let reference = series(&dir.join("reference_P1_p.csv"), "P1_p");
@@ -78,18 +86,26 @@ fn lobovsky_2014_sensor_1_impact_time_and_mean_pressure() {
         time_mean(&sim, 3.0 * ts, 5.0 * ts) / ps,
         time_mean(&reference, 3.0 * ts, 5.0 * ts) / ps,
     );
-    eprintln!("P1 impact t_nd {t_sim:.3} (ref {t_ref:.3}); mean p_nd 3-5: {m_sim:.3} (ref {m_ref:.3})");
+    eprintln!(
+        "P1 impact t_nd {t_sim:.3} (ref {t_ref:.3}); mean p_nd 3-5: {m_sim:.3} (ref {m_ref:.3})"
+    );
     assert!((t_ref - 2.427).abs() < 0.01, "reference scaling: {t_ref}");
     // Impact time within 0.3 t_nd (52 ms). Measured, not derived: at dp = H/20 the tongue that
     // reaches the wall first is one or two particles thick and arrives 0.23 t_nd late (the
     // front runs ≈ 6 dp behind the experiment's over 1.01 m); 0.3 leaves the δ-SPH noise of
     // the sampled threshold crossing (probe interval 2 ms = 0.011 t_nd). A late arrival beyond
     // it (a slower front, a probe on the wrong wall, a wrong time scaling) fails.
-    assert!((t_sim - t_ref).abs() <= 0.3, "impact t_nd {t_sim} against {t_ref}");
+    assert!(
+        (t_sim - t_ref).abs() <= 0.3,
+        "impact t_nd {t_sim} against {t_ref}"
+    );
     // Mean pressure within 25 % of the reference curve's: Lobovský et al.'s repetitions
     // scatter by ±10–20 % after the impact at sensor 1, and 3 mm above the floor lies below
     // the first particle layer at dp = 15 mm (the probe extrapolates over dp/2).
-    assert!((m_sim - m_ref).abs() <= 0.25 * m_ref, "mean p_nd {m_sim} against {m_ref}");
+    assert!(
+        (m_sim - m_ref).abs() <= 0.25 * m_ref,
+        "mean p_nd {m_sim} against {m_ref}"
+    );
 }
 
 #[test]
@@ -123,12 +139,18 @@ fn kleefsman_2005_p1_p3_impact_time_and_plateau() {
         eprintln!("{sensor} impact t_nd {t_sim:.3} (ref {t_ref:.3}); mean p_nd 2.5-4.2: {m_sim:.3} (ref {m_ref:.3})");
         // Impact within 0.15 t_nd (36 ms): measured 0.10 (P1) and 0.04 (P3) late at
         // dp = 0.055, the front's lag over 1.17 m at 3 particles per box height.
-        assert!((t_sim - t_ref).abs() <= 0.15, "{sensor}: impact t_nd {t_sim} against {t_ref}");
+        assert!(
+            (t_sim - t_ref).abs() <= 0.15,
+            "{sensor}: impact t_nd {t_sim} against {t_ref}"
+        );
         // The plateau of P1 (z = 21 mm) within 25 % of the reference (measured −5 %); P3
         // (z = 101 mm) lies in the second particle layer above the box's lower third at this dp
         // and reads 0.30 against 0.68: not asserted until a finer run is affordable.
         if sensor == "P1" {
-            assert!((m_sim - m_ref).abs() <= 0.25 * m_ref, "P1 plateau {m_sim} against {m_ref}");
+            assert!(
+                (m_sim - m_ref).abs() <= 0.25 * m_ref,
+                "P1 plateau {m_sim} against {m_ref}"
+            );
         }
     }
 }

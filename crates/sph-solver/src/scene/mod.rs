@@ -149,10 +149,10 @@ pub struct Scene {
 
 mod estimate;
 mod shapes;
+pub use crate::probes::{ForceSpec, GaugeSpec, ProbeSpec};
 pub use estimate::{
     ParticleEstimate, BYTES_PER_PARTICLE_2D, BYTES_PER_PARTICLE_3D, DEFAULT_MAX_PARTICLES,
 };
-pub use crate::probes::{ForceSpec, GaugeSpec, ProbeSpec};
 pub use shapes::{
     compile, Compiled, FluidSpec, Formula, ObstacleSpec, SceneGeometry, ShapeKeys, ShapeName,
     SideName,
