@@ -13,8 +13,10 @@ mod kernel_correction;
 mod neighbor_seam;
 mod open_boundaries;
 mod particle_state;
+mod probes;
 mod taylor_green;
 mod tvf;
+mod validation_probes;
 
 /// Every `.rs` file beside this one is a module above (with `autotests = false` an unlisted
 /// file would be compiled by nobody and its tests would silently never run).

@@ -52,6 +52,14 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
         include_str!("../../../../scenes/lid_driven_cavity_2d.toml"),
     ),
     (
+        "dam_break_lobovsky_2d",
+        include_str!("../../../../scenes/dam_break_lobovsky_2d.toml"),
+    ),
+    (
+        "spheric_test2_3d",
+        include_str!("../../../../scenes/spheric_test2_3d.toml"),
+    ),
+    (
         "channel_inlet_outlet_2d",
         include_str!("../../../../scenes/channel_inlet_outlet_2d.toml"),
     ),
@@ -125,6 +133,17 @@ pub struct Scene {
     /// Which observables to record.
     #[serde(default)]
     pub observables: Observables,
+    /// Pressure probes (`[[probe]]`, [`ProbeSpec`]): named points or lines of points where
+    /// pressure, velocity and density are sampled into `probes.csv`.
+    #[serde(default)]
+    pub probe: Vec<ProbeSpec>,
+    /// Free-surface gauges (`[[gauge]]`, [`GaugeSpec`]): vertical lines whose water level is
+    /// written to `gauges.csv`.
+    #[serde(default)]
+    pub gauge: Vec<GaugeSpec>,
+    /// Pressure forces on wall bodies (`[[force]]`, [`ForceSpec`]): `forces.csv`.
+    #[serde(default)]
+    pub force: Vec<ForceSpec>,
     /// The most particles (fluid, wall and buffer) the scene may create; more is an error
     /// before anything is allocated, naming `dp`, the count and the memory they need. Default
     /// [`DEFAULT_MAX_PARTICLES`]; `sph run --max-particles N` sets it.
@@ -134,6 +153,7 @@ pub struct Scene {
 
 mod estimate;
 mod shapes;
+pub use crate::probes::{ForceSpec, GaugeSpec, ProbeSpec};
 pub use estimate::{
     ParticleEstimate, BYTES_PER_PARTICLE_2D, BYTES_PER_PARTICLE_3D, DEFAULT_MAX_PARTICLES,
 };
@@ -289,6 +309,9 @@ pub struct OutputParams {
     pub frame_interval: f64,
     /// Time between observable rows (s).
     pub observe_interval: f64,
+    /// Time between rows of `probes.csv`, `gauges.csv` and `forces.csv` (s; default
+    /// `observe_interval`).
+    pub probe_interval: Option<f64>,
 }
 
 impl Default for OutputParams {
@@ -296,6 +319,7 @@ impl Default for OutputParams {
         Self {
             frame_interval: 0.05,
             observe_interval: 0.01,
+            probe_interval: None,
         }
     }
 }
@@ -732,6 +756,7 @@ impl Scene {
             ));
         }
         self.validate_transport_velocity()?;
+        crate::probes::validate(self)?;
         if self.physics.transport == Some(Transport::Shifted)
             && !(self.physics.shifting > 0.0)
             && self.physics.transport_velocity == TransportVelocity::None
