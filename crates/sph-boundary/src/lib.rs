@@ -190,6 +190,13 @@ pub fn lattice_box<T: Real, const D: usize>(
 /// Wall particles of an open-topped tank whose inner faces are the box [min, max] (the top face,
 /// along the last axis, is open): `layers` layers at spacing `dp`, the first layer a distance dp/2
 /// outside the faces, so that the wall surface lies midway between fluid and wall particles.
+///
+/// Along each axis the coordinates are min − (j + ½) dp (the lower walls), min + (c + ½) dp
+/// inside, and max + (j + ½) dp (the upper walls, none along the last axis), and the particles
+/// are the points of that product grid outside the inner box. Where the box is a whole number
+/// of spacings long the three sets are one lattice, min − layers·dp + (c + ½) dp; where it is
+/// not, the upper walls still sit at max + (j + ½) dp, so no wall is lost and none is closer
+/// to its face than dp/2 (a single lattice through the lower walls would miss the upper ones).
 pub fn tank_walls<T: Real, const D: usize>(
     min: Vector<T, D>,
     max: Vector<T, D>,
@@ -197,18 +204,42 @@ pub fn tank_walls<T: Real, const D: usize>(
     layers: usize,
 ) -> Vec<Vector<T, D>> {
     let pad = dp * T::lit(layers as f64);
-    let mut outer_min = min;
-    let mut outer_max = max;
-    for k in 0..D {
-        outer_min[k] -= pad;
-        if k + 1 < D {
-            outer_max[k] += pad;
+    let half = T::lit(0.5);
+    let axes: Vec<Vec<T>> = (0..D)
+        .map(|k| {
+            let lo = min[k] - pad;
+            let n = ((max[k] - min[k]) / dp + T::lit(1e-9)).floor().to_f64();
+            let n = if n > 0.0 { n as usize } else { 0 };
+            let mut c: Vec<T> = (0..layers + n)
+                .map(|c| lo + (T::lit(c as f64) + half) * dp)
+                .collect();
+            if k + 1 < D {
+                let whole = (T::lit(n as f64) * dp - (max[k] - min[k])).abs() <= T::lit(1e-9) * dp;
+                c.extend((0..layers).map(|j| {
+                    if whole {
+                        lo + (T::lit((layers + n + j) as f64) + half) * dp
+                    } else {
+                        max[k] + (T::lit(j as f64) + half) * dp
+                    }
+                }));
+            }
+            c
+        })
+        .collect();
+    let total: usize = axes.iter().map(Vec::len).product();
+    let mut out = Vec::new();
+    for mut idx in 0..total {
+        let mut x = Vector::<T, D>::zeros();
+        for k in 0..D {
+            let c = idx % axes[k].len();
+            idx /= axes[k].len();
+            x[k] = axes[k][c];
+        }
+        if (0..D).any(|k| x[k] < min[k] || (k + 1 < D && x[k] > max[k])) {
+            out.push(x);
         }
     }
-    lattice_box(outer_min, outer_max, dp)
-        .into_iter()
-        .filter(|x| (0..D).any(|k| x[k] < min[k] || (k + 1 < D && x[k] > max[k])))
-        .collect()
+    out
 }
 
 /// Geometric wall normal of a particle at `x` outside the fluid region [min, max]: the vector
@@ -272,6 +303,44 @@ mod tests {
             0.1
         )
         .is_empty());
+    }
+
+    /// A tank that is not a whole number of spacings long keeps every wall, each layer
+    /// (j + ½) dp outside its face (DualSPHysics' building case: 0.67 m = 78.8 dp wide, whose
+    /// far wall a single lattice through the near walls missed).
+    #[test]
+    fn tank_walls_of_a_fractional_size_sit_half_a_spacing_outside_each_face() {
+        let dp = 0.0085;
+        let (lo, hi) = (
+            Vector::<f64, 3>::zeros(),
+            Vector::<f64, 3>::new(1.6, 0.67, 0.4),
+        );
+        for layers in [1, 3] {
+            let w = tank_walls(lo, hi, dp, layers);
+            // per axis: layers + ⌊size/dp⌋ (+ layers below the open top): the count of the
+            // padded box less the inner one, as the scene's particle estimate counts it
+            let n = [188usize, 78, 47];
+            let outer: usize = (0..3)
+                .map(|k| n[k] + layers + if k < 2 { layers } else { 0 })
+                .product();
+            assert_eq!(w.len(), outer - n.iter().product::<usize>(), "layers {layers}");
+            for k in 0..2 {
+                // the upper walls along x and y: layer j at max + (j + ½) dp
+                for j in 0..layers {
+                    let at = hi[k] + (j as f64 + 0.5) * dp;
+                    assert!(
+                        w.iter().any(|x| (x[k] - at).abs() < 1e-12),
+                        "axis {k}: no wall layer {j} at {at}"
+                    );
+                }
+                let nearest = w
+                    .iter()
+                    .filter(|x| x[k] > hi[k])
+                    .map(|x| x[k] - hi[k])
+                    .fold(f64::INFINITY, f64::min);
+                assert!((nearest - 0.5 * dp).abs() < 1e-12, "axis {k}: {nearest}");
+            }
+        }
     }
 
     #[test]

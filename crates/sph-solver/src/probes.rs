@@ -388,10 +388,14 @@ pub struct SurfacePoint<const D: usize> {
 }
 
 /// Surface quadrature of a shape at spacing ≈ `dp`. A box: the midpoint rule on each face,
-/// ⌈L/dp⌉ cells per edge. Any other shape: the band rule, the lattice points x of spacing dp
-/// with −dp/2 ≤ φ(x) < dp/2 (φ the signed distance), each projected onto the surface and
-/// standing for the area dp^{D−1} (the band of thickness dp holds A/dp^{D−1} lattice points,
-/// exactly so for a face on a lattice plane; curvature errors are O(dp/R)).
+/// ⌈L/dp⌉ cells per edge. Any other shape: a smoothed band rule, the lattice points x of
+/// spacing dp with |φ(x)| < dp (φ the signed distance), each projected onto the surface and
+/// standing for the area dp^{D−1} (1 − |φ|/dp). The hat weight sums to one over the lattice
+/// points on any line across a lattice plane, whatever the plane's offset (a partition of
+/// unity), so a flat face is integrated exactly and a curved one without the O(1) scatter of a
+/// sharp band (whose count jumps as whole rows of points enter or leave it); this is the
+/// discrete delta function of the immersed-boundary method (Peskin 2002, §6) in the normal
+/// direction.
 pub fn surface_points<const D: usize>(shape: &Shape<D>, dp: f64) -> Vec<SurfacePoint<D>> {
     let mut out = Vec::new();
     if let Shape::Cuboid { min, max } = shape {
@@ -430,11 +434,12 @@ pub fn surface_points<const D: usize>(shape: &Shape<D>, dp: f64) -> Vec<SurfaceP
     let area = dp.powi(D as i32 - 1);
     Lattice::new(lo, dp).for_each_in_box(&lo, &hi, |x| {
         let c = shape.closest(&x);
-        if (-0.5 * dp..0.5 * dp).contains(&c.distance) {
+        let w = 1.0 - c.distance.abs() / dp;
+        if w > 0.0 {
             out.push(SurfacePoint {
                 x: c.point,
                 normal: c.normal,
-                area,
+                area: area * w,
             });
         }
     });
@@ -863,14 +868,17 @@ mod tests {
         let pts = surface_points(&s, 0.01);
         let area: f64 = pts.iter().map(|p| p.area).sum();
         let exact = 4.0 * std::f64::consts::PI * 0.04;
-        // the band of thickness dp around a sphere holds (4π/3)((R+dp/2)³ − (R−dp/2)³)/dp³
-        // lattice points on average: 4πR² (1 + dp²/(12R²)), and the lattice count scatters
-        assert!((area - exact).abs() < 0.02 * exact, "{area} vs {exact}");
+        // the hat-weighted band around a sphere sums on average to
+        // ∫ 4π(R + d)² (1 − |d|/dp) dd / dp = 4πR² (1 + dp²/(6R²)), a bias of 0.04 % here; the
+        // lattice adds a scatter of order (dp/R)² = 0.25 % (measured +0.37 %), so 1 % (the
+        // sharp band of thickness dp was off by −2.4 %)
+        assert!((area - exact).abs() < 0.01 * exact, "{area} vs {exact}");
         let (f, _) = pressure_force(&pts, &Vector::<f64, 3>::new(0.5, 0.5, 0.5), |x| {
             Some(1000.0 * 9.81 * (1.0 - x[2]))
         });
         let buoy = 1000.0 * 9.81 * 4.0 / 3.0 * std::f64::consts::PI * 0.008;
-        assert!((f[2] - buoy).abs() < 0.02 * buoy, "{f:?} vs {buoy}");
+        // the same quadrature error as the area's
+        assert!((f[2] - buoy).abs() < 0.01 * buoy, "{f:?} vs {buoy}");
     }
 
     #[test]
