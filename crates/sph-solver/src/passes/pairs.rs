@@ -168,6 +168,23 @@ impl<T: Real, const D: usize> Default for BlockScratch<T, D> {
     }
 }
 
+/// Particles per block of the symmetric pair loop, for small runs ([`pair_blocks`]).
+const PAIR_BLOCK: usize = 1024;
+
+/// Most blocks of the symmetric pair loop ([`pair_blocks`]).
+const MAX_PAIR_BLOCKS: usize = 64;
+
+/// The number of blocks the symmetric pair loop splits `n` particles into: a function of the
+/// particle count alone, never of the thread count. A particle's rates are summed in an order
+/// fixed by the partition (its own block's pairs in particle order, then the spill windows of
+/// the blocks before it, in block order), so a fixed partition makes the rates, and the whole
+/// run, bit-identical for any number of threads. About one block per [`PAIR_BLOCK`]
+/// particles, at most [`MAX_PAIR_BLOCKS`] (enough tasks for rayon to balance 16 threads; the
+/// spill windows together always hold about 2n entries).
+pub(crate) fn pair_blocks(n: usize) -> usize {
+    (n / PAIR_BLOCK).clamp(1, MAX_PAIR_BLOCKS)
+}
+
 /// The rates of the symmetric pair loop into `s.acc`, `s.drho`, `s.dmass` (gravity not yet
 /// added); returns the largest |μ_ij| for the time step. `drift_scale` is the scale of the
 /// shifted transport velocity (see [`Drift`]).
@@ -175,7 +192,9 @@ impl<T: Real, const D: usize> Default for BlockScratch<T, D> {
 /// Every pair is evaluated once, from its lower index, and both particles receive their share
 /// (Newton's third law by construction). Particles are split into contiguous blocks; a block
 /// owns its slice of the rate arrays and spills contributions to later particles into its own
-/// window buffer, merged afterwards, so threads never write to the same memory.
+/// window buffer, merged afterwards in block order, so threads never write to the same memory.
+/// The partition depends on `n` alone ([`pair_blocks`]), so the result does not depend on the
+/// thread count.
 ///
 /// The kinds: fluid–fluid pairs take the scheme's fluid term both ways; a buffer particle acts
 /// on the fluid as a fluid neighbour (its own state is imposed by its open boundary); a
@@ -202,8 +221,7 @@ where
     let n = s.len();
     let (view, (acc_out, drho_out, dmass_out)) = split(s, scheme.transport(), drift_scale);
     let (pos, kind) = (&view.p.pos, &view.p.kind);
-    let threads = rayon::current_num_threads().max(1);
-    let nblocks = (4 * threads).min(n / 512).max(1);
+    let nblocks = pair_blocks(n);
     let block_len = n.div_ceil(nblocks).max(1);
     let window = 2 * block_len;
     if blocks.len() < nblocks {
