@@ -88,6 +88,60 @@ impl CsvWriter {
         Ok(w)
     }
 
+    /// Reopen the CSV file `path` of an interrupted run to append to it, keeping the comment
+    /// lines, the header and the data rows whose first column (the time) is at most `t_keep`,
+    /// and dropping the rest: the rows a run wrote after its checkpoint, which the restarted
+    /// run writes again. The kept part is rewritten atomically before appending.
+    ///
+    /// Errors (naming the file) if it cannot be read, does not parse, or its header is not
+    /// `header`.
+    pub fn resume(path: impl AsRef<Path>, header: &[&str], t_keep: f64) -> IoResult<Self> {
+        let path = path.as_ref().to_path_buf();
+        let text = read_text(&path)?;
+        let table = Table::parse(&text, &path)?;
+        if table.header.iter().map(String::as_str).ne(header.iter().map(|h| h.trim())) {
+            return Err(IoError::Invalid {
+                path,
+                what: "CSV header".into(),
+                reason: format!(
+                    "is `{}`, the run writes `{}`",
+                    table.header.join(","),
+                    header.join(",")
+                ),
+            });
+        }
+        // keep the text up to the first data row after t_keep (comments and the header come
+        // first; rows are in time order)
+        let (mut kept, mut rows, mut seen_header) = (String::new(), 0usize, false);
+        for raw in text.lines() {
+            let line = raw.trim();
+            if !line.is_empty() && !line.starts_with('#') {
+                if seen_header {
+                    let t = table.rows[rows][0];
+                    if !(t <= t_keep) {
+                        break;
+                    }
+                    rows += 1;
+                } else {
+                    seen_header = true;
+                }
+            }
+            kept.push_str(raw);
+            kept.push('\n');
+        }
+        crate::fsutil::write_atomic(&path, kept.as_bytes())?;
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&path)
+            .map_err(|e| IoError::io(&path, e))?;
+        Ok(Self {
+            columns: header.len(),
+            rows,
+            out: BufWriter::new(file),
+            path,
+        })
+    }
+
     fn put(&mut self, text: &str) -> IoResult<()> {
         self.out
             .write_all(text.as_bytes())

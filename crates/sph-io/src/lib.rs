@@ -60,6 +60,7 @@
 //! The VTK XML is written directly (the format needed here is small); reading goes through
 //! `quick-xml`, and the inline binary arrays through the `base64` crate.
 
+pub mod checkpoint;
 pub mod compare;
 mod csv;
 mod error;
@@ -68,6 +69,7 @@ mod summary;
 mod vtk;
 mod xml;
 
+pub use checkpoint::{CheckpointReader, CheckpointWriter, CHECKPOINT_NAME, CHECKPOINT_VERSION};
 pub use crate::csv::{read_csv, read_csv_str, CsvWriter, Table};
 pub use error::{IoError, IoResult};
 pub use fsutil::write_atomic;

@@ -18,6 +18,9 @@ pub enum RunStatus {
     Completed,
     /// The run stopped with an error (see [`Summary::error`]).
     Failed,
+    /// The run was stopped by a signal (Ctrl-C, SIGTERM) at the end of a step, after writing a
+    /// checkpoint from which `sph run --restart DIR` continues it.
+    Interrupted,
 }
 
 /// Serialize non-finite floats as `null` (JSON has no NaN) and read `null` back as NaN; for

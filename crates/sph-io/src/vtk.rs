@@ -384,6 +384,30 @@ impl FrameWriter {
         Ok(w)
     }
 
+    /// Continue the series of an interrupted run in `dir`: `entries` are the frames it had
+    /// written up to its checkpoint (their files relative to `dir` or absolute; only the file
+    /// name is kept, joined to `dir`). The next frame is numbered after them, `frames.pvd` is
+    /// rewritten to list exactly them (frames written after the checkpoint are dropped and
+    /// their files overwritten as the run goes on).
+    pub fn resume(dir: impl AsRef<Path>, entries: Vec<PvdEntry>) -> IoResult<Self> {
+        let dir = dir.as_ref().to_path_buf();
+        create_dir(&dir)?;
+        let entries = entries
+            .into_iter()
+            .map(|e| PvdEntry {
+                time: e.time,
+                file: dir.join(e.file.file_name().unwrap_or(e.file.as_os_str())),
+            })
+            .collect();
+        let w = Self {
+            dir,
+            encoding: Encoding::default(),
+            entries,
+        };
+        w.write_pvd()?;
+        Ok(w)
+    }
+
     /// Choose how arrays are stored (default [`Encoding::Base64`]).
     pub fn with_encoding(mut self, encoding: Encoding) -> Self {
         self.encoding = encoding;
