@@ -5,6 +5,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use sph_io::RunStatus;
 use sph_solver::{RunOptions, Scene, BUILTIN_SCENES};
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -20,11 +22,16 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scene (a TOML file or a built-in name; default: the 2D dam break).
+    /// Run a scene (a TOML file or a built-in name; default: the 2D dam break). Ctrl-C or
+    /// SIGTERM stops it at the end of the current step with a checkpoint.
     Run {
         /// Scene file or built-in scene name.
         #[arg(default_value = "dam_break_2d")]
         scene: String,
+        /// Continue the run whose checkpoint is in DIR (its output directory), in DIR: the
+        /// scene is the checkpoint's; --set overrides apply on top of it (a later t_end).
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "out"])]
+        restart: Option<PathBuf>,
         /// Output directory (default out/<scene name>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -55,6 +62,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let command = cli.command.unwrap_or(Command::Run {
         scene: "dam_break_2d".into(),
+        restart: None,
         out: None,
         set: Vec::new(),
         threads: None,
@@ -64,6 +72,7 @@ fn main() -> ExitCode {
     match command {
         Command::Run {
             scene,
+            restart,
             out,
             set,
             threads,
@@ -74,7 +83,7 @@ fn main() -> ExitCode {
             if let Some(n) = max_particles {
                 set.push(format!("max_particles={n}"));
             }
-            run(&scene, out, &set, threads, quiet)
+            run(&scene, restart, out, &set, threads, quiet)
         }
         Command::Plot { dir } => plot(&dir),
         Command::Scenes => {
@@ -88,6 +97,7 @@ fn main() -> ExitCode {
 
 fn run(
     scene: &str,
+    restart: Option<PathBuf>,
     out: Option<PathBuf>,
     set: &[String],
     threads: Option<usize>,
@@ -104,14 +114,29 @@ fn run(
             return ExitCode::from(2);
         }
     }
-    let scene = match Scene::load(scene, set) {
+    let loaded = match &restart {
+        Some(dir) => sph_solver::prepare_restart(dir, set),
+        None => Scene::load(scene, set).map(|s| {
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join(&s.name));
+            (s, RunOptions::new(out))
+        }),
+    };
+    let (scene, mut opts) = match loaded {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
     };
-    let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+    // Ctrl-C and SIGTERM stop the run at the end of the current step (with a checkpoint); a
+    // second signal while it finishes the step changes nothing.
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&stop);
+    if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed)) {
+        eprintln!("warning: cannot catch Ctrl-C and SIGTERM ({e}); they will end the run without a checkpoint");
+    }
+    opts.stop = Some(stop);
+    let out = opts.out_dir.clone();
     let bar = if quiet {
         ProgressBar::hidden()
     } else {
@@ -128,11 +153,7 @@ fn run(
             p.time, p.t_end, p.steps, p.particle_steps_per_second
         ));
     };
-    let opts = RunOptions {
-        out_dir: out.clone(),
-        progress: Some(&mut report),
-        write_frames: true,
-    };
+    opts.progress = Some(&mut report);
     let result = run_on_device(&scene, opts);
     bar.finish_and_clear();
     match result {
@@ -140,7 +161,11 @@ fn run(
             println!(
                 "{}: {} in {:.1} s wall, {} steps to t = {:.4} s, {} fluid + {} wall particles, {:.3e} particle-steps/s",
                 s.scene,
-                if s.status == RunStatus::Completed { "completed" } else { "FAILED" },
+                match s.status {
+                    RunStatus::Completed => "completed",
+                    RunStatus::Failed => "FAILED",
+                    RunStatus::Interrupted => "interrupted (checkpoint written: continue with --restart)",
+                },
                 s.wall_seconds,
                 s.steps,
                 s.t_reached,
@@ -152,6 +177,10 @@ fn run(
             if let Some(e) = s.error {
                 eprintln!("error: {e}");
                 return ExitCode::from(1);
+            }
+            if s.status == RunStatus::Interrupted {
+                // the shell's code of a run ended by SIGINT
+                return ExitCode::from(130);
             }
             ExitCode::SUCCESS
         }

@@ -98,11 +98,8 @@ pub fn run_one(spec: &RunSpec, dir: &Path) -> Record {
     let mut rec = match spec.scene() {
         Err(e) => Record::empty(spec.clone(), Status::Skipped, e),
         Ok(scene) => {
-            let opts = RunOptions {
-                out_dir: dir.to_path_buf(),
-                progress: None,
-                write_frames: false,
-            };
+            let mut opts = RunOptions::new(dir);
+            opts.write_frames = false;
             match run_scene(&scene, opts) {
                 Err(e) => Record::empty(spec.clone(), Status::Failed, e.to_string()),
                 Ok(summary) => {
@@ -120,6 +117,8 @@ pub fn run_one(spec: &RunSpec, dir: &Path) -> Record {
                             }
                             Err(e) => r.message = format!("comparison: {e}"),
                         }
+                    } else if summary.status == RunStatus::Interrupted {
+                        r.message = "interrupted".into();
                     } else {
                         r.message = summary.error.clone().unwrap_or_default();
                     }

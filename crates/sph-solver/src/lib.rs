@@ -19,6 +19,7 @@
 //! assert!(summary.steps > 0 && summary.fluid_particles == 200);
 //! ```
 
+mod checkpoint;
 mod models;
 mod observe;
 mod passes;
@@ -33,7 +34,8 @@ pub use models::{
     WallVelocity,
 };
 pub use run::{
-    build_particles, run_scene, run_scene_inspect, run_scene_on, run_simulation, DeviceBackend,
+    build_particles, prepare_restart, run_scene, run_scene_inspect, run_scene_on, run_simulation,
+    DeviceBackend,
     HostState, Inspect, Inspector, Progress, RunOptions, Simulation,
 };
 pub use scene::{Scene, BUILTIN_SCENES};

@@ -21,7 +21,11 @@ use sph_schemes::{
     FluidScheme, Fourtakas, LaminarViscosity, LowDissipationRiemann, Molteni, PressureForm,
     RaleSph, Reconstruction, RiemannSph, Tait, Transport, Wcsph,
 };
+use crate::checkpoint::{ck_err, LoopState};
+use sph_io::{CheckpointReader, CheckpointWriter, PvdEntry, CHECKPOINT_NAME};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Progress of a running simulation, for progress bars.
@@ -39,7 +43,8 @@ pub struct Progress {
     pub particle_steps_per_second: f64,
 }
 
-/// Where and how to run.
+/// Where and how to run. Built with [`RunOptions::new`] (a restart with [`prepare_restart`]),
+/// then its public fields set.
 pub struct RunOptions<'a> {
     /// Output directory (created).
     pub out_dir: PathBuf,
@@ -47,6 +52,11 @@ pub struct RunOptions<'a> {
     pub progress: Option<&'a mut dyn FnMut(&Progress)>,
     /// Write VTK frames (the scene's `output.frame_interval` sets how often).
     pub write_frames: bool,
+    /// Set (by a signal handler, say) to stop the run at the end of the current step: it
+    /// writes a checkpoint and `summary.json` with `status: interrupted`.
+    pub stop: Option<Arc<AtomicBool>>,
+    /// The checkpoint a restart continues from, read up to the solver's records.
+    resume: Option<CheckpointReader>,
 }
 
 impl RunOptions<'_> {
@@ -56,8 +66,69 @@ impl RunOptions<'_> {
             out_dir: out_dir.as_ref().to_path_buf(),
             progress: None,
             write_frames: true,
+            stop: None,
+            resume: None,
         }
     }
+}
+
+/// The scene and the options that continue the run whose checkpoint (`checkpoint.bin`) is in
+/// `dir`, in `dir` itself: the scene is the one the checkpoint holds (as it was run, `--set`
+/// overrides included), with `overrides` applied on top (for a later `t_end`, say: a key
+/// that changes the models or the particles makes a different run). Pass both to
+/// [`run_scene`] (or [`run_scene_inspect`]); the run appends to the CSV files (rows after the
+/// checkpoint's time are dropped first) and continues the frame numbering and `frames.pvd`.
+///
+/// Errors name the file: a missing checkpoint, another format version, a truncated or
+/// corrupted file, a scene that no longer parses.
+pub fn prepare_restart<'a>(
+    dir: impl AsRef<Path>,
+    overrides: &[String],
+) -> SphResult<(Scene, RunOptions<'a>)> {
+    let dir = dir.as_ref();
+    let path = dir.join(CHECKPOINT_NAME);
+    let mut r = CheckpointReader::open(&path).map_err(ck_err)?;
+    let text = r.text("scene").map_err(ck_err)?;
+    let base = r.text("base_dir").map_err(ck_err)?;
+    let base = (!base.is_empty()).then(|| PathBuf::from(base));
+    let source = format!("scene of {}", path.display());
+    let mut scene = Scene::parse_from_dir(&text, &source, overrides, base.as_deref())?;
+    scene.base_dir = base;
+    if scene.dimension != r.dimension() as usize || scene.device != Device::Cpu {
+        return Err(SphError::Other(format!(
+            "{}: checkpoint of a {}D run, the scene it holds is {}D on `{}`",
+            path.display(),
+            r.dimension(),
+            scene.dimension,
+            scene.device
+        )));
+    }
+    let mut opts = RunOptions::new(dir);
+    opts.resume = Some(r);
+    Ok((scene, opts))
+}
+
+/// Write `checkpoint.bin` into `out` atomically: the scene as run, the simulation's records
+/// and the run loop's.
+fn write_checkpoint<const D: usize>(
+    out: &Path,
+    scene: &Scene,
+    sim: &dyn Simulation<D>,
+    state: &LoopState,
+) -> SphResult<()> {
+    let text = toml::to_string(scene)
+        .map_err(|e| SphError::Other(format!("checkpoint: cannot write the scene: {e}")))?;
+    let mut w = CheckpointWriter::new(8, D as u8);
+    w.bytes("scene", text.as_bytes());
+    let base = scene
+        .base_dir
+        .as_ref()
+        .map(|b| b.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    w.bytes("base_dir", base.as_bytes());
+    sim.save_checkpoint(&mut w)?;
+    state.put(&mut w);
+    w.write(out.join(CHECKPOINT_NAME)).map_err(ck_err)
 }
 
 /// Run a validated scene. Set-up problems (bad geometry, unwritable directory) are returned as
@@ -631,6 +702,10 @@ where
         // an inlet can fill the domain by its own buffer before the outlet drains anything
         solver = solver.with_open_boundaries(zones, 2 * buffers)?;
     }
+    let mut opts = opts;
+    if let Some(r) = opts.resume.as_mut() {
+        solver.load_checkpoint(r)?;
+    }
     let summary = run_simulation(scene, opts, &mut solver)?;
     if let Some(f) = inspect {
         f(solver.particles());
@@ -661,6 +736,23 @@ pub trait Simulation<const D: usize> {
     /// With open boundaries: the fluid mass that has entered and left so far.
     fn open_flux(&self) -> Option<(f64, f64)> {
         None
+    }
+    /// Append everything a restart needs to continue bit for bit to a checkpoint (the CPU
+    /// solver: [`Solver::save_checkpoint`]). By default checkpoints are not supported.
+    fn save_checkpoint(&self, w: &mut CheckpointWriter) -> SphResult<()> {
+        let _ = w;
+        Err(SphError::Other(format!(
+            "checkpoints are not supported by the `{}` simulation",
+            self.scheme_name()
+        )))
+    }
+    /// Replace the state by the one [`save_checkpoint`](Self::save_checkpoint) wrote.
+    fn load_checkpoint(&mut self, r: &mut CheckpointReader) -> SphResult<()> {
+        let _ = r;
+        Err(SphError::Other(format!(
+            "checkpoints are not supported by the `{}` simulation",
+            self.scheme_name()
+        )))
     }
 }
 
@@ -709,6 +801,13 @@ where
     fn open_flux(&self) -> Option<(f64, f64)> {
         (!self.open_boundaries().is_empty()).then(|| (self.inflow_mass(), self.outflow_mass()))
     }
+    fn save_checkpoint(&self, w: &mut CheckpointWriter) -> SphResult<()> {
+        Solver::save_checkpoint(self, w);
+        Ok(())
+    }
+    fn load_checkpoint(&mut self, r: &mut CheckpointReader) -> SphResult<()> {
+        Solver::load_checkpoint(self, r)
+    }
 }
 
 /// Run any [`Simulation`] of `scene` to `t_end`: observables, VTK frames, progress and
@@ -725,8 +824,29 @@ pub fn run_simulation<const D: usize>(
     let (lo, hi) = scene
         .bounds()
         .ok_or_else(|| SphError::invalid("tank", "missing"))?;
+    // a restart: the run loop's state at the checkpoint (the simulation has loaded its own)
+    let resume = match opts.resume.take() {
+        Some(mut r) => {
+            let state = LoopState::take(&mut r)?;
+            r.finish().map_err(ck_err)?;
+            Some(state)
+        }
+        None => None,
+    };
+    // CSV files: created, or on a restart reopened with the rows after the checkpoint dropped
+    let t_resume = resume.as_ref().map(|_| sim.time());
+    let csv = |name: &str, header: &[&str]| -> SphResult<CsvWriter> {
+        match t_resume {
+            Some(t) => CsvWriter::resume(out.join(name), header, t),
+            None => CsvWriter::create(out.join(name), header),
+        }
+        .map_err(io)
+    };
     let mut profile_due: Vec<f64> = scene.observables.profile_times.clone();
     profile_due.sort_by(f64::total_cmp);
+    if let Some(r) = &resume {
+        profile_due.clone_from(&r.profile_due);
+    }
     let mut observer = Observer::<D> {
         front: None,
         hydro: None,
@@ -741,7 +861,7 @@ pub fn run_simulation<const D: usize>(
         probe: ScaledKernel::new(scene.h()),
         centerline: None,
         flux: None,
-        flux_last: (0.0, 0.0, 0.0),
+        flux_last: resume.as_ref().map_or((0.0, 0.0, 0.0), |r| r.flux_last),
         profile_window: scene
             .observables
             .profile_window
@@ -749,13 +869,10 @@ pub fn run_simulation<const D: usize>(
             .map_or((f64::NEG_INFINITY, f64::INFINITY), |w| (w[0], w[1])),
     };
     if scene.observables.flux {
-        observer.flux = Some(
-            CsvWriter::create(
-                out.join("flux.csv"),
-                &["t", "inflow", "outflow", "fluid_particles"],
-            )
-            .map_err(io)?,
-        );
+        observer.flux = Some(csv(
+            "flux.csv",
+            &["t", "inflow", "outflow", "fluid_particles"],
+        )?);
     }
     if scene.observables.centerline {
         let (mut blo, mut bhi) = (
@@ -769,41 +886,46 @@ pub fn run_simulation<const D: usize>(
         observer.centerline = Some((blo, bhi));
     }
     if scene.observables.decay {
-        observer.decay = Some(
-            CsvWriter::create(
-                out.join("decay.csv"),
-                if observer.taylor_green.is_some() {
-                    &["t", "kinetic_energy", "max_speed", "l1"][..]
-                } else {
-                    &["t", "kinetic_energy", "max_speed"][..]
-                },
-            )
-            .map_err(io)?,
-        );
+        observer.decay = Some(csv(
+            "decay.csv",
+            if observer.taylor_green.is_some() {
+                &["t", "kinetic_energy", "max_speed", "l1"][..]
+            } else {
+                &["t", "kinetic_energy", "max_speed"][..]
+            },
+        )?);
     }
     if scene.observables.profile {
-        observer.profile =
-            Some(CsvWriter::create(out.join("profile.csv"), &["t", "y", "u"]).map_err(io)?);
+        observer.profile = Some(csv("profile.csv", &["t", "y", "u"])?);
     }
     if scene.observables.front {
-        observer.front =
-            Some(CsvWriter::create(out.join("front.csv"), &["t", "front"]).map_err(io)?);
+        observer.front = Some(csv("front.csv", &["t", "front"])?);
     }
     if scene.observables.hydrostatic {
-        observer.hydro = Some(
-            CsvWriter::create(
-                out.join("hydrostatic.csv"),
-                &["t", "p_bottom", "level", "kinetic_energy"],
-            )
-            .map_err(io)?,
-        );
+        observer.hydro = Some(csv(
+            "hydrostatic.csv",
+            &["t", "p_bottom", "level", "kinetic_energy"],
+        )?);
     }
     let mut frames = if opts.write_frames && scene.output.frame_interval > 0.0 {
-        Some(FrameWriter::create(&out).map_err(io)?)
+        Some(match &resume {
+            Some(r) => {
+                let entries = r.frames.iter().map(|(time, file)| PvdEntry {
+                    time: *time,
+                    file: PathBuf::from(file),
+                });
+                FrameWriter::resume(&out, entries.collect())
+            }
+            None => FrameWriter::create(&out),
+        }
+        .map_err(io)?)
     } else {
         None
     };
-    let (fluid, walls, buffers, mass0) = {
+    let (fluid, walls, buffers, mass0) = if let Some(r) = &resume {
+        let [f, w, b] = r.counts.map(|c| c as usize);
+        (f, w, b, r.mass0)
+    } else {
         let h = sim.host()?;
         let fluid = h.particles.count(ParticleKind::Fluid);
         let buffers = h.particles.count(ParticleKind::Buffer);
@@ -853,8 +975,14 @@ pub fn run_simulation<const D: usize>(
 
     let n = fluid + walls + buffers;
     let start = Instant::now();
-    let mut next_frame = 0.0;
-    let mut next_obs = 0.0;
+    let wall_before = resume.as_ref().map_or(0.0, |r| r.wall_seconds);
+    let mut next_frame = resume.as_ref().map_or(0.0, |r| r.next_frame);
+    let mut next_obs = resume.as_ref().map_or(0.0, |r| r.next_obs);
+    // checkpoints: every `checkpoint_interval` of simulated time, and on a stop request
+    let ck_interval = scene.output.checkpoint_interval;
+    let mut next_ckpt = resume.as_ref().map_or(ck_interval, |r| r.next_checkpoint);
+    let mut interrupted = false;
+    let mut checkpoint_error = None;
     let result: SphResult<()> = (|| {
         loop {
             let t = sim.time();
@@ -913,11 +1041,45 @@ pub fn run_simulation<const D: usize>(
                 }
                 break;
             }
+            let stop = opts.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed));
+            let ck_due = ck_interval > 0.0 && t >= next_ckpt - 1e-12;
+            if ck_due || stop {
+                while ck_interval > 0.0 && next_ckpt <= t + 1e-12 {
+                    next_ckpt += ck_interval;
+                }
+                let state = LoopState {
+                    next_frame,
+                    next_obs,
+                    next_checkpoint: next_ckpt,
+                    frames: frames.as_ref().map_or(Vec::new(), |fw| {
+                        fw.entries()
+                            .iter()
+                            .map(|e| {
+                                let name = e.file.file_name().unwrap_or(e.file.as_os_str());
+                                (e.time, name.to_string_lossy().into_owned())
+                            })
+                            .collect()
+                    }),
+                    profile_due: observer.profile_due.clone(),
+                    flux_last: observer.flux_last,
+                    mass0,
+                    counts: [fluid, walls, buffers].map(|c| c as u64),
+                    wall_seconds: wall_before + start.elapsed().as_secs_f64(),
+                };
+                let written = write_checkpoint(&out, scene, &*sim, &state);
+                if stop {
+                    // stopped: the summary says interrupted, and why no checkpoint if none
+                    checkpoint_error = written.err().map(|e| e.to_string());
+                    interrupted = true;
+                    break;
+                }
+                written?;
+            }
             sim.step()?;
         }
         Ok(())
     })();
-    let wall = start.elapsed().as_secs_f64();
+    let wall = wall_before + start.elapsed().as_secs_f64();
     let n = n as f64;
     summary.steps = sim.steps();
     summary.force_evaluations = sim.force_evaluations();
@@ -943,6 +1105,10 @@ pub fn run_simulation<const D: usize>(
         );
     }
     match result {
+        Ok(()) if interrupted => {
+            summary.status = RunStatus::Interrupted;
+            summary.error = checkpoint_error.map(|e| format!("no checkpoint written: {e}"));
+        }
         Ok(()) => summary.status = RunStatus::Completed,
         Err(e) => {
             summary.status = RunStatus::Failed;

@@ -13,6 +13,7 @@
 //! Each pass lives in its own module under `passes`; only the pair loops are generic over the
 //! scheme.
 
+use crate::checkpoint::{ck_err, put_state, take_state};
 use crate::models::{DensityMode, Integrator, KernelCorrection, WallVelocity};
 use crate::passes::checks::{check_state, At};
 use crate::passes::density::{lattice_kappa, summation_density, update_pressure};
@@ -29,6 +30,7 @@ use sph_core::{Matrix, ParticleKind, Particles, Real, SphError, SphResult, Vecto
 use sph_kernels::{Kernel, ScaledKernel};
 use sph_neighbors::{CellLinkedList, NeighborVisitor, Periodicity};
 use sph_operators::{max_fluid_speed, Shift};
+use sph_io::{CheckpointReader, CheckpointWriter};
 use sph_schemes::{EquationOfState, FluidScheme, Transport};
 
 /// Solver parameters (plain data, documented defaults in the scene module).
@@ -511,6 +513,23 @@ where
     pub fn outflow_mass(&self) -> T {
         self.core.open.outflow_mass
     }
+
+    /// Append the solver's records to a checkpoint: every array of the [`ParticleState`], the
+    /// clock, the open-boundary counters (inflow and outflow masses, the next particle id) and
+    /// the summation-density κ of the initial lattice. With [`load_checkpoint`]
+    /// (Self::load_checkpoint) on a solver built from the same scene, the run continues bit
+    /// for bit.
+    pub fn save_checkpoint(&self, w: &mut CheckpointWriter) {
+        self.core.save_checkpoint(w);
+    }
+
+    /// Replace the solver's state by the one [`save_checkpoint`](Self::save_checkpoint)
+    /// wrote (the solver must be built from the scene of the checkpoint: parameters, models
+    /// and open zones are not in it). Errors name the file and the record or array that does
+    /// not fit; the solver is unchanged then.
+    pub fn load_checkpoint(&mut self, r: &mut CheckpointReader) -> SphResult<()> {
+        self.core.load_checkpoint(r)
+    }
 }
 
 impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
@@ -633,6 +652,101 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         self.state.zone = zone;
         self.open.zones = zones;
         self.state.reserve(reserve);
+        Ok(())
+    }
+
+    /// [`Solver::save_checkpoint`].
+    fn save_checkpoint(&self, w: &mut CheckpointWriter) {
+        put_state(w, &self.state);
+        // No `..`: a clock field added and not saved does not compile.
+        let Clock {
+            time,
+            steps,
+            force_evaluations,
+            last_dt,
+            next_dt,
+            have_rates,
+            needs_resort,
+        } = self.clock;
+        w.f64s(
+            "clock",
+            &[time.to_f64(), last_dt.to_f64(), next_dt.to_f64()],
+        );
+        w.u64s(
+            "clock_counts",
+            &[
+                steps,
+                force_evaluations,
+                have_rates as u64,
+                needs_resort as u64,
+            ],
+        );
+        let o = &self.open;
+        w.f64s(
+            "open_masses",
+            &[o.inflow_mass.to_f64(), o.outflow_mass.to_f64()],
+        );
+        w.u64s("open_counts", &[o.next_id as u64, o.zones.len() as u64]);
+        w.f64s("summation_kappa", &[self.summation_kappa.to_f64()]);
+    }
+
+    /// [`Solver::load_checkpoint`].
+    fn load_checkpoint(&mut self, r: &mut CheckpointReader) -> SphResult<()> {
+        if r.float_bytes() as usize != std::mem::size_of::<T>() || r.dimension() as usize != D {
+            return Err(ck_err(r.error(format!(
+                "written by a {}-byte-float {}D solver, this one is {}-byte {D}D",
+                r.float_bytes(),
+                r.dimension(),
+                std::mem::size_of::<T>()
+            ))));
+        }
+        let state = take_state::<T, D>(r)?;
+        let [time, last_dt, next_dt] = r.f64_array::<3>("clock").map_err(ck_err)?;
+        let counts = r.u64s("clock_counts").map_err(ck_err)?;
+        let [steps, force_evaluations, have_rates, needs_resort] = counts[..] else {
+            return Err(ck_err(r.error("record `clock_counts` must hold 4 values")));
+        };
+        let [inflow, outflow] = r.f64_array::<2>("open_masses").map_err(ck_err)?;
+        let open = r.u64s("open_counts").map_err(ck_err)?;
+        let [next_id, zones] = open[..] else {
+            return Err(ck_err(r.error("record `open_counts` must hold 2 values")));
+        };
+        let [kappa] = r.f64_array::<1>("summation_kappa").map_err(ck_err)?;
+        if zones != self.open.zones.len() as u64 {
+            return Err(ck_err(r.error(format!(
+                "{zones} open boundaries, the scene has {}",
+                self.open.zones.len()
+            ))));
+        }
+        let next_id = u32::try_from(next_id)
+            .map_err(|_| ck_err(r.error(format!("next particle id {next_id} exceeds u32"))))?;
+        if self.open.is_open() != !state.zone.is_empty() {
+            return Err(ck_err(
+                r.error("the open-boundary zones of the particles do not match the scene"),
+            ));
+        }
+        let extra = if self.open.is_open() {
+            2 * state.particles.count(ParticleKind::Buffer)
+        } else {
+            0
+        };
+        self.state = state;
+        self.state.reserve(extra);
+        self.clock = Clock {
+            time: T::lit(time),
+            steps,
+            force_evaluations,
+            last_dt: T::lit(last_dt),
+            next_dt: T::lit(next_dt),
+            have_rates: have_rates != 0,
+            needs_resort: needs_resort != 0,
+        };
+        self.open.inflow_mass = T::lit(inflow);
+        self.open.outflow_mass = T::lit(outflow);
+        self.open.next_id = next_id;
+        self.summation_kappa = T::lit(kappa);
+        // probes and observers may query the neighbour structure before the next step
+        self.neighbors.rebuild(&self.state.particles.pos)?;
         Ok(())
     }
 

@@ -285,6 +285,11 @@ pub struct OutputParams {
     pub frame_interval: f64,
     /// Time between observable rows (s).
     pub observe_interval: f64,
+    /// Simulated time between checkpoints (s); 0 (the default) writes none, except when the
+    /// run is interrupted (Ctrl-C, SIGTERM). Each checkpoint replaces `checkpoint.bin` in the
+    /// output directory atomically; `sph run --restart DIR` continues the run from it, bit
+    /// for bit.
+    pub checkpoint_interval: f64,
 }
 
 impl Default for OutputParams {
@@ -292,6 +297,7 @@ impl Default for OutputParams {
         Self {
             frame_interval: 0.05,
             observe_interval: 0.01,
+            checkpoint_interval: 0.0,
         }
     }
 }
@@ -839,6 +845,22 @@ impl Scene {
             return Err(bad(
                 "output.observe_interval",
                 "frame_interval must be ≥ 0 and observe_interval > 0",
+            ));
+        }
+        let ck = self.output.checkpoint_interval;
+        if !(ck >= 0.0 && ck.is_finite()) {
+            return Err(bad(
+                "output.checkpoint_interval",
+                format!("must be ≥ 0 (0: no checkpoints), got {ck}"),
+            ));
+        }
+        if ck > 0.0 && self.device != Device::Cpu {
+            return Err(bad(
+                "output.checkpoint_interval",
+                format!(
+                    "checkpoints are written by the CPU solver only, not on device `{}`",
+                    self.device
+                ),
             ));
         }
         if self.fluid.is_empty() {
