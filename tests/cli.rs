@@ -190,3 +190,65 @@ fn a_short_run_writes_summary_frames_and_csv_and_plots() {
     assert_eq!(code, 0);
     assert!(stdout.contains("dam_break_2d") && stdout.contains("hydrostatic_2d"));
 }
+
+/// Ctrl-C (SIGINT) stops a run at the end of a step: it writes a checkpoint and `summary.json`
+/// with `status: interrupted`, leaves its frames readable, and `--restart` finishes the run.
+#[cfg(unix)]
+#[test]
+fn sigint_stops_with_a_checkpoint_and_restart_completes_the_run() {
+    let out = tmp("sigint");
+    let o = out.to_str().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sph"))
+        .args(["run", "dam_break_2d", "--quiet", "--out", o])
+        .args(["--set", "dp=0.05", "--set", "t_end=100"])
+        .args(["--set", "output.frame_interval=0.005"])
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // wait until the run is under way (its second frame is written), then interrupt it
+    let start = std::time::Instant::now();
+    while !out.join("frame_00001.vtu").exists() {
+        assert!(start.elapsed().as_secs() < 60, "the run did not start");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    // it stops at the end of the step; never hang the test suite if it does not
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if start.elapsed().as_secs() > 120 {
+            let _ = child.kill();
+            panic!("the run did not stop on SIGINT");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    assert_eq!(status.code(), Some(130), "exit status of an interrupted run");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "interrupted", "{summary}");
+    let t_stop = summary["t_reached"].as_f64().unwrap();
+    assert!(t_stop > 0.0 && t_stop < 100.0, "{t_stop}");
+    assert!(out.join("checkpoint.bin").is_file());
+    let frames = sph_io::read_pvd(out.join("frames.pvd")).unwrap();
+    assert!(frames.len() >= 2);
+    for f in &frames {
+        sph_io::read_frame(&f.file).unwrap();
+    }
+    // continue a little past the stop
+    let t_end = format!("t_end={}", t_stop + 0.01);
+    let (code, stdout, err) = sph(&["run", "--restart", o, "--quiet", "--set", &t_end]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "completed", "{summary}");
+    assert!(summary["t_reached"].as_f64().unwrap() >= t_stop + 0.01);
+    let after = sph_io::read_pvd(out.join("frames.pvd")).unwrap();
+    assert!(after.len() > frames.len(), "the frame series goes on");
+    assert_eq!(after[..frames.len()], frames[..], "the frames before the stop stay");
+    let _ = std::fs::remove_dir_all(&out);
+}
