@@ -5,9 +5,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use sph_io::RunStatus;
 use sph_solver::{RunOptions, Scene, BUILTIN_SCENES};
 use std::path::PathBuf;
+use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::process::ExitCode;
 
 #[derive(Parser)]
 #[command(

@@ -227,7 +227,11 @@ fn sigint_stops_with_a_checkpoint_and_restart_completes_the_run() {
         }
         std::thread::sleep(std::time::Duration::from_millis(20));
     };
-    assert_eq!(status.code(), Some(130), "exit status of an interrupted run");
+    assert_eq!(
+        status.code(),
+        Some(130),
+        "exit status of an interrupted run"
+    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["status"], "interrupted", "{summary}");
@@ -249,6 +253,10 @@ fn sigint_stops_with_a_checkpoint_and_restart_completes_the_run() {
     assert!(summary["t_reached"].as_f64().unwrap() >= t_stop + 0.01);
     let after = sph_io::read_pvd(out.join("frames.pvd")).unwrap();
     assert!(after.len() > frames.len(), "the frame series goes on");
-    assert_eq!(after[..frames.len()], frames[..], "the frames before the stop stay");
+    assert_eq!(
+        after[..frames.len()],
+        frames[..],
+        "the frames before the stop stay"
+    );
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -274,7 +274,10 @@ impl CheckpointReader {
     pub fn f64_array<const N: usize>(&mut self, name: &str) -> IoResult<[f64; N]> {
         let v = self.f64s(name)?;
         v.as_slice().try_into().map_err(|_| {
-            self.error(format!("record `{name}` has {} values, expected {N}", v.len()))
+            self.error(format!(
+                "record `{name}` has {} values, expected {N}",
+                v.len()
+            ))
         })
     }
 
@@ -318,7 +321,10 @@ mod tests {
     fn a_record_out_of_order_is_named() {
         let mut r = CheckpointReader::from_bytes(sample(), "c.bin").unwrap();
         let e = r.u32s("ids").unwrap_err().to_string();
-        assert!(e.contains("expected record `ids`") && e.contains("found `x`"), "{e}");
+        assert!(
+            e.contains("expected record `ids`") && e.contains("found `x`"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -326,7 +332,9 @@ mod tests {
         let good = sample();
         let mut v2 = good.clone();
         v2[8] = 2;
-        let e = CheckpointReader::from_bytes(v2, "c.bin").unwrap_err().to_string();
+        let e = CheckpointReader::from_bytes(v2, "c.bin")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("c.bin") && e.contains("format version 2"), "{e}");
         for cut in [3, 20, good.len() / 2, good.len() - 1] {
             let e = CheckpointReader::from_bytes(good[..cut].to_vec(), "c.bin")

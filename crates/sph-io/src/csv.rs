@@ -99,7 +99,12 @@ impl CsvWriter {
         let path = path.as_ref().to_path_buf();
         let text = read_text(&path)?;
         let table = Table::parse(&text, &path)?;
-        if table.header.iter().map(String::as_str).ne(header.iter().map(|h| h.trim())) {
+        if table
+            .header
+            .iter()
+            .map(String::as_str)
+            .ne(header.iter().map(|h| h.trim()))
+        {
             return Err(IoError::Invalid {
                 path,
                 what: "CSV header".into(),

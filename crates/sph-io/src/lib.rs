@@ -69,8 +69,8 @@ mod summary;
 mod vtk;
 mod xml;
 
-pub use checkpoint::{CheckpointReader, CheckpointWriter, CHECKPOINT_NAME, CHECKPOINT_VERSION};
 pub use crate::csv::{read_csv, read_csv_str, CsvWriter, Table};
+pub use checkpoint::{CheckpointReader, CheckpointWriter, CHECKPOINT_NAME, CHECKPOINT_VERSION};
 pub use error::{IoError, IoResult};
 pub use fsutil::write_atomic;
 pub use summary::{nullable_f64, RunStatus, Summary, SUMMARY_NAME};

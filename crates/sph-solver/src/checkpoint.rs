@@ -37,7 +37,10 @@ fn matrices<T: Real, const D: usize>(v: &[Matrix<T, D>]) -> Vec<f64> {
 }
 
 /// Write every array of `s`, by name.
-pub(crate) fn put_state<T: Real, const D: usize>(w: &mut CheckpointWriter, s: &ParticleState<T, D>) {
+pub(crate) fn put_state<T: Real, const D: usize>(
+    w: &mut CheckpointWriter,
+    s: &ParticleState<T, D>,
+) {
     // No `..`: an array added to the state and not saved here does not compile.
     let ParticleState {
         particles,
@@ -241,7 +244,10 @@ impl LoopState {
             ],
         );
         w.u64s("loop_counts", counts);
-        w.f64s("frame_times", &frames.iter().map(|f| f.0).collect::<Vec<_>>());
+        w.f64s(
+            "frame_times",
+            &frames.iter().map(|f| f.0).collect::<Vec<_>>(),
+        );
         let names = frames.iter().map(|f| f.1.as_str()).collect::<Vec<_>>();
         w.bytes("frame_files", names.join("\n").as_bytes());
         w.f64s("profile_due", profile_due);

@@ -35,8 +35,7 @@ pub use models::{
 };
 pub use run::{
     build_particles, prepare_restart, run_scene, run_scene_inspect, run_scene_on, run_simulation,
-    DeviceBackend,
-    HostState, Inspect, Inspector, Progress, RunOptions, Simulation,
+    DeviceBackend, HostState, Inspect, Inspector, Progress, RunOptions, Simulation,
 };
 pub use scene::{Scene, BUILTIN_SCENES};
 pub use solver::{Solver, SolverParams};

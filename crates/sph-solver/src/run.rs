@@ -1,5 +1,6 @@
 //! Running a scene: build particles, choose the monomorphised solver, write output.
 
+use crate::checkpoint::{ck_err, LoopState};
 use crate::models::{
     word, BoundaryName, Device, DiffusionName, EosName, RiemannName, SchemeName, ViscosityName,
 };
@@ -13,6 +14,7 @@ use sph_boundary::{
     Mdbc, OpenBoundary, OpenKind, OpenPressure, OpenVelocity,
 };
 use sph_core::{ParticleKind, Particles, SphError, SphResult, Vector};
+use sph_io::{CheckpointReader, CheckpointWriter, PvdEntry, CHECKPOINT_NAME};
 use sph_io::{CsvWriter, Frame, FrameWriter, RunStatus, Summary};
 use sph_kernels::{Kernel, KernelVisitor, ScaledKernel};
 use sph_neighbors::{NeighborVisitor, Periodicity};
@@ -21,8 +23,6 @@ use sph_schemes::{
     FluidScheme, Fourtakas, LaminarViscosity, LowDissipationRiemann, Molteni, PressureForm,
     RaleSph, Reconstruction, RiemannSph, Tait, Transport, Wcsph,
 };
-use crate::checkpoint::{ck_err, LoopState};
-use sph_io::{CheckpointReader, CheckpointWriter, PvdEntry, CHECKPOINT_NAME};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -908,17 +908,19 @@ pub fn run_simulation<const D: usize>(
         )?);
     }
     let mut frames = if opts.write_frames && scene.output.frame_interval > 0.0 {
-        Some(match &resume {
-            Some(r) => {
-                let entries = r.frames.iter().map(|(time, file)| PvdEntry {
-                    time: *time,
-                    file: PathBuf::from(file),
-                });
-                FrameWriter::resume(&out, entries.collect())
+        Some(
+            match &resume {
+                Some(r) => {
+                    let entries = r.frames.iter().map(|(time, file)| PvdEntry {
+                        time: *time,
+                        file: PathBuf::from(file),
+                    });
+                    FrameWriter::resume(&out, entries.collect())
+                }
+                None => FrameWriter::create(&out),
             }
-            None => FrameWriter::create(&out),
-        }
-        .map_err(io)?)
+            .map_err(io)?,
+        )
     } else {
         None
     };
@@ -1041,7 +1043,10 @@ pub fn run_simulation<const D: usize>(
                 }
                 break;
             }
-            let stop = opts.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed));
+            let stop = opts
+                .stop
+                .as_ref()
+                .is_some_and(|s| s.load(Ordering::Relaxed));
             let ck_due = ck_interval > 0.0 && t >= next_ckpt - 1e-12;
             if ck_due || stop {
                 while ck_interval > 0.0 && next_ckpt <= t + 1e-12 {

@@ -27,10 +27,10 @@ use crate::passes::walls::{dbc_wall_velocities, ghost_nodes};
 use crate::state::{ParticleState, StateScratch, NO_ZONE};
 use sph_boundary::{AnyBoundary, BoundaryModel, OpenBoundary};
 use sph_core::{Matrix, ParticleKind, Particles, Real, SphError, SphResult, Vector};
+use sph_io::{CheckpointReader, CheckpointWriter};
 use sph_kernels::{Kernel, ScaledKernel};
 use sph_neighbors::{CellLinkedList, NeighborVisitor, Periodicity};
 use sph_operators::{max_fluid_speed, Shift};
-use sph_io::{CheckpointReader, CheckpointWriter};
 use sph_schemes::{EquationOfState, FluidScheme, Transport};
 
 /// Solver parameters (plain data, documented defaults in the scene module).
@@ -720,10 +720,10 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         }
         let next_id = u32::try_from(next_id)
             .map_err(|_| ck_err(r.error(format!("next particle id {next_id} exceeds u32"))))?;
-        if self.open.is_open() != !state.zone.is_empty() {
-            return Err(ck_err(
-                r.error("the open-boundary zones of the particles do not match the scene"),
-            ));
+        if self.open.is_open() == state.zone.is_empty() {
+            return Err(ck_err(r.error(
+                "the open-boundary zones of the particles do not match the scene",
+            )));
         }
         let extra = if self.open.is_open() {
             2 * state.particles.count(ParticleKind::Buffer)

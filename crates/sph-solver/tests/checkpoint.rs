@@ -110,7 +110,10 @@ fn restart_matches_straight_run(name: &str, sets: &[&str], t_ckpt: f64, csvs: &[
 
     let (sc, opts) = prepare_restart(&split, &[]).unwrap();
     let (got, s_got) = run(&sc, opts);
-    assert!(got == want, "{name}: the restarted run differs from the straight one");
+    assert!(
+        got == want,
+        "{name}: the restarted run differs from the straight one"
+    );
     assert_eq!(s_got.steps, s_want.steps, "{name}");
     assert_eq!(s_got.t_reached.to_bits(), s_want.t_reached.to_bits());
     for f in csvs {
@@ -118,7 +121,10 @@ fn restart_matches_straight_run(name: &str, sets: &[&str], t_ckpt: f64, csvs: &[
             std::fs::read_to_string(straight.join(f)).unwrap(),
             std::fs::read_to_string(split.join(f)).unwrap(),
         );
-        assert!(read_csv(split.join(f)).unwrap().rows.len() > 2, "{name}: {f}");
+        assert!(
+            read_csv(split.join(f)).unwrap().rows.len() > 2,
+            "{name}: {f}"
+        );
         assert_eq!(a, b, "{name}: {f} differs (duplicate or missing rows?)");
     }
     if split.join("frames.pvd").is_file() {
@@ -199,7 +205,10 @@ fn a_damaged_checkpoint_is_refused_with_what_is_wrong() {
     let mut version = good.clone();
     version[8] = 99;
     let e = refused(&version);
-    assert!(e.contains("format version 99") && e.contains(CHECKPOINT_NAME), "{e}");
+    assert!(
+        e.contains("format version 99") && e.contains(CHECKPOINT_NAME),
+        "{e}"
+    );
     let e = refused(&good[..good.len() - 100]);
     assert!(e.contains("truncated"), "{e}");
     let mut flipped = good.clone();
