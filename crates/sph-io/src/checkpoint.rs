@@ -21,7 +21,7 @@
 //! Records are read back in order by name: a reader that expects `vel` and finds `rho` says so.
 //! A file from another format version, a truncated one and one whose checksum does not match
 //! (a flipped byte) are refused before any record is read, each with its own message; a
-//! checkpoint is only ever written through [`write_atomic`](crate::write_atomic), so a crash
+//! checkpoint is only ever written through [`write_atomic`], so a crash
 //! while writing leaves the previous one.
 
 use crate::fsutil::write_atomic;

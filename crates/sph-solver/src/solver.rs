@@ -516,9 +516,9 @@ where
 
     /// Append the solver's records to a checkpoint: every array of the [`ParticleState`], the
     /// clock, the open-boundary counters (inflow and outflow masses, the next particle id) and
-    /// the summation-density κ of the initial lattice. With [`load_checkpoint`]
-    /// (Self::load_checkpoint) on a solver built from the same scene, the run continues bit
-    /// for bit.
+    /// the summation-density κ of the initial lattice. With
+    /// [`load_checkpoint`](Self::load_checkpoint) on a solver built from the same scene, the
+    /// run continues bit for bit.
     pub fn save_checkpoint(&self, w: &mut CheckpointWriter) {
         self.core.save_checkpoint(w);
     }
