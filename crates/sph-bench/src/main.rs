@@ -363,7 +363,7 @@ fn perf(a: PerfArgs) -> Result<(), String> {
         .iter()
         .map(|c| case(c.trim()))
         .collect::<Result<Vec<_>, _>>()?;
-    if a.repeats == 0 || a.threads.iter().any(|&t| t == 0) {
+    if a.repeats == 0 || a.threads.contains(&0) {
         return Err("--repeats and --threads must be at least 1".into());
     }
     let exe = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;

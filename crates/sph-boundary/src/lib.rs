@@ -323,7 +323,11 @@ mod tests {
             let outer: usize = (0..3)
                 .map(|k| n[k] + layers + if k < 2 { layers } else { 0 })
                 .product();
-            assert_eq!(w.len(), outer - n.iter().product::<usize>(), "layers {layers}");
+            assert_eq!(
+                w.len(),
+                outer - n.iter().product::<usize>(),
+                "layers {layers}"
+            );
             for k in 0..2 {
                 // the upper walls along x and y: layer j at max + (j + ½) dp
                 for j in 0..layers {

@@ -60,6 +60,7 @@
 //! The VTK XML is written directly (the format needed here is small); reading goes through
 //! `quick-xml`, and the inline binary arrays through the `base64` crate.
 
+pub mod checkpoint;
 pub mod compare;
 mod csv;
 mod error;
@@ -69,6 +70,7 @@ mod vtk;
 mod xml;
 
 pub use crate::csv::{read_csv, read_csv_str, CsvWriter, Table};
+pub use checkpoint::{CheckpointReader, CheckpointWriter, CHECKPOINT_NAME, CHECKPOINT_VERSION};
 pub use error::{IoError, IoResult};
 pub use fsutil::write_atomic;
 pub use summary::{nullable_f64, RunStatus, Summary, SUMMARY_NAME};

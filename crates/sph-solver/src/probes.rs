@@ -596,10 +596,16 @@ impl<const D: usize> Probes<D> {
     /// Set up the scene's measurements (nothing when it has none): create the CSV files in
     /// `out`, and write each probe's reference series, in SI units, as
     /// `reference_<name>_p.csv` (`t,<name>_p`), which `sph plot` draws over `probes.csv`.
+    ///
+    /// `csv(name, header)` opens each file (created, or on a restart reopened with the rows
+    /// after the checkpoint dropped) and `next` is the time of the first sample (0, or on a
+    /// restart the checkpoint's [`Probes::next_sample`]).
     pub(crate) fn new(
         scene: &Scene,
         out: &Path,
         periodicity: Periodicity<f64, D>,
+        csv: &dyn Fn(&str, &[&str]) -> SphResult<CsvWriter>,
+        next: f64,
     ) -> SphResult<Self> {
         let kernel = ScaledKernel::<WendlandC2, f64, D>::new(scene.h());
         let radius = kernel.radius();
@@ -649,7 +655,7 @@ impl<const D: usize> Probes<D> {
             None
         } else {
             let h: Vec<&str> = header.iter().map(String::as_str).collect();
-            Some(CsvWriter::create(out.join("probes.csv"), &h).map_err(io)?)
+            Some(csv("probes.csv", &h)?)
         };
         // gauges: points dp/4 apart (or closer) from bottom to top
         let mut gauges = Vec::new();
@@ -674,7 +680,7 @@ impl<const D: usize> Probes<D> {
             None
         } else {
             let h: Vec<&str> = gauge_header.iter().map(String::as_str).collect();
-            Some(CsvWriter::create(out.join("gauges.csv"), &h).map_err(io)?)
+            Some(csv("gauges.csv", &h)?)
         };
         let mut bodies = Vec::new();
         let mut force_header = vec!["t".to_string()];
@@ -706,7 +712,7 @@ impl<const D: usize> Probes<D> {
             None
         } else {
             let h: Vec<&str> = force_header.iter().map(String::as_str).collect();
-            Some(CsvWriter::create(out.join("forces.csv"), &h).map_err(io)?)
+            Some(csv("forces.csv", &h)?)
         };
         Ok(Self {
             kernel,
@@ -728,9 +734,14 @@ impl<const D: usize> Probes<D> {
                 .output
                 .probe_interval
                 .unwrap_or(scene.output.observe_interval),
-            next: 0.0,
+            next,
             row: Vec::new(),
         })
+    }
+
+    /// The time of the next sample (what a checkpoint keeps).
+    pub(crate) fn next_sample(&self) -> f64 {
+        self.next
     }
 
     /// Whether a sample is due at `t` (so that devices copy the particles back only then).

@@ -6,6 +6,7 @@
 
 mod cavity;
 mod channels;
+mod checkpoint;
 mod dam_break;
 mod geometry;
 mod hydrostatic;

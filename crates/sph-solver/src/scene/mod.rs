@@ -312,6 +312,11 @@ pub struct OutputParams {
     /// Time between rows of `probes.csv`, `gauges.csv` and `forces.csv` (s; default
     /// `observe_interval`).
     pub probe_interval: Option<f64>,
+    /// Simulated time between checkpoints (s); 0 (the default) writes none, except when the
+    /// run is interrupted (Ctrl-C, SIGTERM). Each checkpoint replaces `checkpoint.bin` in the
+    /// output directory atomically; `sph run --restart DIR` continues the run from it, bit
+    /// for bit.
+    pub checkpoint_interval: f64,
 }
 
 impl Default for OutputParams {
@@ -320,6 +325,7 @@ impl Default for OutputParams {
             frame_interval: 0.05,
             observe_interval: 0.01,
             probe_interval: None,
+            checkpoint_interval: 0.0,
         }
     }
 }
@@ -868,6 +874,22 @@ impl Scene {
             return Err(bad(
                 "output.observe_interval",
                 "frame_interval must be ≥ 0 and observe_interval > 0",
+            ));
+        }
+        let ck = self.output.checkpoint_interval;
+        if !(ck >= 0.0 && ck.is_finite()) {
+            return Err(bad(
+                "output.checkpoint_interval",
+                format!("must be ≥ 0 (0: no checkpoints), got {ck}"),
+            ));
+        }
+        if ck > 0.0 && self.device != Device::Cpu {
+            return Err(bad(
+                "output.checkpoint_interval",
+                format!(
+                    "checkpoints are written by the CPU solver only, not on device `{}`",
+                    self.device
+                ),
             ));
         }
         if self.fluid.is_empty() {
