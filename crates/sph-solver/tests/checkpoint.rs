@@ -184,6 +184,23 @@ fn a_restarted_riemann_dam_break_continues_bit_for_bit() {
 }
 
 #[test]
+fn restarted_probes_and_gauges_continue_their_rows() {
+    // SPHERIC Test 10's wall probes and gauge (a sample every 2 ms) across a checkpoint
+    let sets = [
+        "dp=0.03",
+        "t_end=0.03",
+        "output.frame_interval=0.01",
+        "output.observe_interval=0.005",
+    ];
+    restart_matches_straight_run(
+        "dam_break_lobovsky_2d",
+        &sets,
+        0.013,
+        &["probes.csv", "gauges.csv"],
+    );
+}
+
+#[test]
 fn a_damaged_checkpoint_is_refused_with_what_is_wrong() {
     let d = dir("damaged");
     let sets = [
