@@ -254,7 +254,10 @@ pub enum KernelCorrection {
     Shepard,
     /// MLS / renormalisation: L_i = [Σ_j ∇_iW_ij ⊗ (x_j − x_i) m_j/ρ_j]⁻¹ (identity on a full
     /// lattice in the continuum limit), the identity where that moment matrix is singular or
-    /// ill-conditioned ([`Renormalization::from_moment`](sph_operators::Renormalization::from_moment): isolated or splashing particles).
+    /// ill-conditioned ([`Renormalization::from_moment`](sph_operators::Renormalization::from_moment): isolated or splashing particles)
+    /// and where the support is truncated (γ_i < [`TRUNCATED_SUPPORT`](sph_operators::TRUNCATED_SUPPORT):
+    /// the free surface), where M_i⁻¹ amplifies the gradient in the direction of the missing
+    /// neighbours.
     Mls,
 }
 

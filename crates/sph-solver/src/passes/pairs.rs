@@ -168,8 +168,11 @@ impl<T: Real, const D: usize> Default for BlockScratch<T, D> {
     }
 }
 
-/// Particles per block of the symmetric pair loop, for small runs ([`pair_blocks`]).
-const PAIR_BLOCK: usize = 1024;
+/// Particles per block of the symmetric pair loop, for small runs ([`pair_blocks`]): small
+/// enough that a run of a thousand particles still has a block per thread and some to balance
+/// (at 1024 such runs had one block, a serial pair loop, and took 1.6× the wall time on 2
+/// threads); a block of 128 particles is still some 4,000 pair evaluations per task.
+const PAIR_BLOCK: usize = 128;
 
 /// Most blocks of the symmetric pair loop ([`pair_blocks`]).
 const MAX_PAIR_BLOCKS: usize = 64;

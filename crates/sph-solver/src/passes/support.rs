@@ -32,7 +32,11 @@ pub(crate) struct SupportModels<T> {
 impl<T> SupportModels<T> {
     fn request(&self) -> SupportRequest {
         SupportRequest {
-            shepard: self.correction == KernelCorrection::Shepard
+            // MLS needs γ_i too: where the support is truncated (γ_i < 0.95: the free surface,
+            // splashes) M_i is near-singular in the missing direction and M_i⁻¹ amplifies the
+            // gradient there, which tore the a/20 dam break apart at t ≈ 0.78 s (the density
+            // of a splash particle fell to 120); those particles keep the plain gradient
+            shepard: self.correction != KernelCorrection::None
                 || self.shift_scale.is_some()
                 || self.background_pressure.is_some(),
             moment: self.correction == KernelCorrection::Mls,
@@ -123,7 +127,8 @@ pub(crate) fn support_pass<T: Real, const D: usize, K: Kernel, N: NeighborVisito
         if let Some(c) = corr {
             *c = match (&sums, correction) {
                 (Some(s), KernelCorrection::Shepard) => s.shepard_correction(),
-                (Some(s), KernelCorrection::Mls) => s.mls_correction(&cfg),
+                // MLS only over a full support: see `SupportModels::request`
+                (Some(s), KernelCorrection::Mls) if !s.truncated() => s.mls_correction(&cfg),
                 _ => Matrix::identity(),
             };
         }
