@@ -7,7 +7,8 @@
 //! Each test prints `STABILITY <test> <scheme>: PASS|SKIPPED …` lines (run with
 //! `--nocapture` to see them). `SPH_STABILITY_STEPS=100000` runs the long hydrostatic test at
 //! the full length (about a minute per scheme in release mode). `SPH_STABILITY_FULL=1`
-//! runs the Mach test at c0 = 40 too and the h/dx test at 1.5 and 2.5 too (the sets of
+//! runs the Mach test at c0 = 40 too, the h/dx test at 1.5 and 2.5 too and the low-viscosity
+//! test at Re = 1e5 too (the sets of
 //! docs/stability.md's tables); CI runs the subsets, which keep both ends of each range.
 
 use sph_bench::cases::scheme_overrides;
@@ -208,8 +209,15 @@ fn low_viscosity_taylor_green_completes_without_energy_growth() {
     // does a scheme that skips: every configuration must have run.
     let mut completed = 0;
     let mut expected = 0;
+    // CI: both ends of the range (this was the suite's longest test at 106 s on 2 cores, one
+    // run per Reynolds number and scheme); SPH_STABILITY_FULL adds Re = 1e5
+    let reynolds: &[f64] = if full_sets() {
+        &[1e4, 1e5, 1e6]
+    } else {
+        &[1e4, 1e6]
+    };
     for &scheme in SCHEMES {
-        for re in [1e4, 1e5, 1e6] {
+        for &re in reynolds {
             for visc in ["laminar", "artificial"] {
                 if visc == "artificial" && scheme.0.starts_with('r') {
                     // the Riemann schemes take no artificial viscosity (their dissipation is

@@ -78,7 +78,12 @@ impl<T: Real, const D: usize> Periodicity<T, D> {
             if self.periodic[k] {
                 let l = self.length(k);
                 let dk = d[k];
-                d[k] = dk - l * (dk / l).round();
+                // most pairs are nearer than half a period: skip `round`, a libm call (no
+                // single instruction rounds half away from zero), which took 15 % of a
+                // periodic Taylor–Green run
+                if !(dk.abs() < l * T::lit(0.5)) {
+                    d[k] = dk - l * (dk / l).round();
+                }
             }
         }
         d
