@@ -250,32 +250,10 @@ fn obstacle_walls_and_their_normals() {
 fn stl_meshes_from_scene_files() {
     let dir = std::env::temp_dir().join(format!("sph_geom_stl_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    // the unit cube, outward, scaled to 0.2 m and placed at (0.3, 0.3, 0)
-    let v = |i: usize| [(i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32];
-    let faces = [
-        [0, 2, 1],
-        [1, 2, 3],
-        [4, 5, 6],
-        [5, 7, 6],
-        [0, 1, 4],
-        [1, 5, 4],
-        [2, 6, 3],
-        [3, 6, 7],
-        [0, 4, 2],
-        [2, 4, 6],
-        [1, 3, 5],
-        [3, 7, 5],
-    ];
-    let tri = |f: &[usize; 3]| stl_io::Triangle {
-        normal: stl_io::Normal::new([0.0; 3]),
-        vertices: f.map(|i| stl_io::Vertex::new(v(i))),
-    };
-    let good: Vec<_> = faces.iter().map(tri).collect();
-    let mut f = std::fs::File::create(dir.join("cube.stl")).unwrap();
-    stl_io::write_stl(&mut f, good.iter()).unwrap();
-    let open: Vec<_> = faces[..11].iter().map(tri).collect();
-    let mut f = std::fs::File::create(dir.join("open.stl")).unwrap();
-    stl_io::write_stl(&mut f, open.iter()).unwrap();
+    // the unit cube, outward, scaled to 0.2 m and placed at (0.3, 0.3, 0); and without its
+    // last face
+    write_unit_cube(&dir.join("cube.stl"), 12);
+    write_unit_cube(&dir.join("open.stl"), 11);
     let text = |file: &str, shift: &str| {
         format!(
             r#"
@@ -377,4 +355,173 @@ fn dam_break_hits_the_cylinder() {
     println!("{} steps, front at {front}", sum.steps);
     assert!(front > 0.66, "the front reached the cylinder: {front}");
     assert_eq!(inside, 0, "fluid particles inside the cylinder");
+}
+
+/// The first `faces` of the 12 outward triangles of the unit cube, as a binary STL file.
+fn write_unit_cube(path: &std::path::Path, faces: usize) {
+    let v = |i: usize| [(i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32];
+    let all = [
+        [0, 2, 1],
+        [1, 2, 3],
+        [4, 5, 6],
+        [5, 7, 6],
+        [0, 1, 4],
+        [1, 5, 4],
+        [2, 6, 3],
+        [3, 6, 7],
+        [0, 4, 2],
+        [2, 4, 6],
+        [1, 3, 5],
+        [3, 7, 5],
+    ];
+    let tris: Vec<_> = all[..faces]
+        .iter()
+        .map(|f| stl_io::Triangle {
+            normal: stl_io::Normal::new([0.0; 3]),
+            vertices: f.map(|i| stl_io::Vertex::new(v(i))),
+        })
+        .collect();
+    let mut f = std::fs::File::create(path).unwrap();
+    stl_io::write_stl(&mut f, tris.iter()).unwrap();
+}
+
+/// Issue 17, end to end: a 3D dam break onto a cube obstacle (mDBC, δ-SPH), once with the
+/// obstacle as a box shape and once as a cube mesh read from an STL file made here. The two
+/// samplings are the same lattice points; their wall normals differ only at the cube's edges,
+/// where the nearest surface point is not unique (20 particles). The flows are then the same
+/// until the water touches the cube, so the impact comes at the same sample for the force on
+/// the cube and for a probe on its face. After it the edge normals (mirrored ghost nodes of
+/// mDBC) and the two surface quadratures of the force differ: measured, the peaks differ by
+/// 4.7 % (force) and 5.2 % (probe); printed, not asserted, as no theory bounds them.
+#[test]
+fn an_stl_obstacle_gives_the_signals_of_the_same_box() {
+    let dir = std::env::temp_dir().join(format!("sph_geom_stl_run_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    write_unit_cube(&dir.join("cube.stl"), 12);
+    let scene_text = |obstacle: &str| {
+        format!(
+            r#"
+name = "stl_run"
+dimension = 3
+dp = 0.03125
+t_end = 0.2
+scheme = "delta-sph"
+kernel = "wendland-c2"
+boundary = "mdbc"
+[physics]
+gravity = [0.0, 0.0, -9.81]
+diffusion = "fourtakas"
+[output]
+frame_interval = 0
+probe_interval = 0.005
+[tank]
+min = [0.0, 0.0, 0.0]
+max = [0.5, 0.25, 0.3125]
+layers = 3
+[[fluid]]
+min = [0.3125, 0.0, 0.0]
+max = [0.5, 0.25, 0.1875]
+[[obstacle]]
+layers = 3
+{obstacle}
+[[force]]
+name = "cube"
+obstacle = 0
+[[probe]]
+name = "face"
+point = [0.255, 0.125, 0.03]
+"#
+        )
+    };
+    let run = |name: &str, obstacle: &str| {
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, scene_text(obstacle)).unwrap();
+        let scene = Scene::load(path.to_str().unwrap(), &[]).unwrap();
+        let p = build_particles::<3>(&scene).unwrap();
+        let out = dir.join(name);
+        let s = sph_solver::run_scene(&scene, RunOptions::new(&out)).unwrap();
+        assert_eq!(s.status, RunStatus::Completed, "{name}: {:?}", s.error);
+        let forces = sph_io::read_csv(out.join("forces.csv")).unwrap();
+        let probes = sph_io::read_csv(out.join("probes.csv")).unwrap();
+        (p, forces, probes)
+    };
+    let (p_box, f_box, pr_box) = run(
+        "box",
+        "min = [0.125, 0.0625, 0.0]\nmax = [0.25, 0.1875, 0.125]",
+    );
+    let (p_mesh, f_mesh, pr_mesh) = run(
+        "mesh",
+        "shape = \"mesh\"\nfile = \"cube.stl\"\nscale = 0.125\ntranslate = [0.125, 0.0625, 0.0]",
+    );
+    // the samplings: the same particles and positions, exactly (dp = 1/32 and every face lies
+    // on a multiple of dp, between lattice points, so no point is on a surface; the cube's
+    // corners, 0 and 1 in f32 scaled by 1/8 and shifted, are exact binary numbers), and the same wall normals (the vector to the nearest surface point)
+    // except where that point is not unique: a shell particle as far from two faces of the
+    // cube, which the box gives the first axis's face and the mesh the face its tree finds
+    // first; both are then nearest-surface vectors, of the same length
+    assert_eq!(p_box.len(), p_mesh.len());
+    let mut ties = 0;
+    for i in 0..p_box.len() {
+        assert_eq!(p_box.kind[i], p_mesh.kind[i], "particle {i}");
+        assert_eq!(p_box.pos[i], p_mesh.pos[i], "particle {i}");
+        let (nb, nm) = (p_box.normal[i], p_mesh.normal[i]);
+        if (nb - nm).norm() > 1e-12 {
+            ties += 1;
+            assert!(
+                (nb.norm() - nm.norm()).abs() <= 1e-12,
+                "particle {i}: normal {nb:?} (box) against {nm:?} (mesh)"
+            );
+        }
+    }
+    assert!(
+        ties > 0 && ties <= 24,
+        "{ties} tied normals: only the cube's edges tie"
+    );
+    // the signals: the water reaches the cube (x = 0.25) after about 0.1 s, so the force must
+    // have risen from zero; until it touches the cube the two runs are the same flow, so the
+    // impact (the first sample at half the peak) comes at the same sample in both, for the
+    // force on the cube and for the probe on its face
+    let t = f_box.column("t").unwrap();
+    let signal = |name: &str, a: &[f64], b: &[f64]| {
+        assert_eq!(a.len(), b.len(), "{name}");
+        let peak = |s: &[f64]| s.iter().fold(0.0f64, |m, f| m.max(f.abs()));
+        let impact = |s: &[f64]| s.iter().position(|f| f.abs() >= 0.5 * peak(s)).unwrap();
+        let (ka, kb) = (impact(a), impact(b));
+        let diff = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{name}: impact t = {} s (box) and {} s (mesh), peaks {:.4e} and {:.4e}, largest difference {diff:.3e}",
+            t[ka],
+            t[kb],
+            peak(a),
+            peak(b)
+        );
+        assert!(t[ka] > 0.05, "{name}: impact at t = {} s", t[ka]);
+        assert!(
+            ka.abs_diff(kb) <= 1,
+            "{name}: impact at t = {} s against {} s",
+            t[ka],
+            t[kb]
+        );
+        peak(a)
+    };
+    let fx = signal(
+        "force Fx",
+        &f_box.column("cube_fx").unwrap(),
+        &f_mesh.column("cube_fx").unwrap(),
+    );
+    assert!(fx > 1.0, "the surge never reached the cube: |Fx| ≤ {fx} N");
+    signal(
+        "face p",
+        &pr_box.column("face_p").unwrap(),
+        &pr_mesh.column("face_p").unwrap(),
+    );
+    eprintln!(
+        "stl obstacle: {} particles, {ties} tied normals",
+        p_box.len()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
