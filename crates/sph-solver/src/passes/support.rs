@@ -32,10 +32,7 @@ pub(crate) struct SupportModels<T> {
 impl<T> SupportModels<T> {
     fn request(&self) -> SupportRequest {
         SupportRequest {
-            // MLS needs γ_i too: where the support is truncated (γ_i < 0.95: the free surface,
-            // splashes) M_i is near-singular in the missing direction and M_i⁻¹ amplifies the
-            // gradient there, which tore the a/20 dam break apart at t ≈ 0.78 s (the density
-            // of a splash particle fell to 120); those particles keep the plain gradient
+            // MLS needs γ_i too, to skip truncated supports (`kernel_correction`)
             shepard: self.correction != KernelCorrection::None
                 || self.shift_scale.is_some()
                 || self.background_pressure.is_some(),
@@ -125,12 +122,9 @@ pub(crate) fn support_pass<T: Real, const D: usize, K: Kernel, N: NeighborVisito
         let fluid = kind[i] == ParticleKind::Fluid;
         let sums = fluid.then(|| support_sums(nb, k, p, i, request));
         if let Some(c) = corr {
-            *c = match (&sums, correction) {
-                (Some(s), KernelCorrection::Shepard) => s.shepard_correction(),
-                // MLS only over a full support: see `SupportModels::request`
-                (Some(s), KernelCorrection::Mls) if !s.truncated() => s.mls_correction(&cfg),
-                _ => Matrix::identity(),
-            };
+            *c = sums
+                .as_ref()
+                .map_or_else(Matrix::identity, |s| kernel_correction(s, correction, &cfg));
         }
         if let Some(g) = grads {
             *g = sums
@@ -154,18 +148,34 @@ pub(crate) fn support_pass<T: Real, const D: usize, K: Kernel, N: NeighborVisito
     });
 }
 
+/// The kernel correction L_i of a fluid particle from its support sums (lecture, "kernel
+/// corrections"): the identity, Shepard's I/γ_i, or MLS's M_i⁻¹ where the support is full.
+/// Where it is truncated (γ_i < [`TRUNCATED_SUPPORT`](sph_operators::TRUNCATED_SUPPORT): the
+/// free surface, splashes) M_i is near-singular in the missing direction and M_i⁻¹ amplifies
+/// the gradient there, which tore the a/20 dam break apart at t ≈ 0.78 s (the density of a
+/// splash particle fell to 120): those particles keep the plain gradient.
+#[inline(always)]
+fn kernel_correction<T: Real, const D: usize>(
+    s: &SupportSums<T, D>,
+    mode: KernelCorrection,
+    cfg: &RenormalizationConfig<T>,
+) -> Matrix<T, D> {
+    match mode {
+        KernelCorrection::None => Matrix::identity(),
+        KernelCorrection::Shepard => s.shepard_correction(),
+        KernelCorrection::Mls if s.truncated() => Matrix::identity(),
+        KernelCorrection::Mls => s.mls_correction(cfg),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use sph_kernels::WendlandC2;
 
-    /// L_i of `mode` from the sums (the expressions of [`support_pass`]).
+    /// L_i of `mode` from the sums, as [`support_pass`] takes it.
     fn correction(s: &SupportSums<f64, 2>, mode: KernelCorrection) -> Matrix<f64, 2> {
-        match mode {
-            KernelCorrection::None => Matrix::identity(),
-            KernelCorrection::Shepard => s.shepard_correction(),
-            KernelCorrection::Mls => s.mls_correction(&RenormalizationConfig::default()),
-        }
+        kernel_correction(s, mode, &RenormalizationConfig::default())
     }
 
     type V2 = Vector<f64, 2>;
@@ -232,7 +242,8 @@ mod tests {
     /// times cond(M) ≲ 10 at a flat surface give errors of order 1e-14 |b|, bounded by 1e-12.
     /// Uncorrected, the surface row misses the upper half of its support: M_yy ≈ ½, the normal
     /// gradient is about half the true one (anything beyond 10 % would already show the
-    /// truncation).
+    /// truncation). The solver nevertheless applies M_i⁻¹ only over a full support
+    /// ([`kernel_correction`]): checked at the end.
     #[test]
     fn mls_correction_reproduces_linear_gradients_at_a_free_surface() {
         let dp = 0.1;
@@ -243,7 +254,7 @@ mod tests {
         let f = |x: &V2| 3.0 + b.dot(x);
         let surface = V2::zeros();
         let sums = sums_at(&k, &pos, surface, vol);
-        let l = correction(&sums, KernelCorrection::Mls);
+        let l = sums.mls_correction(&RenormalizationConfig::default());
         let corrected = gradient_sum(&k, &pos, surface, vol, &l, f);
         assert!(
             (corrected - b).norm() <= 1e-12 * b.norm(),
@@ -261,6 +272,17 @@ mod tests {
         assert!((l_deep - Matrix::identity()).norm() < 0.05, "L = {l_deep}");
         let g_deep = gradient_sum(&k, &pos, deep, vol, &l_deep, f);
         assert!((g_deep - b).norm() <= 1e-12 * b.norm());
+        // the solver applies M_i⁻¹ only over a full support: the surface row (γ < 0.95, half
+        // its support empty) keeps the plain gradient, the deep particle takes the correction
+        assert!(sums.truncated());
+        assert_eq!(
+            correction(&sums, KernelCorrection::Mls),
+            Matrix::<f64, 2>::identity()
+        );
+        assert_eq!(
+            l_deep,
+            sums_at(&k, &pos, deep, vol).mls_correction(&RenormalizationConfig::default())
+        );
         // no correction is the identity
         assert_eq!(
             correction(&sums, KernelCorrection::None),
