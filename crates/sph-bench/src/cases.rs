@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 use sph_io::compare::{front_error, ghia_error, MARTIN_MOYCE_SHIFT};
 use sph_io::{read_csv, read_csv_str, Summary};
-use sph_kernels::KernelName;
+use sph_kernels::{Kernel as _, KernelName};
 use sph_solver::scene::cavity_walls;
 use sph_solver::{BoundaryName, DiffusionName, Integrator, Scene, SchemeName, ViscosityName};
 use std::f64::consts::PI;

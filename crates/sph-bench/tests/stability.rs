@@ -627,9 +627,9 @@ fn coincident_particles_give_no_nan() {
     struct AtZero;
     impl KernelVisitor for AtZero {
         type Output = ();
-        fn visit<K: Kernel>(self, _: K) {
-            fn check<K: Kernel, T: Real>() {
-                let k = ScaledKernel::<K, T, 2>::new(T::lit(0.013));
+        fn visit<K: Kernel>(self, kernel: K) {
+            fn check<K: Kernel, T: Real>(kernel: K) {
+                let k = ScaledKernel::<K, T, 2>::with_kernel(kernel, T::lit(0.013));
                 let z = Vector::<T, 2>::zeros();
                 let g = k.grad(&z, T::zero());
                 assert!(
@@ -638,7 +638,7 @@ fn coincident_particles_give_no_nan() {
                         && k.dw_dr(T::zero()).is_finite()
                         && g.iter().all(|x| x.is_finite()),
                     "{} at r = 0",
-                    K::NAME
+                    kernel.name()
                 );
                 // the Morris Laplacian weight F r²/(r² + 0.01 h²) is 0 at r = 0, and the
                 // gradient form has a guarded denominator
@@ -652,8 +652,8 @@ fn coincident_particles_give_no_nan() {
                 let wg = sph_operators::pair::morris_weight_grad(&z, &g, T::zero());
                 assert!(wg.is_finite());
             }
-            check::<K, f64>();
-            check::<K, f32>();
+            check::<K, f64>(kernel);
+            check::<K, f32>(kernel);
         }
     }
     for k in KernelName::ALL {

@@ -11,13 +11,13 @@ use sph_kernels::{
 
 const N: usize = 100_000;
 
-fn bench_kernel<K: Kernel, T: Real>(c: &mut Criterion, ty: &str) {
+fn bench_kernel<K: Kernel + Default, T: Real>(c: &mut Criterion, ty: &str) {
     let h = T::lit(0.02);
     let k = ScaledKernel::<K, T, 3>::new(h);
     let rs: Vec<T> = (0..N)
-        .map(|i| T::lit(K::SUPPORT * 0.02 * i as f64 / N as f64))
+        .map(|i| T::lit(K::default().support() * 0.02 * i as f64 / N as f64))
         .collect();
-    let mut g = c.benchmark_group(format!("kernel/{}/{ty}", K::NAME));
+    let mut g = c.benchmark_group(format!("kernel/{}/{ty}", K::default().name()));
     g.throughput(Throughput::Elements(N as u64));
     g.sample_size(20);
     g.bench_function("w", |b| {

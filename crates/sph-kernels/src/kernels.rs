@@ -23,11 +23,14 @@ fn c<T: Real>(x: f64) -> T {
 pub struct WendlandC2;
 
 impl Kernel for WendlandC2 {
-    const NAME: &'static str = "wendland-c2";
-    const SUPPORT: f64 = 2.0;
-    const JOINS: &'static [f64] = &[];
+    fn name(&self) -> &'static str {
+        "wendland-c2"
+    }
+    fn support(&self) -> f64 {
+        2.0
+    }
 
-    fn norm(dim: usize) -> f64 {
+    fn norm(&self, dim: usize) -> f64 {
         match dim {
             1 => 3.0 / 4.0,
             2 => 7.0 / (4.0 * PI),
@@ -35,7 +38,7 @@ impl Kernel for WendlandC2 {
         }
     }
     #[inline(always)]
-    fn shape<T: Real>(q: T) -> T {
+    fn shape<T: Real>(&self, q: T) -> T {
         if q >= c(2.0) {
             return T::zero();
         }
@@ -44,12 +47,12 @@ impl Kernel for WendlandC2 {
         a2 * a2 * (q * c(2.0) + T::one())
     }
     #[inline(always)]
-    fn shape_dq<T: Real>(q: T) -> T {
-        q * Self::shape_dq_over_q(q)
+    fn shape_dq<T: Real>(&self, q: T) -> T {
+        q * self.shape_dq_over_q(q)
     }
     /// f'(q)/q = −5 (1 − q/2)³.
     #[inline(always)]
-    fn shape_dq_over_q<T: Real>(q: T) -> T {
+    fn shape_dq_over_q<T: Real>(&self, q: T) -> T {
         if q >= c(2.0) {
             return T::zero();
         }
@@ -66,11 +69,14 @@ impl Kernel for WendlandC2 {
 pub struct WendlandC4;
 
 impl Kernel for WendlandC4 {
-    const NAME: &'static str = "wendland-c4";
-    const SUPPORT: f64 = 2.0;
-    const JOINS: &'static [f64] = &[];
+    fn name(&self) -> &'static str {
+        "wendland-c4"
+    }
+    fn support(&self) -> f64 {
+        2.0
+    }
 
-    fn norm(dim: usize) -> f64 {
+    fn norm(&self, dim: usize) -> f64 {
         match dim {
             1 => 27.0 / 32.0,
             2 => 9.0 / (4.0 * PI),
@@ -78,7 +84,7 @@ impl Kernel for WendlandC4 {
         }
     }
     #[inline(always)]
-    fn shape<T: Real>(q: T) -> T {
+    fn shape<T: Real>(&self, q: T) -> T {
         if q >= c(2.0) {
             return T::zero();
         }
@@ -87,12 +93,12 @@ impl Kernel for WendlandC4 {
         a3 * a3 * (q * q * c(35.0 / 12.0) + q * c(3.0) + T::one())
     }
     #[inline(always)]
-    fn shape_dq<T: Real>(q: T) -> T {
-        q * Self::shape_dq_over_q(q)
+    fn shape_dq<T: Real>(&self, q: T) -> T {
+        q * self.shape_dq_over_q(q)
     }
     /// f'(q)/q = −(14/3)(1 − q/2)⁵ (1 + 5q/2).
     #[inline(always)]
-    fn shape_dq_over_q<T: Real>(q: T) -> T {
+    fn shape_dq_over_q<T: Real>(&self, q: T) -> T {
         if q >= c(2.0) {
             return T::zero();
         }
@@ -111,12 +117,17 @@ impl Kernel for WendlandC4 {
 pub struct Gaussian;
 
 impl Kernel for Gaussian {
-    const NAME: &'static str = "gaussian";
-    const SUPPORT: f64 = 3.0;
-    const JOINS: &'static [f64] = &[];
-    const SMOOTH_AT_SUPPORT: bool = false;
+    fn name(&self) -> &'static str {
+        "gaussian"
+    }
+    fn support(&self) -> f64 {
+        3.0
+    }
+    fn smooth_at_support(&self) -> bool {
+        false
+    }
 
-    fn norm(dim: usize) -> f64 {
+    fn norm(&self, dim: usize) -> f64 {
         match dim {
             1 => 1.0 / (PI.sqrt() * ERF_3),
             2 => 1.0 / (PI * (1.0 - EXP_M9)),
@@ -124,19 +135,19 @@ impl Kernel for Gaussian {
         }
     }
     #[inline(always)]
-    fn shape<T: Real>(q: T) -> T {
+    fn shape<T: Real>(&self, q: T) -> T {
         if q > c(3.0) {
             return T::zero();
         }
         (-(q * q)).exp()
     }
     #[inline(always)]
-    fn shape_dq<T: Real>(q: T) -> T {
-        q * Self::shape_dq_over_q(q)
+    fn shape_dq<T: Real>(&self, q: T) -> T {
+        q * self.shape_dq_over_q(q)
     }
     /// f'(q)/q = −2 e^{−q²}.
     #[inline(always)]
-    fn shape_dq_over_q<T: Real>(q: T) -> T {
+    fn shape_dq_over_q<T: Real>(&self, q: T) -> T {
         if q > c(3.0) {
             return T::zero();
         }
@@ -152,11 +163,17 @@ impl Kernel for Gaussian {
 pub struct QuinticSpline;
 
 impl Kernel for QuinticSpline {
-    const NAME: &'static str = "quintic-spline";
-    const SUPPORT: f64 = 3.0;
-    const JOINS: &'static [f64] = &[1.0, 2.0];
+    fn name(&self) -> &'static str {
+        "quintic-spline"
+    }
+    fn support(&self) -> f64 {
+        3.0
+    }
+    fn joins(&self) -> &'static [f64] {
+        &[1.0, 2.0]
+    }
 
-    fn norm(dim: usize) -> f64 {
+    fn norm(&self, dim: usize) -> f64 {
         match dim {
             1 => 1.0 / 120.0,
             2 => 7.0 / (478.0 * PI),
@@ -164,7 +181,7 @@ impl Kernel for QuinticSpline {
         }
     }
     #[inline(always)]
-    fn shape<T: Real>(q: T) -> T {
+    fn shape<T: Real>(&self, q: T) -> T {
         let p5 = |x: T| {
             let x2 = x * x;
             x2 * x2 * x
@@ -180,7 +197,7 @@ impl Kernel for QuinticSpline {
         }
     }
     #[inline(always)]
-    fn shape_dq<T: Real>(q: T) -> T {
+    fn shape_dq<T: Real>(&self, q: T) -> T {
         let p4 = |x: T| {
             let x2 = x * x;
             x2 * x2
@@ -192,14 +209,14 @@ impl Kernel for QuinticSpline {
         } else if q >= T::one() {
             -p4(c::<T>(3.0) - q) * c(5.0) + p4(c::<T>(2.0) - q) * c(30.0)
         } else {
-            q * Self::shape_dq_over_q(q)
+            q * self.shape_dq_over_q(q)
         }
     }
     /// On [0, 1], f'(q)/q = −120 + 120q² − 50q³ (expanded, so no division near q = 0).
     #[inline(always)]
-    fn shape_dq_over_q<T: Real>(q: T) -> T {
+    fn shape_dq_over_q<T: Real>(&self, q: T) -> T {
         if q >= T::one() {
-            Self::shape_dq(q) / q
+            self.shape_dq(q) / q
         } else {
             let q2 = q * q;
             c::<T>(-120.0) + q2 * c(120.0) - q2 * q * c(50.0)
@@ -215,11 +232,17 @@ impl Kernel for QuinticSpline {
 pub struct CubicSpline;
 
 impl Kernel for CubicSpline {
-    const NAME: &'static str = "cubic-spline";
-    const SUPPORT: f64 = 2.0;
-    const JOINS: &'static [f64] = &[1.0];
+    fn name(&self) -> &'static str {
+        "cubic-spline"
+    }
+    fn support(&self) -> f64 {
+        2.0
+    }
+    fn joins(&self) -> &'static [f64] {
+        &[1.0]
+    }
 
-    fn norm(dim: usize) -> f64 {
+    fn norm(&self, dim: usize) -> f64 {
         match dim {
             1 => 2.0 / 3.0,
             2 => 10.0 / (7.0 * PI),
@@ -227,7 +250,7 @@ impl Kernel for CubicSpline {
         }
     }
     #[inline(always)]
-    fn shape<T: Real>(q: T) -> T {
+    fn shape<T: Real>(&self, q: T) -> T {
         if q >= c(2.0) {
             T::zero()
         } else if q >= T::one() {
@@ -238,21 +261,21 @@ impl Kernel for CubicSpline {
         }
     }
     #[inline(always)]
-    fn shape_dq<T: Real>(q: T) -> T {
+    fn shape_dq<T: Real>(&self, q: T) -> T {
         if q >= c(2.0) {
             T::zero()
         } else if q >= T::one() {
             let a = c::<T>(2.0) - q;
             -a * a * c(0.75)
         } else {
-            q * Self::shape_dq_over_q(q)
+            q * self.shape_dq_over_q(q)
         }
     }
     /// On [0, 1], f'(q)/q = −3 + 9q/4.
     #[inline(always)]
-    fn shape_dq_over_q<T: Real>(q: T) -> T {
+    fn shape_dq_over_q<T: Real>(&self, q: T) -> T {
         if q >= T::one() {
-            Self::shape_dq(q) / q
+            self.shape_dq(q) / q
         } else {
             c::<T>(-3.0) + q * c(2.25)
         }

@@ -36,51 +36,61 @@ use sph_core::{Real, SphError, Vector};
 
 /// A radial smoothing kernel, given by its dimensionless shape f(q), q = r/h.
 ///
-/// W(r, h) = α_d h^{−d} f(r/h), with f(q) = 0 for q > κ ([`Kernel::SUPPORT`]).
+/// W(r, h) = α_d h^{−d} f(r/h), with f(q) = 0 for q > κ ([`Kernel::support`]).
 /// Implementors supply the shape, its derivative and the normalisation; the provided methods
 /// give W, dW/dr, ∇W and F in any dimension and float type.
-pub trait Kernel: Copy + Clone + Default + std::fmt::Debug + Send + Sync + 'static {
+///
+/// The five kernels are zero-sized types, so a pair loop generic over one of them compiles to
+/// the shape alone. [`KernelName`] is a kernel too, chosen at run time: each evaluation matches
+/// on the name (one predictable branch per call) and then runs the same shape code, so its
+/// values are bit-identical to the static type's. The solver uses it for the kernels other than
+/// the default, which keeps the build from compiling every solver once per kernel.
+pub trait Kernel: Copy + Clone + std::fmt::Debug + Send + Sync + 'static {
     /// The name used in scene files (`kernel = "wendland-c2"`).
-    const NAME: &'static str;
+    fn name(&self) -> &'static str;
     /// Support factor κ: W = 0 for r > κh.
-    const SUPPORT: f64;
+    fn support(&self) -> f64;
     /// Points q where the shape changes its piecewise formula (not counting q = κ).
-    const JOINS: &'static [f64];
+    fn joins(&self) -> &'static [f64] {
+        &[]
+    }
     /// Whether the shape reaches zero continuously, with zero slope, at q = κ (false for the
     /// truncated Gaussian, which jumps by e^{−9} there).
-    const SMOOTH_AT_SUPPORT: bool = true;
+    fn smooth_at_support(&self) -> bool {
+        true
+    }
 
     /// Normalisation α_d for dimension `dim` ∈ {1, 2, 3}.
-    fn norm(dim: usize) -> f64;
+    fn norm(&self, dim: usize) -> f64;
     /// Shape f(q), zero for q > κ.
-    fn shape<T: Real>(q: T) -> T;
+    fn shape<T: Real>(&self, q: T) -> T;
     /// Derivative df/dq.
-    fn shape_dq<T: Real>(q: T) -> T;
+    fn shape_dq<T: Real>(&self, q: T) -> T;
     /// (df/dq) / q, evaluated without dividing by q near q = 0 (finite limit there).
-    fn shape_dq_over_q<T: Real>(q: T) -> T;
+    fn shape_dq_over_q<T: Real>(&self, q: T) -> T;
 
     /// Support radius κh.
     #[inline(always)]
     fn support_radius<T: Real>(&self, h: T) -> T {
-        T::lit(Self::SUPPORT) * h
+        T::lit(self.support()) * h
     }
 
     /// W(r, h) in `D` dimensions.
     #[inline]
     fn w<T: Real, const D: usize>(&self, r: T, h: T) -> T {
-        T::lit(Self::norm(D)) / h.powi(D as i32) * Self::shape(r / h)
+        T::lit(self.norm(D)) / h.powi(D as i32) * self.shape(r / h)
     }
 
     /// dW/dr in `D` dimensions (≤ 0).
     #[inline]
     fn dw_dr<T: Real, const D: usize>(&self, r: T, h: T) -> T {
-        T::lit(Self::norm(D)) / h.powi(D as i32 + 1) * Self::shape_dq(r / h)
+        T::lit(self.norm(D)) / h.powi(D as i32 + 1) * self.shape_dq(r / h)
     }
 
     /// F(r) = −(dW/dr)/r ≥ 0, so that ∇_i W(x_ij) = −x_ij F(|x_ij|); finite at r = 0.
     #[inline]
     fn f<T: Real, const D: usize>(&self, r: T, h: T) -> T {
-        -T::lit(Self::norm(D)) / h.powi(D as i32 + 2) * Self::shape_dq_over_q(r / h)
+        -T::lit(self.norm(D)) / h.powi(D as i32 + 2) * self.shape_dq_over_q(r / h)
     }
 
     /// ∇_i W_ij for x_ij = x_i − x_j: (dW/dr) x_ij / r = −x_ij F(r). Zero at x_ij = 0.
@@ -135,11 +145,11 @@ impl KernelName {
     /// The scene-file name.
     pub fn as_str(self) -> &'static str {
         match self {
-            KernelName::WendlandC2 => WendlandC2::NAME,
-            KernelName::WendlandC4 => WendlandC4::NAME,
-            KernelName::Gaussian => Gaussian::NAME,
-            KernelName::QuinticSpline => QuinticSpline::NAME,
-            KernelName::CubicSpline => CubicSpline::NAME,
+            KernelName::WendlandC2 => WendlandC2.name(),
+            KernelName::WendlandC4 => WendlandC4.name(),
+            KernelName::Gaussian => Gaussian.name(),
+            KernelName::QuinticSpline => QuinticSpline.name(),
+            KernelName::CubicSpline => CubicSpline.name(),
         }
     }
 
@@ -159,18 +169,6 @@ impl KernelName {
             })
     }
 
-    /// Support factor κ of the named kernel.
-    pub fn support(self) -> f64 {
-        struct S;
-        impl KernelVisitor for S {
-            type Output = f64;
-            fn visit<K: Kernel>(self, _: K) -> f64 {
-                K::SUPPORT
-            }
-        }
-        self.visit(S)
-    }
-
     /// Run `v` with the concrete kernel type.
     pub fn visit<V: KernelVisitor>(self, v: V) -> V::Output {
         match self {
@@ -180,6 +178,65 @@ impl KernelName {
             KernelName::QuinticSpline => v.visit(QuinticSpline),
             KernelName::CubicSpline => v.visit(CubicSpline),
         }
+    }
+}
+
+/// Forward one evaluation to the named kernel's shape code.
+macro_rules! by_name {
+    ($name:expr, $k:ident => $e:expr) => {
+        match $name {
+            KernelName::WendlandC2 => {
+                let $k = WendlandC2;
+                $e
+            }
+            KernelName::WendlandC4 => {
+                let $k = WendlandC4;
+                $e
+            }
+            KernelName::Gaussian => {
+                let $k = Gaussian;
+                $e
+            }
+            KernelName::QuinticSpline => {
+                let $k = QuinticSpline;
+                $e
+            }
+            KernelName::CubicSpline => {
+                let $k = CubicSpline;
+                $e
+            }
+        }
+    };
+}
+
+/// The named kernel, chosen at run time (see [`Kernel`]): every call matches on the name.
+impl Kernel for KernelName {
+    fn name(&self) -> &'static str {
+        self.as_str()
+    }
+    fn support(&self) -> f64 {
+        by_name!(self, k => k.support())
+    }
+    fn joins(&self) -> &'static [f64] {
+        by_name!(self, k => k.joins())
+    }
+    fn smooth_at_support(&self) -> bool {
+        by_name!(self, k => k.smooth_at_support())
+    }
+    fn norm(&self, dim: usize) -> f64 {
+        by_name!(self, k => k.norm(dim))
+    }
+    #[inline(always)]
+    fn shape<T: Real>(&self, q: T) -> T {
+        by_name!(self, k => k.shape(q))
+    }
+    #[inline(always)]
+    fn shape_dq<T: Real>(&self, q: T) -> T {
+        by_name!(self, k => k.shape_dq(q))
+    }
+    #[inline(always)]
+    fn shape_dq_over_q<T: Real>(&self, q: T) -> T {
+        by_name!(self, k => k.shape_dq_over_q(q))
     }
 }
 
@@ -208,5 +265,44 @@ mod tests {
         let e = KernelName::parse("wendland").unwrap_err().to_string();
         assert!(e.contains("kernel") && e.contains("wendland-c2"), "{e}");
         assert_eq!(KernelName::QuinticSpline.support(), 3.0);
+    }
+
+    /// The run-time kernel evaluates each named kernel's own code: the values are equal bit
+    /// for bit, in both float types, across the support and its joins.
+    #[test]
+    fn the_named_kernel_evaluates_the_static_one_exactly() {
+        struct Same(KernelName);
+        impl KernelVisitor for Same {
+            type Output = ();
+            fn visit<K: Kernel>(self, k: K) {
+                let n = self.0;
+                assert_eq!(n.name(), k.name());
+                assert_eq!(n.support(), k.support());
+                assert_eq!(n.joins(), k.joins());
+                assert_eq!(n.smooth_at_support(), k.smooth_at_support());
+                for d in 1..=3 {
+                    assert_eq!(n.norm(d), k.norm(d));
+                }
+                for i in 0..=400 {
+                    let q = k.support() * 1.01 * i as f64 / 400.0;
+                    assert_eq!(n.shape(q).to_bits(), k.shape(q).to_bits(), "{n} f({q})");
+                    assert_eq!(
+                        n.shape_dq(q).to_bits(),
+                        k.shape_dq(q).to_bits(),
+                        "{n} f'({q})"
+                    );
+                    assert_eq!(
+                        n.shape_dq_over_q(q).to_bits(),
+                        k.shape_dq_over_q(q).to_bits(),
+                        "{n} f'/q({q})"
+                    );
+                    let q32 = q as f32;
+                    assert_eq!(n.shape(q32).to_bits(), k.shape(q32).to_bits(), "{n} f32");
+                }
+            }
+        }
+        for n in KernelName::ALL {
+            n.visit(Same(n));
+        }
     }
 }

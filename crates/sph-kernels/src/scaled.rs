@@ -2,7 +2,6 @@
 
 use crate::Kernel;
 use sph_core::{Real, Vector};
-use std::marker::PhantomData;
 
 /// A kernel `K` at a fixed smoothing length h in `D` dimensions, with α_d h^{−d},
 /// α_d h^{−(d+2)}, 1/h and (κh)² cached, so that the per-pair cost is the shape evaluation alone.
@@ -14,23 +13,38 @@ pub struct ScaledKernel<K: Kernel, T: Real, const D: usize> {
     f_factor: T,
     radius: T,
     radius2: T,
-    _kernel: PhantomData<K>,
+    kernel: K,
+}
+
+impl<K: Kernel + Default, T: Real, const D: usize> ScaledKernel<K, T, D> {
+    /// Bind the kernel type `K` to smoothing length `h` (> 0).
+    pub fn new(h: T) -> Self {
+        Self::with_kernel(K::default(), h)
+    }
 }
 
 impl<K: Kernel, T: Real, const D: usize> ScaledKernel<K, T, D> {
-    /// Bind `K` to smoothing length `h` (> 0).
-    pub fn new(h: T) -> Self {
-        let alpha = T::lit(K::norm(D));
+    /// Bind `kernel` (a kernel type's value, or a [`KernelName`](crate::KernelName) chosen at
+    /// run time) to smoothing length `h` (> 0).
+    pub fn with_kernel(kernel: K, h: T) -> Self {
+        let alpha = T::lit(kernel.norm(D));
+        let support = kernel.support();
         let hd = h.powi(D as i32);
         Self {
             h,
             inv_h: T::one() / h,
             w_factor: alpha / hd,
             f_factor: alpha / (hd * h * h),
-            radius: T::lit(K::SUPPORT) * h,
-            radius2: T::lit(K::SUPPORT * K::SUPPORT) * h * h,
-            _kernel: PhantomData,
+            radius: T::lit(support) * h,
+            radius2: T::lit(support * support) * h * h,
+            kernel,
         }
+    }
+
+    /// The kernel.
+    #[inline(always)]
+    pub fn kernel(&self) -> K {
+        self.kernel
     }
 
     /// The smoothing length h.
@@ -54,13 +68,13 @@ impl<K: Kernel, T: Real, const D: usize> ScaledKernel<K, T, D> {
     /// W(r).
     #[inline(always)]
     pub fn w(&self, r: T) -> T {
-        self.w_factor * K::shape(r * self.inv_h)
+        self.w_factor * self.kernel.shape(r * self.inv_h)
     }
 
     /// F(r) = −(dW/dr)/r ≥ 0 (finite at r = 0).
     #[inline(always)]
     pub fn f(&self, r: T) -> T {
-        -self.f_factor * K::shape_dq_over_q(r * self.inv_h)
+        -self.f_factor * self.kernel.shape_dq_over_q(r * self.inv_h)
     }
 
     /// dW/dr.

@@ -51,10 +51,10 @@ fn gauss_legendre(g: impl Fn(f64) -> f64, a: f64, b: f64, panels: usize) -> f64 
 
 /// ∫ over the kernel support of g(r) dV in d dimensions, split at the kernel's joins so each
 /// panel sees one smooth piece.
-fn radial_integral<K: Kernel>(d: usize, h: f64, g: impl Fn(f64) -> f64) -> f64 {
+fn radial_integral<K: Kernel + Default>(d: usize, h: f64, g: impl Fn(f64) -> f64) -> f64 {
     let mut breaks = vec![0.0];
-    breaks.extend(K::JOINS.iter().copied());
-    breaks.push(K::SUPPORT);
+    breaks.extend(K::default().joins().iter().copied());
+    breaks.push(K::default().support());
     breaks
         .windows(2)
         .map(|ab| {
@@ -138,7 +138,7 @@ fn exact_shape_moment(name: &str, m: i32) -> f64 {
 /// (quintic spline: |f'''| ≤ 720; the others are far smaller).
 const SHAPE_D3_BOUND: f64 = 1.0e3;
 
-fn check_kernel<K: Kernel, const D: usize>() {
+fn check_kernel<K: Kernel + Default, const D: usize>() {
     let k = K::default();
     let h = 0.37;
     // Normalisation ∫ W dV = 1. Quadrature is exact to round-off for the polynomial kernels
@@ -148,47 +148,52 @@ fn check_kernel<K: Kernel, const D: usize>() {
     assert!(
         (integral - 1.0).abs() < 1e-12,
         "{} {}D: ∫W dV = {integral}",
-        K::NAME,
+        K::default().name(),
         D
     );
 
     // The published shape integrates to 1/(α_d S_d) exactly: checks α_d against algebra, not
     // against quadrature of the code.
-    let exact = K::norm(D) * sphere(D) * exact_shape_moment(K::NAME, D as i32 - 1);
+    let exact =
+        K::default().norm(D) * sphere(D) * exact_shape_moment(K::default().name(), D as i32 - 1);
     assert!(
         (exact - 1.0).abs() < 1e-12,
         "{} {}D: α_d S_d ∫ q^(d−1) f = {exact}",
-        K::NAME,
+        K::default().name(),
         D
     );
 
     // Second moment ∫ r² W dV = h² α_d S_d ∫ q^(d+1) f(q) dq.
     let m2 = radial_integral::<K>(D, h, |r| r * r * k.w::<f64, D>(r, h));
-    let m2_exact = h * h * K::norm(D) * sphere(D) * exact_shape_moment(K::NAME, D as i32 + 1);
+    let m2_exact = h
+        * h
+        * K::default().norm(D)
+        * sphere(D)
+        * exact_shape_moment(K::default().name(), D as i32 + 1);
     assert!(
         ((m2 - m2_exact) / m2_exact).abs() < 1e-11,
         "{} {}D: second moment {m2} vs exact {m2_exact}",
-        K::NAME,
+        K::default().name(),
         D
     );
 
     // C¹ continuity at the piecewise joins: value and slope agree on both sides within
     // |f''| · 2η, with η = 1e−9 and |f''| ≤ 400 for these shapes → 1e−6.
-    let mut joins: Vec<f64> = K::JOINS.to_vec();
-    if K::SMOOTH_AT_SUPPORT {
-        joins.push(K::SUPPORT);
+    let mut joins: Vec<f64> = K::default().joins().to_vec();
+    if K::default().smooth_at_support() {
+        joins.push(K::default().support());
     }
     for q in joins {
         let (l, r) = (q * (1.0 - 1e-9), q * (1.0 + 1e-9));
         assert!(
-            (K::shape(l) - K::shape(r)).abs() < 1e-6,
+            (K::default().shape(l) - K::default().shape(r)).abs() < 1e-6,
             "{} f jumps at q = {q}",
-            K::NAME
+            K::default().name()
         );
         assert!(
-            (K::shape_dq(l) - K::shape_dq(r)).abs() < 1e-6,
+            (K::default().shape_dq(l) - K::default().shape_dq(r)).abs() < 1e-6,
             "{} f' jumps at q = {q}",
-            K::NAME
+            K::default().name()
         );
     }
 
@@ -229,7 +234,7 @@ macro_rules! kernel_suite {
                         prop_assert!(wl >= 0.0 && wh >= 0.0, "negative W");
                         prop_assert!(wl >= wh, "not monotone: W({lo}) = {wl} < W({hi}) = {wh}");
                         prop_assert!(dw <= 0.0, "dW/dr > 0 at q = {hi}");
-                        if hi > <$K as Kernel>::SUPPORT {
+                        if hi > <$K>::default().support() {
                             prop_assert_eq!(wh, 0.0);
                             prop_assert_eq!(dw, 0.0);
                         }
@@ -239,17 +244,17 @@ macro_rules! kernel_suite {
                 #[test]
                 fn derivative_matches_finite_difference(q in 0.01f64..3.2, h in 1e-2f64..1e1) {
                     let k = <$K>::default();
-                    let kappa = <$K as Kernel>::SUPPORT;
+                    let kappa = <$K>::default().support();
                     // Central differences are not valid across the truncation jump.
-                    prop_assume!(<$K as Kernel>::SMOOTH_AT_SUPPORT || (q - kappa).abs() > 1e-3);
+                    prop_assume!(<$K>::default().smooth_at_support() || (q - kappa).abs() > 1e-3);
                     let delta = 1e-5;
                     let r = q * h;
                     let fd = (k.w::<f64, 2>(r + delta * h, h) - k.w::<f64, 2>(r - delta * h, h)) / (2.0 * delta * h);
                     let exact = k.dw_dr::<f64, 2>(r, h);
                     // |error| ≤ scale · (δ² max|f'''| / 6 + 2 ε f(0) / δ), scale = α_2 / h³.
-                    let scale = <$K as Kernel>::norm(2) / h.powi(3);
+                    let scale = <$K>::default().norm(2) / h.powi(3);
                     let tol = scale * (delta * delta * SHAPE_D3_BOUND / 6.0
-                        + 4.0 * f64::EPSILON * <$K as Kernel>::shape(0.0f64) / delta);
+                        + 4.0 * f64::EPSILON * <$K>::default().shape(0.0f64) / delta);
                     prop_assert!((fd - exact).abs() <= tol, "q = {q}: fd {fd} vs dW/dr {exact} (tol {tol})");
                 }
 
@@ -264,7 +269,7 @@ macro_rules! kernel_suite {
                     // Radial: ∇W = (dW/dr) x̂, so |∇W| = |dW/dr| and ∇W ∥ x_ij.
                     let r = xij.norm();
                     let dw = k.dw_dr::<f64, 3>(r, h);
-                    let scale = <$K as Kernel>::norm(3) / h.powi(4) * 100.0;
+                    let scale = <$K>::default().norm(3) / h.powi(4) * 100.0;
                     prop_assert!((gi.norm() - dw.abs()).abs() <= 1e-13 * scale);
                     prop_assert!(gi.cross(&xij).norm() <= 1e-13 * scale * r);
                     // A rotation of x_ij rotates the gradient with it (axis permutation here).
@@ -289,11 +294,11 @@ macro_rules! kernel_suite {
                     // with terms up to 7 f(0) in size (quintic) add ≤ 140 ε32 f(0) scale. 256 ε32
                     // times the kernel's maximum covers both.
                     let eps = f32::EPSILON as f64;
-                    let near_jump = !<$K as Kernel>::SMOOTH_AT_SUPPORT && (q - 3.0).abs() < 1e-5;
+                    let near_jump = !<$K>::default().smooth_at_support() && (q - 3.0).abs() < 1e-5;
                     if !near_jump {
                         let wmax = k.w::<f64, 3>(0.0, h);
                         prop_assert!((w64 - w32).abs() <= 256.0 * eps * wmax, "W: {w64} vs {w32}");
-                        let gmax = <$K as Kernel>::norm(3) / h.powi(4) * 150.0;
+                        let gmax = <$K>::default().norm(3) / h.powi(4) * 150.0;
                         prop_assert!((g64 - g32).abs() <= 256.0 * eps * gmax, "dW/dr: {g64} vs {g32}");
                     }
                 }

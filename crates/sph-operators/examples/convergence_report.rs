@@ -68,9 +68,9 @@ fn rel_rms<const D: usize>(num: &[f64], exact: &[f64]) -> f64 {
 }
 
 /// Relative RMS errors of every operator at resolution n per axis.
-fn errors<K: Kernel, const D: usize>(n: usize, jitter: f64, wide: bool) -> [f64; 6] {
+fn errors<K: Kernel + Default, const D: usize>(n: usize, jitter: f64, wide: bool) -> [f64; 6] {
     let dx = 1.0 / n as f64;
-    let ratio = match (K::SUPPORT <= 2.0, wide) {
+    let ratio = match (K::default().support() <= 2.0, wide) {
         (true, false) => 1.3,
         (false, false) => 1.05,
         (true, true) => 2.0,
@@ -137,7 +137,7 @@ fn errors<K: Kernel, const D: usize>(n: usize, jitter: f64, wide: bool) -> [f64;
     out
 }
 
-fn study<K: Kernel, const D: usize>(ns: &[usize], wide: bool) {
+fn study<K: Kernel + Default, const D: usize>(ns: &[usize], wide: bool) {
     for (dist, jitter) in [
         ("regular", 0.0),
         ("perturbed 5%", 0.05),
@@ -153,19 +153,19 @@ fn study<K: Kernel, const D: usize>(ns: &[usize], wide: bool) {
             let order = (e[m - 2] / e[m - 1]).log2();
             let cols: Vec<String> = e.iter().map(|v| format!("{v:.2e}")).collect();
             let hdx = if wide {
-                if K::SUPPORT <= 2.0 {
+                if K::default().support() <= 2.0 {
                     2.0
                 } else {
                     1.5
                 }
-            } else if K::SUPPORT <= 2.0 {
+            } else if K::default().support() <= 2.0 {
                 1.3
             } else {
                 1.05
             };
             println!(
                 "| {D}D | {name} | {} | {hdx} | {dist} | {} | {order:.2} |",
-                K::NAME,
+                K::default().name(),
                 cols.join(" | ")
             );
         }

@@ -68,7 +68,7 @@ impl<K: Kernel, T: Real, const D: usize, N: NeighborVisitor<T, D>> std::fmt::Deb
 {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Operators")
-            .field("kernel", &K::NAME)
+            .field("kernel", &self.kernel.kernel().name())
             .field("h", &self.kernel.h())
             .field("neighbors", &self.nbrs.name())
             .field("particles", &self.pos.len())

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{dispatch, h_over_dx, test_n, Cloud, KernelTest, KERNELS};
+use common::{dispatch, h_over_dx, kappa, test_n, Cloud, KernelTest, KERNELS};
 use proptest::prelude::*;
 use sph_core::{Matrix, Vector};
 use sph_kernels::{Kernel, ScaledKernel};
@@ -33,11 +33,11 @@ struct ConstGrad {
 }
 
 impl KernelTest for ConstGrad {
-    fn run<K: Kernel, const D: usize>(&self) {
+    fn run<K: Kernel + Default, const D: usize>(&self) {
         let n = test_n(D);
         let dx = 0.1;
         let h = h_over_dx::<K>() * dx;
-        let cloud = Cloud::<D>::lattice(n, dx, self.jitter, self.seed, false, K::SUPPORT * h);
+        let cloud = Cloud::<D>::lattice(n, dx, self.jitter, self.seed, false, kappa::<K>() * h);
         let ops = cloud.ops::<K>(h);
         let f = vec![self.c; cloud.pos.len()];
         // non-uniform volumes: the property must not depend on them
@@ -82,11 +82,11 @@ struct LinearGrad {
 }
 
 impl KernelTest for LinearGrad {
-    fn run<K: Kernel, const D: usize>(&self) {
+    fn run<K: Kernel + Default, const D: usize>(&self) {
         let n = test_n(D);
         let dx = 0.1;
         let h = h_over_dx::<K>() * dx;
-        let cloud = Cloud::<D>::lattice(n, dx, self.jitter, self.seed, false, K::SUPPORT * h);
+        let cloud = Cloud::<D>::lattice(n, dx, self.jitter, self.seed, false, kappa::<K>() * h);
         let ops = cloud.ops::<K>(h);
         let b = Vector::<f64, D>::from_fn(|a, _| self.b[a]);
         let f: Vec<f64> = cloud.pos.iter().map(|x| self.a + b.dot(x)).collect();
@@ -100,7 +100,7 @@ impl KernelTest for LinearGrad {
         ops.gradient_renormalized(vol, &l, &f, &mut g).unwrap();
         let mut checked = 0;
         for i in 0..np {
-            if !cloud.interior(i, K::SUPPORT * h + 0.3 * dx) {
+            if !cloud.interior(i, kappa::<K>() * h + 0.3 * dx) {
                 continue;
             }
             assert!(ren[i].regular, "full support must give a regular L");
@@ -121,7 +121,7 @@ impl KernelTest for LinearGrad {
         if self.jitter > 0.05 {
             ops.gradient_difference(vol, &f, &mut g).unwrap();
             let worst = (0..np)
-                .filter(|&i| cloud.interior(i, K::SUPPORT * h + 0.3 * dx))
+                .filter(|&i| cloud.interior(i, kappa::<K>() * h + 0.3 * dx))
                 .map(|i| (g[i] - b).norm())
                 .fold(0.0, f64::max);
             assert!(worst > 1e3 * 64.0 * EPS * b.norm());
@@ -169,11 +169,11 @@ struct QuadLaplacian {
 }
 
 impl KernelTest for QuadLaplacian {
-    fn run<K: Kernel, const D: usize>(&self) {
+    fn run<K: Kernel + Default, const D: usize>(&self) {
         let n = test_n(D);
         let dx = 0.1;
         let h = h_over_dx::<K>() * dx;
-        let cloud = Cloud::<D>::lattice(n, dx, 0.0, 0, false, K::SUPPORT * h);
+        let cloud = Cloud::<D>::lattice(n, dx, 0.0, 0, false, kappa::<K>() * h);
         let ops = cloud.ops::<K>(h);
         let mut hm = Matrix::<f64, D>::zeros();
         let mut c = 0;
@@ -194,17 +194,17 @@ impl KernelTest for QuadLaplacian {
         let mut lap = vec![0.0; f.len()];
         ops.laplacian(Uniform(cloud.vol()), &f, 0.0, &mut lap)
             .unwrap();
-        let tol = laplacian_tolerance(K::NAME);
+        let tol = laplacian_tolerance(K::default().name());
         let scale = hm.norm(); // |tr H| may vanish; errors scale with |H|
         for i in 0..f.len() {
-            if cloud.interior(i, K::SUPPORT * h + 0.1 * dx) {
+            if cloud.interior(i, kappa::<K>() * h + 0.1 * dx) {
                 let err = (lap[i] - exact).abs();
                 // + round-off: terms of size |f| ε / dx² summed over ~30 neighbours
                 let roundoff = 1e3 * EPS * (1.0 + b.norm() + scale) / (dx * dx);
                 assert!(
                     err <= tol * scale + roundoff,
                     "{}: particle {i}: ∇²f = {} vs {exact}",
-                    K::NAME,
+                    K::default().name(),
                     lap[i]
                 );
             }
@@ -231,11 +231,11 @@ struct QMomentum {
 }
 
 impl KernelTest for QMomentum {
-    fn run<K: Kernel, const D: usize>(&self) {
+    fn run<K: Kernel + Default, const D: usize>(&self) {
         let n = test_n(D);
         let dx = 0.1;
         let h = h_over_dx::<K>() * dx;
-        let cloud = Cloud::<D>::lattice(n, dx, self.jitter, self.seed, false, K::SUPPORT * h);
+        let cloud = Cloud::<D>::lattice(n, dx, self.jitter, self.seed, false, kappa::<K>() * h);
         let ops = cloud.ops::<K>(h);
         let np = cloud.pos.len();
         let mut rng = common::Rng(self.seed ^ 0xABCD);
@@ -292,11 +292,11 @@ struct DiffusionConservation {
 }
 
 impl KernelTest for DiffusionConservation {
-    fn run<K: Kernel, const D: usize>(&self) {
+    fn run<K: Kernel + Default, const D: usize>(&self) {
         let n = test_n(D);
         let dx = 0.1;
         let h = h_over_dx::<K>() * dx;
-        let cloud = Cloud::<D>::lattice(n, dx, self.jitter, self.seed, false, K::SUPPORT * h);
+        let cloud = Cloud::<D>::lattice(n, dx, self.jitter, self.seed, false, kappa::<K>() * h);
         let ops = cloud.ops::<K>(h);
         let np = cloud.pos.len();
         let mut rng = common::Rng(self.seed ^ 0x5555);
@@ -350,11 +350,11 @@ proptest! {
 struct DiffusionSign;
 
 impl KernelTest for DiffusionSign {
-    fn run<K: Kernel, const D: usize>(&self) {
+    fn run<K: Kernel + Default, const D: usize>(&self) {
         let n = test_n(D);
         let dx = 0.1;
         let h = h_over_dx::<K>() * dx;
-        let cloud = Cloud::<D>::lattice(n, dx, 0.0, 0, true, K::SUPPORT * h);
+        let cloud = Cloud::<D>::lattice(n, dx, 0.0, 0, true, kappa::<K>() * h);
         let ops = cloud.ops::<K>(h);
         let np = cloud.pos.len();
         // a density bump at one particle: it must decrease, its neighbours increase
@@ -447,10 +447,10 @@ fn fourtakas_vanishes_in_hydrostatic_column() {
 
 /// Relative RMS errors of the difference gradient, the renormalised gradient and the Morris
 /// Laplacian of f = Π sin(2π x_a + 0.3a) at n particles per unit length and h/dx = `ratio`.
-fn conv_errors<K: Kernel, const D: usize>(n: usize, ratio: f64) -> [f64; 3] {
+fn conv_errors<K: Kernel + Default, const D: usize>(n: usize, ratio: f64) -> [f64; 3] {
     let dx = 1.0 / n as f64;
     let h = ratio * dx;
-    let cloud = Cloud::<D>::lattice(n, dx, 0.0, 0, true, K::SUPPORT * h);
+    let cloud = Cloud::<D>::lattice(n, dx, 0.0, 0, true, kappa::<K>() * h);
     let ops = cloud.ops::<K>(h);
     let np = cloud.pos.len();
     let k = 2.0 * std::f64::consts::PI;
@@ -505,13 +505,13 @@ fn conv_errors<K: Kernel, const D: usize>(n: usize, ratio: f64) -> [f64; 3] {
 struct Convergence;
 
 impl KernelTest for Convergence {
-    fn run<K: Kernel, const D: usize>(&self) {
+    fn run<K: Kernel + Default, const D: usize>(&self) {
         // Theory (Quinlan, Basa & Lastiwka 2006, IJNME 66): error = smoothing error O(h²) for a
         // symmetric kernel + lattice quadrature error that does not vanish at fixed h/dx but
         // decays fast with h/dx. At h/dx = 2 (support 2) / 1.5 (support 3) the quadrature term
         // is below the smoothing error at these resolutions, so the measured order must lie in
         // the band [1.7, 2.3] around the theoretical 2 for all three operators.
-        let ratio = if K::SUPPORT <= 2.0 { 2.0 } else { 1.5 };
+        let ratio = if kappa::<K>() <= 2.0 { 2.0 } else { 1.5 };
         let ns: [usize; 2] = if D == 2 { [16, 32] } else { [12, 24] };
         let e0 = conv_errors::<K, D>(ns[0], ratio);
         let e1 = conv_errors::<K, D>(ns[1], ratio);
@@ -527,7 +527,7 @@ impl KernelTest for Convergence {
             assert!(
                 (1.7..=2.3).contains(&order),
                 "{} {D}D {name}: order {order:.3} (errors {:e}, {:e})",
-                K::NAME,
+                K::default().name(),
                 e0[o],
                 e1[o]
             );
@@ -555,11 +555,11 @@ struct MlsBoundary {
 }
 
 impl KernelTest for MlsBoundary {
-    fn run<K: Kernel, const D: usize>(&self) {
+    fn run<K: Kernel + Default, const D: usize>(&self) {
         let n = test_n(D);
         let dx = 0.1;
         let h = h_over_dx::<K>() * dx;
-        let cloud = Cloud::<D>::lattice(n, dx, self.jitter, self.seed, false, K::SUPPORT * h);
+        let cloud = Cloud::<D>::lattice(n, dx, self.jitter, self.seed, false, kappa::<K>() * h);
         let ops = cloud.ops::<K>(h);
         let b = Vector::<f64, D>::from_fn(|a, _| self.b[a]);
         let lin = |x: &Vector<f64, D>| self.a + b.dot(x);
@@ -619,7 +619,7 @@ impl KernelTest for MlsBoundary {
         // mDBC ghost nodes: the mirror images x_g of wall particles x_w at 0.5, 1.5 and 2.5 dx
         // below the bottom face, inside the fluid, whose supports the face truncates; found
         // through the cell list's point queries. The fit at x_g, extrapolated to x_w, is exact.
-        let mut cells = CellLinkedList::new(K::SUPPORT * h, Periodicity::none());
+        let mut cells = CellLinkedList::new(kappa::<K>() * h, Periodicity::none());
         cells.rebuild(&cloud.pos).unwrap();
         let walls: Vec<Vector<f64, D>> = (0..n)
             .flat_map(|k| {

@@ -23,6 +23,19 @@ pub(crate) fn init_font() {
 
 pub(crate) type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
+/// Encode an 8-bit RGB image as PNG into `path` (plotters draws into the buffer; the `png`
+/// crate encodes it, see Cargo.toml).
+fn write_rgb_png(path: &Path, size: (u32, u32), rgb: &[u8]) -> DrawResult {
+    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut encoder = png::Encoder::new(file, size.0, size.1);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header()?;
+    writer.write_image_data(rgb)?;
+    writer.finish()?;
+    Ok(())
+}
+
 /// Smallest and largest accepted image edge (pixels).
 pub(crate) const MIN_SIZE: u32 = 200;
 /// Largest accepted image edge (pixels).
@@ -61,11 +74,14 @@ pub(crate) fn render_png(
     tmp_name.push(".tmp.png");
     let tmp = out.with_file_name(tmp_name);
     let result = (|| -> DrawResult {
-        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-        root.fill(&WHITE)?;
-        draw(&root)?;
-        root.present()?;
-        Ok(())
+        let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+            root.fill(&WHITE)?;
+            draw(&root)?;
+            root.present()?;
+        }
+        write_rgb_png(&tmp, size, &rgb)
     })();
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);

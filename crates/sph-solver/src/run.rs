@@ -16,7 +16,7 @@ use sph_boundary::{
 use sph_core::{ParticleKind, Particles, SphError, SphResult, Vector};
 use sph_io::{CheckpointReader, CheckpointWriter, PvdEntry, CHECKPOINT_NAME};
 use sph_io::{CsvWriter, Frame, FrameWriter, RunStatus, Summary};
-use sph_kernels::{Kernel, KernelVisitor, ScaledKernel};
+use sph_kernels::{Kernel, KernelName, ScaledKernel, WendlandC2};
 use sph_neighbors::{NeighborVisitor, Periodicity};
 use sph_schemes::{
     Antuono, AnyDiffusion, AnyRiemann, AnyViscosity, ArtificialViscosity, EquationOfState,
@@ -174,18 +174,19 @@ pub fn run_scene_on(
         }
     }
     create_out_dir(&opts.out_dir)?;
-    let kernel = scene.kernel;
     match scene.dimension {
-        2 => kernel.visit(Dispatch::<2> {
+        2 => Dispatch::<2> {
             scene,
             opts,
             inspect: None,
-        }),
-        3 => kernel.visit(Dispatch::<3> {
+        }
+        .run(),
+        3 => Dispatch::<3> {
             scene,
             opts,
             inspect: None,
-        }),
+        }
+        .run(),
         d => Err(SphError::invalid(
             "dimension",
             format!("must be 2 or 3, got {d}"),
@@ -228,16 +229,18 @@ pub fn run_scene_inspect(
     }
     create_out_dir(&opts.out_dir)?;
     match inspector {
-        Inspector::Two(inspect) => scene.kernel.visit(Dispatch::<2> {
+        Inspector::Two(inspect) => Dispatch::<2> {
             scene,
             opts,
             inspect: Some(inspect),
-        }),
-        Inspector::Three(inspect) => scene.kernel.visit(Dispatch::<3> {
+        }
+        .run(),
+        Inspector::Three(inspect) => Dispatch::<3> {
             scene,
             opts,
             inspect: Some(inspect),
-        }),
+        }
+        .run(),
     }
 }
 
@@ -256,10 +259,17 @@ struct Dispatch<'a, 'b, 'c, const D: usize> {
     inspect: Option<&'a mut Inspect<'c, D>>,
 }
 
-impl<const D: usize> KernelVisitor for Dispatch<'_, '_, '_, D> {
-    type Output = SphResult<Summary>;
-    fn visit<K: Kernel>(self, _kernel: K) -> SphResult<Summary> {
-        choose_models::<K, D>(self.scene, self.opts, self.inspect)
+impl<const D: usize> Dispatch<'_, '_, '_, D> {
+    /// The shipped kernel (Wendland C2) runs as its own type; every other kernel runs as the
+    /// run-time [`KernelName`], with the same values bit for bit and one branch per kernel
+    /// call, so the build compiles two solvers per scheme and dimension instead of five.
+    fn run(self) -> SphResult<Summary> {
+        match self.scene.kernel {
+            KernelName::WendlandC2 => {
+                choose_models(WendlandC2, self.scene, self.opts, self.inspect)
+            }
+            named => choose_models(named, self.scene, self.opts, self.inspect),
+        }
     }
 }
 
@@ -584,10 +594,12 @@ fn transport_of(scene: &Scene) -> Transport {
     }
 }
 
-/// One compiled solver per scheme family, kernel and dimension: the models inside a scheme
+/// One compiled solver per scheme family, kernel type and dimension: the models inside a scheme
 /// (viscosity, diffusion, q-form, Riemann solver, limiter) are run-time choices, one
-/// predictable branch per pair, which keeps the build to a few dozen solver instances.
+/// predictable branch per pair, which keeps the build to twelve solver instances (three
+/// families, Wendland C2 or the run-time [`KernelName`], 2D or 3D).
 fn choose_models<K: Kernel, const D: usize>(
+    kernel: K,
     scene: &Scene,
     opts: RunOptions<'_>,
     inspect: Option<&mut Inspect<'_, D>>,
@@ -610,6 +622,7 @@ fn choose_models<K: Kernel, const D: usize>(
                     transport_of(scene),
                 );
                 drive::<K, D, _>(
+                    kernel,
                     scene,
                     opts,
                     inspect,
@@ -618,6 +631,7 @@ fn choose_models<K: Kernel, const D: usize>(
             } else {
                 let s = RiemannSph::<f64, D, _, _, _>::new(eos_of(scene), riemann, visc, h);
                 drive::<K, D, _>(
+                    kernel,
                     scene,
                     opts,
                     inspect,
@@ -636,7 +650,7 @@ fn choose_models<K: Kernel, const D: usize>(
             )
             .with_pressure_form(PressureForm::of_q(scene.physics.pressure_q).unwrap_or_default())
             .with_transport_velocity(tvf);
-            drive::<K, D, _>(scene, opts, inspect, s)
+            drive::<K, D, _>(kernel, scene, opts, inspect, s)
         }
     }
 }
@@ -681,6 +695,7 @@ fn solver_inputs<const D: usize>(scene: &Scene) -> SphResult<SolverInputs<D>> {
 
 /// Build the solver for one combination of models, and run it.
 fn drive<K, const D: usize, S>(
+    kernel: K,
     scene: &Scene,
     opts: RunOptions<'_>,
     inspect: Option<&mut Inspect<'_, D>>,
@@ -697,7 +712,8 @@ where
         zones,
     } = solver_inputs::<D>(scene)?;
     let buffers = particles.count(ParticleKind::Buffer);
-    let mut solver = Solver::<f64, D, K, S>::new(particles, params, scheme, boundary)?;
+    let mut solver =
+        Solver::<f64, D, K, S>::with_kernel(kernel, particles, params, scheme, boundary)?;
     if !zones.is_empty() {
         // an inlet can fill the domain by its own buffer before the outlet drains anything
         solver = solver.with_open_boundaries(zones, 2 * buffers)?;
@@ -775,7 +791,7 @@ where
         FluidScheme::<f64, D>::name(self.scheme())
     }
     fn kernel_name(&self) -> &'static str {
-        K::NAME
+        self.kernel().kernel().name()
     }
     fn boundary_name(&self) -> &'static str {
         self.boundary().name()

@@ -383,27 +383,46 @@ struct SolverCore<T: Real, const D: usize, N> {
 impl<T, const D: usize, K, S> Solver<T, D, K, S>
 where
     T: Real,
-    K: Kernel,
+    K: Kernel + Default,
     S: FluidScheme<T, D>,
 {
-    /// Assemble a solver with the cell linked list at the kernel's support radius. Validates
-    /// the particle arrays and the parameters.
+    /// Assemble a solver with the kernel type `K` and the cell linked list at its support
+    /// radius. Validates the particle arrays and the parameters.
     pub fn new(
         particles: Particles<T, D>,
         params: SolverParams<T, D>,
         scheme: S,
         boundary: impl Into<AnyBoundary>,
     ) -> SphResult<Self> {
-        let radius = ScaledKernel::<K, T, D>::new(scheme.h()).radius();
+        Self::with_kernel(K::default(), particles, params, scheme, boundary)
+    }
+}
+
+impl<T, const D: usize, K, S> Solver<T, D, K, S>
+where
+    T: Real,
+    K: Kernel,
+    S: FluidScheme<T, D>,
+{
+    /// [`new`](Self::new) with the kernel given as a value: a kernel type's, or a
+    /// [`KernelName`](sph_kernels::KernelName) chosen at run time.
+    pub fn with_kernel(
+        kernel: K,
+        particles: Particles<T, D>,
+        params: SolverParams<T, D>,
+        scheme: S,
+        boundary: impl Into<AnyBoundary>,
+    ) -> SphResult<Self> {
+        let radius = ScaledKernel::<K, T, D>::with_kernel(kernel, scheme.h()).radius();
         let cll = CellLinkedList::new(radius, params.periodicity);
-        Self::with_neighbors(particles, params, scheme, boundary, cll)
+        Self::assemble(kernel, particles, params, scheme, boundary, cll)
     }
 }
 
 impl<T, const D: usize, K, S, N> Solver<T, D, K, S, N>
 where
     T: Real,
-    K: Kernel,
+    K: Kernel + Default,
     S: FluidScheme<T, D>,
     N: NeighborVisitor<T, D>,
 {
@@ -416,12 +435,31 @@ where
         boundary: impl Into<AnyBoundary>,
         neighbors: N,
     ) -> SphResult<Self> {
+        Self::assemble(K::default(), particles, params, scheme, boundary, neighbors)
+    }
+}
+
+impl<T, const D: usize, K, S, N> Solver<T, D, K, S, N>
+where
+    T: Real,
+    K: Kernel,
+    S: FluidScheme<T, D>,
+    N: NeighborVisitor<T, D>,
+{
+    fn assemble(
+        kernel: K,
+        particles: Particles<T, D>,
+        params: SolverParams<T, D>,
+        scheme: S,
+        boundary: impl Into<AnyBoundary>,
+        neighbors: N,
+    ) -> SphResult<Self> {
         let h = scheme.h();
         if !(h > T::zero()) {
             return Err(SphError::invalid("h", "smoothing length must be positive"));
         }
         let physics = KernelScheme {
-            kernel: ScaledKernel::<K, T, D>::new(h),
+            kernel: ScaledKernel::<K, T, D>::with_kernel(kernel, h),
             scheme,
         };
         let core = SolverCore::new(particles, params, boundary.into(), neighbors, &physics)?;

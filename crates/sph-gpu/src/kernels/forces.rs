@@ -42,16 +42,16 @@ impl GpuKernel {
     /// Normalisation α_d: [`sph_kernels::Kernel::norm`] of the same kernel.
     pub fn norm(self, dim: usize) -> f64 {
         match self {
-            Self::WendlandC2 => WendlandC2::norm(dim),
-            Self::WendlandC4 => WendlandC4::norm(dim),
+            Self::WendlandC2 => WendlandC2.norm(dim),
+            Self::WendlandC4 => WendlandC4.norm(dim),
         }
     }
 
-    /// Support radius over h, κ: [`sph_kernels::Kernel::SUPPORT`] of the same kernel.
+    /// Support radius over h, κ: [`sph_kernels::Kernel::support`] of the same kernel.
     pub fn support(self) -> f64 {
         match self {
-            Self::WendlandC2 => WendlandC2::SUPPORT,
-            Self::WendlandC4 => WendlandC4::SUPPORT,
+            Self::WendlandC2 => WendlandC2.support(),
+            Self::WendlandC4 => WendlandC4.support(),
         }
     }
 
@@ -257,15 +257,15 @@ mod tests {
         for (kernel, support, norm2, norm3) in [
             (
                 GpuKernel::WendlandC2,
-                WendlandC2::SUPPORT,
-                WendlandC2::norm(2),
-                WendlandC2::norm(3),
+                WendlandC2.support(),
+                WendlandC2.norm(2),
+                WendlandC2.norm(3),
             ),
             (
                 GpuKernel::WendlandC4,
-                WendlandC4::SUPPORT,
-                WendlandC4::norm(2),
-                WendlandC4::norm(3),
+                WendlandC4.support(),
+                WendlandC4.norm(2),
+                WendlandC4.norm(3),
             ),
         ] {
             for (dim, norm) in [(2, norm2), (3, norm3)] {

@@ -28,11 +28,16 @@ impl Rng {
     }
 }
 
+/// The support factor κ of the kernel type `K`.
+pub fn kappa<K: Kernel + Default>() -> f64 {
+    K::default().support()
+}
+
 /// h/dx used for a kernel: 1.3 for support-2 kernels, 1.05 for support-3 kernels (radius 2.6 dx
 /// and 3.15 dx: 20 resp. 28 neighbours in 2D; no lattice point lies at the support radius, where
 /// the truncated Gaussian jumps).
-pub fn h_over_dx<K: Kernel>() -> f64 {
-    if K::SUPPORT <= 2.0 {
+pub fn h_over_dx<K: Kernel + Default>() -> f64 {
+    if kappa::<K>() <= 2.0 {
         1.3
     } else {
         1.05
@@ -94,7 +99,7 @@ impl<const D: usize> Cloud<D> {
         self.dx.powi(D as i32)
     }
 
-    pub fn ops<K: Kernel>(&self, h: f64) -> Operators<'_, K, f64, D, Nbrs<D>> {
+    pub fn ops<K: Kernel + Default>(&self, h: f64) -> Operators<'_, K, f64, D, Nbrs<D>> {
         Operators::new(ScaledKernel::new(h), &self.nbrs, &self.pos)
     }
 
@@ -107,18 +112,18 @@ impl<const D: usize> Cloud<D> {
 
 /// A test generic over kernel and dimension.
 pub trait KernelTest {
-    fn run<K: Kernel, const D: usize>(&self);
+    fn run<K: Kernel + Default, const D: usize>(&self);
 }
 
 pub const KERNELS: usize = 5;
 
 pub fn kernel_name(k: usize) -> &'static str {
     [
-        WendlandC2::NAME,
-        WendlandC4::NAME,
-        Gaussian::NAME,
-        QuinticSpline::NAME,
-        CubicSpline::NAME,
+        WendlandC2.name(),
+        WendlandC4.name(),
+        Gaussian.name(),
+        QuinticSpline.name(),
+        CubicSpline.name(),
     ][k]
 }
 

@@ -10,7 +10,7 @@ use crate::models::{
 };
 use serde::{Deserialize, Serialize};
 use sph_core::SphError;
-use sph_kernels::KernelName;
+use sph_kernels::{Kernel as _, KernelName};
 use sph_schemes::{Reconstruction, Transport};
 
 /// Built-in scenes: name and TOML text (the same files as in `scenes/`).
