@@ -157,11 +157,18 @@ impl Case {
     }
 
     /// Scene overrides every run of the case gets (no VTK frames; the dam break to 0.8 s as in
-    /// its validation test, which covers every experimental point).
+    /// its validation test, which covers every experimental point; the hydrostatic tank to
+    /// t = 3 s without kernel correction, the model set of the documented sweep: the shipped
+    /// scene's 19 s MLS run is tests/hydrostatic.rs in sph-solver).
     pub fn base_overrides(self) -> Vec<String> {
         let mut v = vec!["output.frame_interval=0".to_string()];
-        if self == Case::DamBreak {
-            v.push("t_end=0.8".into());
+        match self {
+            Case::DamBreak => v.push("t_end=0.8".into()),
+            Case::Hydrostatic => {
+                v.push("t_end=3".into());
+                v.push("physics.kernel_correction=none".into());
+            }
+            _ => {}
         }
         v
     }

@@ -52,15 +52,16 @@ fn expected() -> Vec<(&'static str, &'static str, Vec<f64>)> {
         ("poiseuille", "wcsph", vec![0.1]),
         ("poiseuille", "delta-sph", vec![0.1]),
         ("poiseuille", "rale-sph", vec![0.1]),
-        // Hydrostatic tank at dp = 0.1 to t = 2.5: DBC puts the effective wall within one
-        // smoothing length of the wall particles, so p_bottom is off by O(ρ0 g h), relative
-        // h/H = 1.3 · 0.1 / 0.9 = 0.144 (docs/accuracy.md, convergence table); documented 0.114
-        // (WCSPH), 0.069 (δ-SPH). R-ALE-SPH with the low-dissipation Riemann solver keeps the
-        // tank's acoustic mode ringing (docs/accuracy.md: errors 0.10–0.30 at the sweep's t_end;
-        // 0.491 at t = 2.5): documented value plus the margin.
-        ("hydrostatic", "wcsph", vec![1.3 * 0.1 / 0.9]),
-        ("hydrostatic", "delta-sph", vec![1.3 * 0.1 / 0.9]),
-        ("hydrostatic", "rale-sph", documented(&[0.491])),
+        // Hydrostatic tank at dp = 0.1 to t = 2.5, at the scene's h = 1.5 dp: DBC puts the
+        // effective wall within one smoothing length of the wall particles, so p_bottom is off
+        // by O(ρ0 g h), relative h/H = 1.5 · 0.1 / 0.9 = 0.167 (docs/accuracy.md, convergence
+        // table); documented 0.059 (WCSPH), 0.037 (δ-SPH). R-ALE-SPH with the low-dissipation
+        // Riemann solver keeps the tank's acoustic mode ringing (docs/accuracy.md: errors
+        // 0.10–0.30 at the sweep's t_end at h = 1.3 dp; 0.089 at t = 2.5): documented value
+        // plus the margin.
+        ("hydrostatic", "wcsph", vec![1.5 * 0.1 / 0.9]),
+        ("hydrostatic", "delta-sph", vec![1.5 * 0.1 / 0.9]),
+        ("hydrostatic", "rale-sph", documented(&[0.0887])),
         // Lid-driven cavity at L/20 to t = 3 (not yet steady), RMS error against Ghia et al.:
         // documented 0.138 (WCSPH) and 0.084 (δ-SPH). R-ALE-SPH on DBC walls is not listed:
         // it diverges at t ≈ 0.3 (docs/accuracy.md, a wall particle reaches 2 ρ0).

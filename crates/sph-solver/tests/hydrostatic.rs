@@ -7,11 +7,21 @@ use sph_solver::{run_scene, RunOptions, Scene};
 
 const REF: &str = include_str!("../../../data/reference/hydrostatic_tank_adami2012.csv");
 
-/// Run the tank at dp = 0.05 with `extra` settings and apply the checks below.
+/// Run the tank on DBC walls at dp = 0.05, h = 1.3 dp, to t = 3 s, with `extra` settings and
+/// apply the checks below (the shipped scene, mDBC with MLS, is the long test further down).
 fn check_tank(name: &str, extra: &[&str]) {
     let dir = std::env::temp_dir().join(format!("sph_hydro_{name}_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let mut sets: Vec<String> = vec!["dp=0.05".into(), "output.frame_interval=0".into()];
+    let mut sets: Vec<String> = [
+        "dp=0.05",
+        "t_end=3",
+        "boundary=dbc",
+        "physics.h_over_dp=1.3",
+        "physics.kernel_correction=none",
+        "output.frame_interval=0",
+    ]
+    .map(String::from)
+    .to_vec();
     sets.extend(extra.iter().map(|s| s.to_string()));
     let scene = Scene::load("hydrostatic_2d", &sets).unwrap();
     let s = run_scene(&scene, RunOptions::new(&dir)).unwrap();
@@ -85,22 +95,25 @@ fn riemann_schemes_hold_the_tank_like_wcsph() {
     }
 }
 
-/// Long run (20 sqrt(H/g) = 19 s) of the tank at `dp` and h = 1.5 dp: (max |p_bottom − ρ0 g H|
-/// over t ≥ 5 s, largest level change relative to t = 5 s). Settling: the gravity ramp ends at
-/// t = 1 s and the column rings at 4H/c0 = 0.38 s; by 5 s that ringing has decayed.
+/// Long run (20 sqrt(H/g) = 19 s, the scene's t_end) of the tank at `dp` with `extra`
+/// settings over the scene's (h = 1.5 dp): (max |p_bottom − ρ0 g H| over t ≥ 5 s, largest
+/// level change relative to t = 5 s). Settling: the gravity ramp ends at t = 1 s and the
+/// column rings at 4H/c0 = 0.38 s; by 5 s that ringing has decayed.
 fn long_tank(name: &str, dp: f64, extra: &[&str]) -> (f64, f64) {
     let dir = std::env::temp_dir().join(format!("sph_hydro_long_{name}_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let t_end = 20.0 * (0.9f64 / 1.0).sqrt();
     let mut sets: Vec<String> = vec![
         format!("dp={dp}"),
-        "physics.h_over_dp=1.5".into(),
-        format!("t_end={t_end}"),
         "output.frame_interval=0".into(),
         "output.observe_interval=0.1".into(),
     ];
     sets.extend(extra.iter().map(|s| s.to_string()));
     let scene = Scene::load("hydrostatic_2d", &sets).unwrap();
+    assert!(
+        (scene.t_end - t_end).abs() < 0.01,
+        "the scene runs 20 sqrt(H/g)"
+    );
     let s = run_scene(&scene, RunOptions::new(&dir)).unwrap();
     assert_eq!(s.status, RunStatus::Completed, "{name}: {:?}", s.error);
     let t = read_csv(dir.join("hydrostatic.csv")).unwrap();
@@ -130,35 +143,50 @@ fn long_tank(name: &str, dp: f64, extra: &[&str]) -> (f64, f64) {
     (dp_max, drift / dp)
 }
 
-/// mDBC (issue 5): the floor pressure within 1 % of ρ0 g H = 900 Pa after settling, and the
-/// free surface within 0.1 dp over 20 sqrt(H/g), at dp = H/36 with δ-SPH (Fourtakas).
+/// The shipped scene (δ-SPH/Fourtakas on mDBC walls, MLS kernel correction, h = 1.5 dp,
+/// dp = H/36) over 20 sqrt(H/g): issue 16's targets, the floor pressure within 0.5 % of
+/// ρ0 g H = 900 Pa after settling and the free surface moving less than 0.05 dp.
 ///
-/// Why h = 1.5 dp: in equilibrium the discrete pressure force balances gravity only up to the
+/// Why each part: in equilibrium the discrete pressure force balances gravity only up to the
 /// lattice moment Σ_j V_j y_ji² F(r_ij) of the kernel, 0.974 for Wendland C2 at h = 1.3 dp and
 /// 0.997 at 1.5 dp (computed from the kernel on the square lattice), so at 1.3 dp the column
-/// needs a 2.7 % steeper pressure gradient whatever the wall model (measured: +3 %).
+/// needs a 2.7 % steeper pressure gradient whatever the wall model (measured: +3 %); MLS
+/// (L_i M_i = I) removes what is left of it, and mDBC puts the wall where the wall is, where DBC
+/// leaves an offset of up to ρ0 g h (the DBC checks above).
 #[test]
-fn mdbc_holds_the_floor_pressure_within_one_percent() {
-    let (dp_max, drift) = long_tank("mdbc", 0.025, &["boundary=mdbc"]);
-    assert!(dp_max <= 0.01 * 900.0, "p_bottom off by {dp_max} Pa");
-    assert!(drift < 0.1, "level drift {drift} dp");
+fn the_shipped_tank_holds_the_floor_pressure_within_half_a_percent() {
+    let (dp_max, drift) = long_tank("shipped", 0.025, &[]);
+    assert!(dp_max <= 0.005 * 900.0, "p_bottom off by {dp_max} Pa");
+    assert!(drift < 0.05, "level drift {drift} dp");
 }
 
 /// The level rise the lecture warns about ("δ-SPH: Molteni & Colagrossi"): Molteni's diffusion
 /// term is not zero for the hydrostatic density gradient, so it carries mass upwards and the
 /// surface rises; Fourtakas' term subtracts the hydrostatic part and the level holds. mDBC,
 /// whose walls take the extrapolated fluid density instead of their own, halves the rise
-/// (measured at dp = H/18: 0.11 dp with DBC, 0.063 dp with mDBC): below the 0.1 dp drift bound
-/// of the mDBC test above, though not zero.
+/// (measured at dp = H/18: 0.11 dp with DBC, 0.063 dp with mDBC): below a tenth of a spacing,
+/// though not zero. All three without kernel correction.
 #[test]
 fn molteni_raises_the_level_and_fourtakas_does_not() {
     let dp = 0.05;
-    let (_, molteni) = long_tank("dbc_molteni", dp, &["physics.diffusion=molteni"]);
-    let (_, fourtakas) = long_tank("dbc_fourtakas", dp, &["physics.diffusion=fourtakas"]);
+    let dbc = ["boundary=dbc", "physics.kernel_correction=none"];
+    let (_, molteni) = long_tank(
+        "dbc_molteni",
+        dp,
+        &[&dbc[..], &["physics.diffusion=molteni"]].concat(),
+    );
+    let (_, fourtakas) = long_tank(
+        "dbc_fourtakas",
+        dp,
+        &[&dbc[..], &["physics.diffusion=fourtakas"]].concat(),
+    );
     let (_, mdbc_molteni) = long_tank(
         "mdbc_molteni",
         dp,
-        &["physics.diffusion=molteni", "boundary=mdbc"],
+        &[
+            "physics.diffusion=molteni",
+            "physics.kernel_correction=none",
+        ],
     );
     assert!(molteni > 0.1, "Molteni: level rose only {molteni} dp");
     assert!(fourtakas < 0.1, "Fourtakas: level drift {fourtakas} dp");

@@ -24,12 +24,15 @@ fn out_dir(name: &str) -> std::path::PathBuf {
     d
 }
 
-/// The tank of tests/hydrostatic.rs (dp = 0.05, δ-SPH with Fourtakas' term, DBC) with the
+/// The DBC tank of tests/hydrostatic.rs (dp = 0.05, h = 1.3 dp, δ-SPH with Fourtakas' term) with the
 /// given correction, under the same checks; returns the mean p_bottom over t ≥ 2 s.
 fn tank(correction: &str) -> f64 {
     let dir = out_dir(&format!("tank_{correction}"));
     let sets: Vec<String> = vec![
         "dp=0.05".into(),
+        "t_end=3".into(),
+        "boundary=dbc".into(),
+        "physics.h_over_dp=1.3".into(),
         "output.frame_interval=3".into(),
         format!("physics.kernel_correction={correction}"),
     ];
