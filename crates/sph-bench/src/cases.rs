@@ -157,9 +157,10 @@ impl Case {
     }
 
     /// Scene overrides every run of the case gets (no VTK frames; the dam break to 0.8 s as in
-    /// its validation test, which covers every experimental point; the hydrostatic tank to
-    /// t = 3 s without kernel correction, the model set of the documented sweep: the shipped
-    /// scene's 19 s MLS run is tests/hydrostatic.rs in sph-solver).
+    /// its validation test, which covers every experimental point). The hydrostatic tank runs
+    /// to t = 3 s without kernel correction and Poiseuille with Morris' ε = 0.01, the model sets
+    /// of the documented sweep (the shipped scenes' MLS and ε = 0 are measured by
+    /// tests/hydrostatic.rs and tests/channels.rs in sph-solver).
     pub fn base_overrides(self) -> Vec<String> {
         let mut v = vec!["output.frame_interval=0".to_string()];
         match self {
@@ -168,6 +169,7 @@ impl Case {
                 v.push("t_end=3".into());
                 v.push("physics.kernel_correction=none".into());
             }
+            Case::Poiseuille => v.push("physics.morris_epsilon=0.01".into()),
             _ => {}
         }
         v

@@ -46,9 +46,10 @@ fn expected() -> Vec<(&'static str, &'static str, Vec<f64>)> {
         ("dam_break", "wcsph", documented(&[0.165])),
         ("dam_break", "delta-sph", documented(&[0.122])),
         ("dam_break", "rale-sph", documented(&[0.032])),
-        // Poiseuille at L/10: theory (crates/sph-solver/tests/channels.rs) bounds the start-up
-        // profile error by the O(dp/L) position of the no-slip plane, 1/10; documented 0.051
-        // (WCSPH, δ-SPH) and 0.042 (R-ALE-SPH).
+        // Poiseuille at L/10 (the scene's h = 1.5 dp, the sweep's ε = 0.01): theory
+        // (crates/sph-solver/tests/channels.rs) bounds the start-up profile error by the
+        // O(dp/L) position of the no-slip plane, 1/10; documented 0.031 (WCSPH, δ-SPH) and
+        // 0.019 (R-ALE-SPH).
         ("poiseuille", "wcsph", vec![0.1]),
         ("poiseuille", "delta-sph", vec![0.1]),
         ("poiseuille", "rale-sph", vec![0.1]),

@@ -63,8 +63,15 @@ pub(crate) fn check_scene(scene: &Scene) -> SphResult<()> {
             )
         }
     }
-    // every viscosity runs on the device (a new one must be added here and below)
+    // every viscosity runs on the device (a new one must be added here and below), the
+    // laminar one with Morris' ε = 0.01 only (the shaders share one ε with μ_ij)
     match scene.physics.viscosity {
+        ViscosityName::Laminar if scene.physics.morris_epsilon != 0.01 => {
+            return unsupported(
+                "physics.morris_epsilon",
+                &format!("{} (0.01 is)", scene.physics.morris_epsilon),
+            )
+        }
         ViscosityName::Artificial | ViscosityName::Laminar | ViscosityName::None => {}
     }
     if scene.dimension != 2 && scene.dimension != 3 {

@@ -551,7 +551,9 @@ fn viscosity_of(scene: &Scene) -> AnyViscosity<f64> {
         ViscosityName::Artificial => {
             AnyViscosity::Artificial(ArtificialViscosity::new(p.alpha, p.beta, 0.01))
         }
-        ViscosityName::Laminar => AnyViscosity::Laminar(LaminarViscosity::new(p.nu, 0.01)),
+        ViscosityName::Laminar => {
+            AnyViscosity::Laminar(LaminarViscosity::new(p.nu, p.morris_epsilon))
+        }
         ViscosityName::None => AnyViscosity::None,
     }
 }

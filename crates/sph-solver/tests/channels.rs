@@ -110,9 +110,16 @@ fn run_profile(
 fn poiseuille_profile_follows_the_series_solution() {
     let u_max = F * L * L / (8.0 * NU);
     check_series(POISEUILLE, poiseuille, u_max);
-    for (t, err) in run_profile("poiseuille_2d", poiseuille, u_max, &[]) {
+    let profile = run_profile("poiseuille_2d", poiseuille, u_max, &[]);
+    for &(t, err) in &profile {
         assert!(err < TOL, "t = {t}: error {err}");
     }
+    // The scene's Laplacian (h = 1.5 dp, plain weight F, ε = 0) has the lattice moment
+    // Σ_j V_j y_ij² F = 0.997 on the square lattice; Morris' ε = 0.01 would lower it to 0.985 and
+    // h = 1.3 dp to 0.974, each leaving the steady speed 1/m − 1 too high: at least 1.5 %. The
+    // profile at t_end must be closer than that (measured 0.70 %; 1.9 % with ε = 0.01).
+    let (t, err) = *profile.last().unwrap();
+    assert!(err < 1.0 / 0.985 - 1.0, "t = {t}: error {err}");
 }
 
 #[test]

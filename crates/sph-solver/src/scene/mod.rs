@@ -207,6 +207,12 @@ pub struct Physics {
     pub beta: f64,
     /// Kinematic viscosity ν (m²/s) for `laminar`.
     pub nu: f64,
+    /// ε of the Morris Laplacian's regularisation F r²/(r² + ε h²) for `laminar` (Morris, Fox &
+    /// Zhu 1997 use 0.01, the default). Our F is finite at r = 0, so ε = 0 is safe and gives
+    /// the plain weight F: on a square lattice at h = 1.5 dp the Laplacian's moment
+    /// Σ_j V_j y_ij² F r²/(r² + ε h²) is 0.985 with ε = 0.01 and 0.997 with ε = 0, and the
+    /// Poiseuille speed is that much too high (docs/accuracy.md).
+    pub morris_epsilon: f64,
     /// `none` | `molteni` | `fourtakas` | `antuono` (δ-SPH density diffusion).
     pub diffusion: DiffusionName,
     /// Diffusion coefficient δ.
@@ -258,6 +264,7 @@ impl Default for Physics {
             alpha: 0.02,
             beta: 0.0,
             nu: 1e-6,
+            morris_epsilon: 0.01,
             diffusion: DiffusionName::None,
             delta: 0.1,
             pressure_q: 2,
@@ -823,7 +830,18 @@ impl Scene {
                     return Err(bad("physics.alpha", "α and β must be ≥ 0"));
                 }
             }
-            ViscosityName::Laminar => positive("physics.nu", p.nu)?,
+            ViscosityName::Laminar => {
+                positive("physics.nu", p.nu)?;
+                if !(p.morris_epsilon >= 0.0 && p.morris_epsilon <= 1.0) {
+                    return Err(bad(
+                        "physics.morris_epsilon",
+                        format!(
+                            "must be in 0..=1 (usually 0.01 or 0), got {}",
+                            p.morris_epsilon
+                        ),
+                    ));
+                }
+            }
             ViscosityName::None => {}
         }
         match (self.scheme, p.diffusion) {
@@ -1492,6 +1510,14 @@ mod tests {
         assert!(err(d3, &["observables.centerline=true"]).contains("observables.centerline"));
         assert!(dam_err(&["=1"]).contains("--set"));
         assert!(dam_err(&["physics.viscosity=magic"]).contains("physics.viscosity"));
+        let laminar = |eps: &str| {
+            dam_err(&[
+                "physics.viscosity=laminar",
+                &format!("physics.morris_epsilon={eps}"),
+            ])
+        };
+        assert!(laminar("-0.01").contains("physics.morris_epsilon"));
+        assert!(laminar("nan").contains("physics.morris_epsilon"));
         assert!(dam_err(&["physics.diffusion=molteni"]).contains("delta-sph"));
         assert!(dam_err(&["time.integrator=euler"]).contains("time.integrator"));
         assert!(dam_err(&["physics.gravity=[0.0, 0.0]"]).contains("physics.c0"));
