@@ -132,56 +132,8 @@ pub trait KernelVisitor {
     fn visit<K: Kernel>(self, kernel: K) -> Self::Output;
 }
 
-impl KernelName {
-    /// Every kernel, in a fixed order.
-    pub const ALL: [KernelName; 5] = [
-        KernelName::WendlandC2,
-        KernelName::WendlandC4,
-        KernelName::Gaussian,
-        KernelName::QuinticSpline,
-        KernelName::CubicSpline,
-    ];
-
-    /// The scene-file name.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            KernelName::WendlandC2 => WendlandC2.name(),
-            KernelName::WendlandC4 => WendlandC4.name(),
-            KernelName::Gaussian => Gaussian.name(),
-            KernelName::QuinticSpline => QuinticSpline.name(),
-            KernelName::CubicSpline => CubicSpline.name(),
-        }
-    }
-
-    /// Parse a scene-file name; the error lists the valid names.
-    pub fn parse(name: &str) -> Result<Self, SphError> {
-        Self::ALL
-            .into_iter()
-            .find(|k| k.as_str() == name)
-            .ok_or_else(|| {
-                SphError::invalid(
-                    "kernel",
-                    format!(
-                        "unknown kernel `{name}`; expected one of {}",
-                        Self::ALL.map(|k| k.as_str()).join(", ")
-                    ),
-                )
-            })
-    }
-
-    /// Run `v` with the concrete kernel type.
-    pub fn visit<V: KernelVisitor>(self, v: V) -> V::Output {
-        match self {
-            KernelName::WendlandC2 => v.visit(WendlandC2),
-            KernelName::WendlandC4 => v.visit(WendlandC4),
-            KernelName::Gaussian => v.visit(Gaussian),
-            KernelName::QuinticSpline => v.visit(QuinticSpline),
-            KernelName::CubicSpline => v.visit(CubicSpline),
-        }
-    }
-}
-
-/// Forward one evaluation to the named kernel's shape code.
+/// `$e` with `$k` bound to the kernel that the name stands for: the one match on the name,
+/// shared by the scene word, [`KernelName::visit`] and the run-time kernel.
 macro_rules! by_name {
     ($name:expr, $k:ident => $e:expr) => {
         match $name {
@@ -207,6 +159,43 @@ macro_rules! by_name {
             }
         }
     };
+}
+
+impl KernelName {
+    /// Every kernel, in a fixed order.
+    pub const ALL: [KernelName; 5] = [
+        KernelName::WendlandC2,
+        KernelName::WendlandC4,
+        KernelName::Gaussian,
+        KernelName::QuinticSpline,
+        KernelName::CubicSpline,
+    ];
+
+    /// The scene-file name.
+    pub fn as_str(self) -> &'static str {
+        by_name!(self, k => k.name())
+    }
+
+    /// Parse a scene-file name; the error lists the valid names.
+    pub fn parse(name: &str) -> Result<Self, SphError> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.as_str() == name)
+            .ok_or_else(|| {
+                SphError::invalid(
+                    "kernel",
+                    format!(
+                        "unknown kernel `{name}`; expected one of {}",
+                        Self::ALL.map(|k| k.as_str()).join(", ")
+                    ),
+                )
+            })
+    }
+
+    /// Run `v` with the concrete kernel type.
+    pub fn visit<V: KernelVisitor>(self, v: V) -> V::Output {
+        by_name!(self, k => v.visit(k))
+    }
 }
 
 /// The named kernel, chosen at run time (see [`Kernel`]): every call matches on the name.
