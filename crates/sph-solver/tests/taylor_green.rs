@@ -278,7 +278,7 @@ fn decay_csv_l1_is_the_speed_error_against_the_exact_vortex() {
 /// the references of issue 16:
 /// - L1 of the speed at t = 1 (`decay.csv` `l1`) below PySPH's best at the same resolution,
 ///   0.036 (EDAC with the transport-velocity formulation, Ramachandran & Puri 2019; measured
-///   here 0.0096);
+///   here 0.0116, 0.0096 before a change of summation order, docs/accuracy.md);
 /// - the decay rate, the least-squares slope of ln u_max(t) over 0 ≤ t ≤ 1, within the error a
 ///   scheme that keeps its particles regular must make: the Morris operator's lattice deficit
 ///   |λ − 1| (λ from the kernel formula above, 0.959) plus the weak compressibility O(Ma²) =
