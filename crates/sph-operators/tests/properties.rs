@@ -195,12 +195,17 @@ impl KernelTest for QuadLaplacian {
         ops.laplacian(Uniform(cloud.vol()), &f, 0.0, &mut lap)
             .unwrap();
         let tol = laplacian_tolerance(K::default().name());
-        let scale = hm.norm(); // |tr H| may vanish; errors scale with |H|
+        // On the lattice, away from the edge, the linear part and the off-diagonal terms of H
+        // cancel by symmetry and each axis carries the same lattice moment m, so the operator
+        // gives m tr H exactly: the error is |m − 1| |tr H| (tol bounds |m − 1|), whatever the
+        // size of H off the diagonal (scaling by |H| instead failed for a diagonal H in 3D,
+        // where |tr H| reaches √3 |H|).
+        let scale = exact.abs();
         for i in 0..f.len() {
             if cloud.interior(i, kappa::<K>() * h + 0.1 * dx) {
                 let err = (lap[i] - exact).abs();
                 // + round-off: terms of size |f| ε / dx² summed over ~30 neighbours
-                let roundoff = 1e3 * EPS * (1.0 + b.norm() + scale) / (dx * dx);
+                let roundoff = 1e3 * EPS * (1.0 + b.norm() + hm.norm()) / (dx * dx);
                 assert!(
                     err <= tol * scale + roundoff,
                     "{}: particle {i}: ∇²f = {} vs {exact}",
