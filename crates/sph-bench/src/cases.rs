@@ -158,9 +158,11 @@ impl Case {
 
     /// Scene overrides every run of the case gets (no VTK frames; the dam break to 0.8 s as in
     /// its validation test, which covers every experimental point). The hydrostatic tank runs
-    /// to t = 3 s without kernel correction and Poiseuille with Morris' ε = 0.01, the model sets
-    /// of the documented sweep (the shipped scenes' MLS and ε = 0 are measured by
-    /// tests/hydrostatic.rs and tests/channels.rs in sph-solver).
+    /// to t = 3 s without kernel correction, Poiseuille with Wendland C2 at h = 1.5 dp and
+    /// Morris' ε = 0.01, and the cavity as
+    /// δ-SPH (Molteni, shifting A = 2, Wendland C2 at h = 1.3 dp), the model sets of the
+    /// documented sweep (the shipped scenes' MLS, ε = 0 and transport-velocity cavity are
+    /// measured by tests/hydrostatic.rs, tests/channels.rs and tests/cavity.rs in sph-solver).
     pub fn base_overrides(self) -> Vec<String> {
         let mut v = vec!["output.frame_interval=0".to_string()];
         match self {
@@ -169,7 +171,32 @@ impl Case {
                 v.push("t_end=3".into());
                 v.push("physics.kernel_correction=none".into());
             }
-            Case::Poiseuille => v.push("physics.morris_epsilon=0.01".into()),
+            Case::Poiseuille => v.extend(
+                // the documented sweep's channel (the scene ships the quintic spline at h = dp
+                // with ε = 0)
+                [
+                    "physics.morris_epsilon=0.01",
+                    "physics.h_over_dp=1.5",
+                    "kernel=wendland-c2",
+                ]
+                .map(String::from),
+            ),
+            Case::Cavity => {
+                // the δ-SPH cavity the sweep was documented with (the scene ships the
+                // transport-velocity formulation with summation density at h = dp instead)
+                v.extend(
+                    [
+                        "scheme=delta-sph",
+                        "physics.diffusion=molteni",
+                        "physics.density=continuity",
+                        "physics.transport_velocity=none",
+                        "physics.shifting=2",
+                        "physics.h_over_dp=1.3",
+                        "kernel=wendland-c2",
+                    ]
+                    .map(String::from),
+                );
+            }
             _ => {}
         }
         v

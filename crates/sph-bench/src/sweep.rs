@@ -249,7 +249,8 @@ pub struct Grid {
 
 /// The scene's h/dx of a case.
 fn scene_h_over_dp(case: Case) -> f64 {
-    sph_solver::Scene::load(case.scene(), &[]).map_or(1.3, |s| s.physics.h_over_dp)
+    sph_solver::Scene::load(case.scene(), &case.base_overrides())
+        .map_or(1.3, |s| s.physics.h_over_dp)
 }
 
 impl Grid {
@@ -385,7 +386,7 @@ impl Grid {
     pub fn standard_specs(&self) -> Vec<RunSpec> {
         let mut out: Vec<RunSpec> = Vec::new();
         for &case in &self.cases {
-            let scene = sph_solver::Scene::load(case.scene(), &[]).ok();
+            let scene = sph_solver::Scene::load(case.scene(), &case.base_overrides()).ok();
             let (k0, h0) = scene.as_ref().map_or((KernelName::WendlandC2, 1.3), |s| {
                 (s.kernel, s.physics.h_over_dp)
             });

@@ -852,7 +852,8 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
     /// v^{n+1} = v^{n+½} + ½Δt a^{n+1}. Density is drifted like a position, with the half-step
     /// velocity, so that the acoustic coupling of v and ρ stays staggered (drifting ρ with rates
     /// from the force evaluation instead made the dam break unstable at CFL 0.2). Costs one
-    /// force evaluation plus one density-rate pass per step.
+    /// force evaluation plus one density-rate pass per step; with summation density (and fixed
+    /// masses) ρ^{n+1} is the summation at x^{n+1} instead, and the density-rate pass is skipped.
     fn step_symplectic(&mut self, m: &dyn Discretisation<T, D, N>) -> SphResult<T> {
         if !self.clock.have_rates {
             self.clock.next_dt = self.evaluate(m, self.clock.time)?;
@@ -862,8 +863,12 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         integrate::kick_drift(&mut self.state, &update, dt);
         self.wrap_positions();
         self.refresh_neighbors()?;
-        self.density_pass(m);
-        integrate::drift_density(&mut self.state, &update, dt);
+        // summation density recomputes ρ from the new positions in the force pass: the drift
+        // (a support pass and a neighbour pass) would be thrown away
+        if self.params.density == DensityMode::Continuity || m.evolves_mass() {
+            self.density_pass(m);
+            integrate::drift_density(&mut self.state, &update, dt);
+        }
         self.clock.next_dt = self.force_pass(m, self.clock.time + dt)?;
         integrate::kick(&mut self.state, dt);
         Ok(dt)

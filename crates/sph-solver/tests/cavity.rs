@@ -65,20 +65,19 @@ fn cavity(name: &str, n: u32, t_end: f64, lid: f64) -> (CavityError, f64, Summar
     (e, change, s)
 }
 
-// Tolerances, in units of the lid speed U. Measured errors (u, v RMS; u, v max) at t = 5 with the
-// scene's mDBC walls and the lid over the whole top: L/25: 0.069, 0.068; 0.102, 0.119. L/50:
-// 0.056, 0.055; 0.089, 0.108 (docs/accuracy.md, "Lid-driven cavity"). With DBC walls and a lid
-// shortened by the wall thickness at each end (the earlier scene) they were L/25: 0.054, 0.054;
-// 0.080, 0.097 and L/50: 0.055, 0.044; 0.127, 0.084: neither falls with dp, the error is that
-// of the weakly compressible Lagrangian scheme near the walls, not the O(h²) of the operators.
-// At L/25 the errors of successive snapshots (t = 2, 3, 4, 5) spread by ±0.01 in RMS and ±0.03
-// in max (particle noise: 25 particles across). The tolerances are the largest values measured
-// (RMS 0.069, max 0.119) rounded up by that spread. Fluid at rest is off by the reference itself
-// (u RMS 0.39, v RMS 0.14, max 0.79 and 0.25), far outside them.
-const RMS_TOL: f64 = 0.08;
-const MAX_TOL: f64 = 0.15;
-// Steady state: over the last L/U the kinetic energy changes by 1.0 % at L/25 (0.7 % at L/50;
-// 2.4 % over 3 ≤ t ≤ 4, 5.6 % over 2 ≤ t ≤ 3 while the vortex still spins up). 5 % admits the
+// Tolerances, in units of the lid speed U. The scene's model (the transport-velocity
+// formulation with summation density, the quintic spline at h = dp, mDBC walls, the lid over the
+// whole top) measured at t = 5 (u, v RMS; u, v max): L/25: 0.030, 0.021; 0.042, 0.058. L/50:
+// 0.010, 0.012; 0.024, 0.025 (docs/accuracy.md, "Lid-driven cavity"). At L/25 the errors of
+// successive snapshots spread by ±0.01 in RMS and ±0.03 in max (particle noise: 25 particles
+// across; measured on the δ-SPH scene before). The tolerances are the largest values measured
+// (RMS 0.030, max 0.058) rounded up by that spread. The δ-SPH scene before (Molteni, shifting
+// A = 2, Wendland C2 at h = 1.3 dp: RMS 0.069, 0.068; max 0.102, 0.119 at L/25) fails them, and
+// fluid at rest is off by the reference itself (u RMS 0.41, v RMS 0.14, max 0.84 and 0.25).
+const RMS_TOL: f64 = 0.04;
+const MAX_TOL: f64 = 0.09;
+// Steady state: over the last L/U the kinetic energy changes by 1.1 % at L/25 (3.6 % at L/50,
+// where it rises by 9.6 % over 2 ≤ t ≤ 3 while the vortex still spins up). 5 % admits the
 // steady state's noise and rejects a run stopped during the spin-up.
 const STEADY_TOL: f64 = 0.05;
 

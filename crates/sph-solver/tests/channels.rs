@@ -114,12 +114,13 @@ fn poiseuille_profile_follows_the_series_solution() {
     for &(t, err) in &profile {
         assert!(err < TOL, "t = {t}: error {err}");
     }
-    // The scene's Laplacian (h = 1.5 dp, plain weight F, ε = 0) has the lattice moment
-    // Σ_j V_j y_ij² F = 0.997 on the square lattice; Morris' ε = 0.01 would lower it to 0.985 and
-    // h = 1.3 dp to 0.974, each leaving the steady speed 1/m − 1 too high: at least 1.5 %. The
-    // profile at t_end must be closer than that (measured 0.70 %; 1.9 % with ε = 0.01).
+    // The scene's Laplacian (the quintic spline at h = dp, plain weight F, ε = 0) has the
+    // lattice moment Σ_j V_j y_ij² F = 1.0008 on the square lattice; Morris' ε = 0.01 would
+    // lower it to 0.994 (Wendland C2 at h = 1.5 dp with ε = 0: 0.997; at 1.3 dp: 0.974), leaving
+    // the steady speed 1/m − 1 too high: 0.6 % or more. The profile at t_end must be closer
+    // than that (measured 0.41 %; 0.70 % for Wendland C2 at h = 1.5 dp).
     let (t, err) = *profile.last().unwrap();
-    assert!(err < 1.0 / 0.985 - 1.0, "t = {t}: error {err}");
+    assert!(err < 1.0 / 0.994 - 1.0, "t = {t}: error {err}");
 }
 
 #[test]
