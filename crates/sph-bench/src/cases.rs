@@ -159,10 +159,10 @@ impl Case {
     /// Scene overrides every run of the case gets (no VTK frames; the dam break to 0.8 s as in
     /// its validation test, which covers every experimental point). The hydrostatic tank runs
     /// to t = 3 s without kernel correction, Poiseuille with Wendland C2 at h = 1.5 dp and
-    /// Morris' ε = 0.01, and the cavity as
-    /// δ-SPH (Molteni, shifting A = 2, Wendland C2 at h = 1.3 dp), the model sets of the
-    /// documented sweep (the shipped scenes' MLS, ε = 0 and transport-velocity cavity are
-    /// measured by tests/hydrostatic.rs, tests/channels.rs and tests/cavity.rs in sph-solver).
+    /// Morris' ε = 0.01, and the cavity as δ-SPH (Molteni, shifting A = 2, Wendland C2 at
+    /// h = 1.3 dp): the model sets of the documented sweep. The shipped scenes' MLS tank,
+    /// quintic channel and transport-velocity cavity are measured by tests/hydrostatic.rs,
+    /// tests/channels.rs and tests/cavity.rs in sph-solver.
     pub fn base_overrides(self) -> Vec<String> {
         let mut v = vec!["output.frame_interval=0".to_string()];
         match self {
