@@ -3,6 +3,7 @@
 //! series are evaluated here and checked against those files first).
 
 use sph_io::{read_csv, read_csv_str, RunStatus};
+use sph_kernels::{KernelName, ScaledKernel};
 use sph_solver::{run_scene, BoundaryName, RunOptions, Scene};
 use std::f64::consts::PI;
 
@@ -114,13 +115,38 @@ fn poiseuille_profile_follows_the_series_solution() {
     for &(t, err) in &profile {
         assert!(err < TOL, "t = {t}: error {err}");
     }
-    // The scene's Laplacian (the quintic spline at h = dp, plain weight F, ε = 0) has the
-    // lattice moment Σ_j V_j y_ij² F = 1.0008 on the square lattice; Morris' ε = 0.01 would
-    // lower it to 0.994 (Wendland C2 at h = 1.5 dp with ε = 0: 0.997; at 1.3 dp: 0.974), leaving
-    // the steady speed 1/m − 1 too high: 0.6 % or more. The profile at t_end must be closer
-    // than that (measured 0.41 %; 0.70 % for Wendland C2 at h = 1.5 dp).
+    // The Morris Laplacian of the parabola u(y) on the lattice is m u'' with the lattice moment
+    // m below, so the steady speed comes out 1/m − 1 too high. The scene's (ε = 0: 1.0008 for
+    // the quintic spline at h = dp) is near 1; Morris' ε = 0.01 would lower it to 0.994
+    // (Wendland C2 at h = 1.5 dp: 0.985; at 1.3 dp: 0.963), 0.6 % or more. The profile at t_end
+    // must be closer than that (measured 0.41 %; 0.70 % for Wendland C2 at h = 1.5 dp, ε = 0).
+    let scene = Scene::load("poiseuille_2d", &[]).unwrap();
+    let (kernel, h_over_dp) = (scene.kernel, scene.physics.h_over_dp);
+    let m = lattice_moment(kernel, h_over_dp, scene.physics.morris_epsilon);
+    let m_eps = lattice_moment(kernel, h_over_dp, 0.01);
+    eprintln!("lattice moment {m:.4}, with ε = 0.01 {m_eps:.4}");
     let (t, err) = *profile.last().unwrap();
-    assert!(err < 1.0 / 0.994 - 1.0, "t = {t}: error {err}");
+    assert!(err < 1.0 / m_eps - 1.0, "t = {t}: error {err}");
+}
+
+/// The lattice moment m = Σ_j V_j y_j² w_j of the Morris Laplacian on the square lattice of
+/// unit spacing (V_j = 1), w = F r²/(r² + ε h²) (`sph_operators::pair::morris_weight`): the
+/// operator 2 Σ_j V_j (f_j − f_i) w_j applied to f = y²/2 gives m instead of f'' = 1.
+fn lattice_moment(kernel: KernelName, h_over_dp: f64, eps: f64) -> f64 {
+    let h = h_over_dp;
+    let k = ScaledKernel::<KernelName, f64, 2>::with_kernel(kernel, h);
+    let reach = k.radius().ceil() as i64;
+    let mut m = 0.0;
+    for i in -reach..=reach {
+        for j in -reach..=reach {
+            let (x, y) = (i as f64, j as f64);
+            let r2 = x * x + y * y;
+            if r2 > 0.0 && r2 < k.radius2() {
+                m += y * y * k.f(r2.sqrt()) * r2 / (r2 + eps * h * h);
+            }
+        }
+    }
+    m
 }
 
 #[test]

@@ -209,9 +209,10 @@ pub struct Physics {
     pub nu: f64,
     /// ε of the Morris Laplacian's regularisation F r²/(r² + ε h²) for `laminar` (Morris, Fox &
     /// Zhu 1997 use 0.01, the default). Our F is finite at r = 0, so ε = 0 is safe and gives
-    /// the plain weight F: on a square lattice at h = 1.5 dp the Laplacian's moment
-    /// Σ_j V_j y_ij² F r²/(r² + ε h²) is 0.985 with ε = 0.01 and 0.997 with ε = 0, and the
-    /// Poiseuille speed is that much too high (docs/accuracy.md).
+    /// the plain weight F: on a square lattice the Laplacian's moment
+    /// Σ_j V_j y_ij² F r²/(r² + ε h²) is 0.985 with ε = 0.01 and 0.997 with ε = 0 for Wendland
+    /// C2 at h = 1.5 dp, 0.994 and 1.0008 for the quintic spline at h = dp, and the steady
+    /// Poiseuille speed is 1/m − 1 too high (tests/channels.rs, docs/accuracy.md).
     pub morris_epsilon: f64,
     /// `none` | `molteni` | `fourtakas` | `antuono` (δ-SPH density diffusion).
     pub diffusion: DiffusionName,
