@@ -156,7 +156,8 @@ impl Case {
     }
 
     /// Scene overrides every run of the case gets (no VTK frames; the dam break to 0.8 s as in
-    /// its validation test, which covers every experimental point). The hydrostatic tank runs
+    /// its validation test, which covers every experimental point). The Taylor–Green vortex runs
+    /// with the shifted transport and the plain Morris term, the hydrostatic tank runs
     /// to t = 3 s without kernel correction, Poiseuille with Wendland C2 at h = 1.5 dp and
     /// Morris' ε = 0.01, and the cavity as δ-SPH (Molteni, shifting A = 2, Wendland C2 at
     /// h = 1.3 dp): the model sets of the documented sweep. The shipped scenes' MLS tank,
@@ -166,6 +167,16 @@ impl Case {
         let mut v = vec!["output.frame_interval=0".to_string()];
         match self {
             Case::DamBreak => v.push("t_end=0.8".into()),
+            Case::TaylorGreen => v.extend(
+                // the documented sweep's vortex: R-ALE-SPH with the shifted transport and the
+                // plain Morris term (the scene ships the Eulerian transport with the Morris
+                // term normalised by its lattice moment)
+                [
+                    "physics.transport=shifted",
+                    "physics.morris_normalisation=none",
+                ]
+                .map(String::from),
+            ),
             Case::Hydrostatic => {
                 v.push("t_end=3".into());
                 v.push("physics.kernel_correction=none".into());
@@ -196,7 +207,6 @@ impl Case {
                     .map(String::from),
                 );
             }
-            _ => {}
         }
         v
     }
@@ -319,8 +329,9 @@ pub fn scheme_label(scheme: SchemeName, diffusion: DiffusionName) -> String {
     }
 }
 
-/// Overrides that make `scheme` valid on a scene written for another one: WCSPH has no
-/// diffusion, δ-SPH takes `diffusion`, and the Riemann schemes (R-SPH, R-ALE-SPH) take their
+/// Overrides that make `scheme` valid on a scene written for another one: the schemes other
+/// than R-ALE-SPH move with the fluid (`physics.transport = "lagrangian"` where `base` names a
+/// transport), WCSPH has no diffusion, δ-SPH takes `diffusion`, and the Riemann schemes (R-SPH, R-ALE-SPH) take their
 /// dissipation from the Riemann solver (artificial viscosity becomes none), need a
 /// two-stage integrator (Verlet becomes symplectic) and tank walls across the kernel support of
 /// `base`'s kernel and h/dp ([`support_layers`]). Their states are first-order in every case,
@@ -328,6 +339,10 @@ pub fn scheme_label(scheme: SchemeName, diffusion: DiffusionName) -> String {
 /// van Leer states are measured in docs/accuracy.md, "Shipped defaults").
 pub fn scheme_overrides(scheme: SchemeName, diffusion: DiffusionName, base: &Scene) -> Vec<String> {
     let mut v = vec![format!("scheme={scheme}")];
+    if scheme != SchemeName::RaleSph && base.physics.transport.is_some() {
+        // only rale-sph has a transport velocity of its own
+        v.push("physics.transport=lagrangian".into());
+    }
     match scheme {
         SchemeName::DeltaSph => v.push(format!("physics.diffusion={diffusion}")),
         SchemeName::Rsph | SchemeName::RaleSph => {

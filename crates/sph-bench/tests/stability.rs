@@ -46,6 +46,16 @@ fn out_dir(name: &str) -> PathBuf {
 /// The scene `name` for `scheme` with `sets`, or `None` (and a SKIPPED line) if this build
 /// rejects the scheme before running. Any other rejection is a test failure.
 fn scene_for(test: &str, name: &str, scheme: (&str, &str), sets: &[String]) -> Option<Scene> {
+    // the documented suite's vortex: shifted transport and the plain Morris term (the scene
+    // ships Eulerian R-ALE-SPH with the normalised term)
+    let mut documented = sets.to_vec();
+    if name == "taylor_green_2d" {
+        documented.extend([
+            "physics.transport=shifted".to_string(),
+            "physics.morris_normalisation=none".to_string(),
+        ]);
+    }
+    let sets = &documented[..];
     // the scene as set, or, where the sets do not suit the scene's own scheme (artificial
     // viscosity on the Taylor–Green scene's R-ALE-SPH), the same as WCSPH, which accepts every
     // viscosity, integrator and wall: `scheme_overrides` reads only those of it
@@ -54,6 +64,7 @@ fn scene_for(test: &str, name: &str, scheme: (&str, &str), sets: &[String]) -> O
         wcsph.extend([
             "scheme=wcsph".to_string(),
             "physics.diffusion=none".to_string(),
+            "physics.transport=lagrangian".to_string(),
         ]);
         Scene::load(name, &wcsph).unwrap()
     });

@@ -249,7 +249,7 @@ impl<const D: usize> GpuWcsph<D> {
             viscosity,
             alpha: p.alpha,
             beta: p.beta,
-            nu: p.nu,
+            nu: scene.morris_nu(),
             epsilon: 0.01,
             diffusion,
             delta: p.delta,
@@ -263,7 +263,8 @@ impl<const D: usize> GpuWcsph<D> {
             h,
             rho0: p.rho0,
             cfl: scene.time.cfl,
-            dt_limit: (viscosity == GpuViscosity::Laminar).then(|| 0.125 * h * h / p.nu),
+            dt_limit: (viscosity == GpuViscosity::Laminar)
+                .then(|| 0.125 * h * h / scene.morris_nu()),
             dt_fixed: scene.time.dt_fixed,
         };
         // Fixed grid over the initial particles (walls bound the tank) plus two cells; particles

@@ -39,6 +39,44 @@ pub fn morris_weight_grad<T: Real, const D: usize>(
     }
 }
 
+/// The lattice moment m of the Morris Laplacian: on the square (2D) or cubic (3D) lattice of
+/// spacing dp, V_j = dp^D, the operator 2 Σ_j V_j w_ij (f_j − f_i) ([`laplacian_term`]) applied
+/// to a quadratic f = ½ xᵀHx gives m tr H instead of tr H, with
+///
+/// m = (1/D) Σ_{j≠i} V_j w(r_j) r_j², w = F r²/(r² + εh²) ([`morris_weight`]).
+///
+/// In the continuum limit (h/dp → ∞) with ε = 0 it is ∫ F r² dV / D = 1; at a fixed h/dp it is
+/// not, and it does not converge as dp → 0 (for Wendland C2 at h = 1.3 dp and ε = 0.01 it is
+/// 0.963: 4 % too little viscosity at any resolution). Dividing the Morris term by m makes the
+/// operator exact for quadratics on the lattice, so what remains is the O(h²) smoothing error
+/// (lecture, "2nd order derivatives"; the same consistency argument as the renormalised
+/// gradient's M_i⁻¹, applied to the second moment with the lattice as the reference
+/// distribution). Computed once from the kernel formula: `h_over_dp` = h/dp, `epsilon` = ε.
+pub fn morris_lattice_moment<K: sph_kernels::Kernel, const D: usize>(
+    kernel: K,
+    h_over_dp: f64,
+    epsilon: f64,
+) -> f64 {
+    let k = sph_kernels::ScaledKernel::<K, f64, D>::with_kernel(kernel, h_over_dp);
+    let eps_h2 = epsilon * h_over_dp * h_over_dp;
+    let reach = k.radius().ceil() as i64;
+    // every lattice point in [−reach, reach]^D, odometer order
+    let mut index = [-reach; D];
+    let mut sum = 0.0;
+    loop {
+        let r2: f64 = index.iter().map(|&i| (i * i) as f64).sum();
+        if r2 > 0.0 && r2 < k.radius2() {
+            sum += morris_weight(r2, k.f(r2.sqrt()), eps_h2) * r2;
+        }
+        let Some(axis) = index.iter().position(|&i| i < reach) else {
+            break;
+        };
+        index[axis] += 1;
+        index[..axis].fill(-reach);
+    }
+    sum / D as f64
+}
+
 /// Pair term of the Morris Laplacian ⟨∇²f⟩_i = 2 Σ_j (f_j − f_i) w_ij V_j, with w_ij the
 /// [`morris_weight`]: returns 2 (f_j − f_i) w_ij V_j.
 #[inline(always)]
@@ -193,6 +231,65 @@ pub fn renormalization_moment<T: Real, const D: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sph_kernels::{KernelName, QuinticSpline, WendlandC2};
+
+    /// The lattice moment against the values the Poiseuille test computes with its own lattice
+    /// sum (Σ_j y_j² w_j over the 2D lattice, crates/sph-solver/tests/channels.rs) and against
+    /// the continuum limit: ∫ F r² dV = −∫ W'(r) r dV = D ∫ W dV = D (integration by parts),
+    /// so m → 1 as h/dp grows with ε = 0; the lattice sum of a smooth kernel converges to the
+    /// integral much faster than 1e-3 by h = 4 dp.
+    #[test]
+    fn morris_lattice_moment_matches_the_lattice_sums_and_the_continuum_limit() {
+        let m = morris_lattice_moment::<_, 2>(WendlandC2, 1.3, 0.01);
+        assert!((m - 0.9627).abs() < 5e-5, "{m}");
+        let m = morris_lattice_moment::<_, 2>(WendlandC2, 1.5, 0.01);
+        assert!((m - 0.985).abs() < 5e-4, "{m}");
+        let m = morris_lattice_moment::<_, 2>(QuinticSpline, 1.0, 0.0);
+        assert!((m - 1.0008).abs() < 5e-5, "{m}");
+        let m = morris_lattice_moment::<_, 2>(QuinticSpline, 1.0, 0.01);
+        assert!((m - 0.9940).abs() < 5e-5, "{m}");
+        for kernel in [
+            KernelName::WendlandC2,
+            KernelName::QuinticSpline,
+            KernelName::CubicSpline,
+        ] {
+            let m2 = morris_lattice_moment::<_, 2>(kernel, 4.0, 0.0);
+            let m3 = morris_lattice_moment::<_, 3>(kernel, 4.0, 0.0);
+            assert!(
+                (m2 - 1.0).abs() < 1e-3 && (m3 - 1.0).abs() < 1e-3,
+                "{kernel:?}: {m2} {m3}"
+            );
+        }
+    }
+
+    /// What m is for: the Morris Laplacian ([`laplacian_term`] with [`morris_weight`]) of
+    /// f = ½ xᵀHx at a lattice point is m tr H, for a full (non-diagonal) H, in 3D.
+    #[test]
+    fn morris_laplacian_of_a_quadratic_on_the_lattice_is_the_moment_times_the_trace() {
+        let (h_over_dp, eps) = (1.3, 0.01);
+        let k = sph_kernels::ScaledKernel::<WendlandC2, f64, 3>::with_kernel(WendlandC2, h_over_dp);
+        let hess = Matrix::<f64, 3>::new(1.0, 0.3, -0.2, 0.3, -2.0, 0.5, -0.2, 0.5, 4.0);
+        let f = |x: &Vector<f64, 3>| 0.5 * x.dot(&(hess * x));
+        let xi = Vector::<f64, 3>::new(0.0, 0.0, 0.0);
+        let mut lap = 0.0;
+        for i in -3..=3 {
+            for j in -3..=3 {
+                for l in -3..=3 {
+                    let xj = Vector::<f64, 3>::new(i as f64, j as f64, l as f64);
+                    let r2 = xj.norm_squared();
+                    if r2 > 0.0 && r2 < k.radius2() {
+                        let w = morris_weight(r2, k.f(r2.sqrt()), eps * h_over_dp * h_over_dp);
+                        lap += laplacian_term(f(&xi), f(&xj), w, 1.0);
+                    }
+                }
+            }
+        }
+        let m = morris_lattice_moment::<_, 3>(WendlandC2, h_over_dp, eps);
+        assert!(
+            (lap - m * hess.trace()).abs() < 1e-12 * hess.trace().abs(),
+            "{lap} vs {m}"
+        );
+    }
 
     #[test]
     fn q_coefficients_agree_and_are_symmetric() {

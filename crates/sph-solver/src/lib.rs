@@ -32,8 +32,8 @@ pub mod state;
 
 pub use models::{
     from_word, word, BoundaryName, DensityMode, Device, DiffusionName, EosName, InitialField,
-    Integrator, KernelCorrection, RiemannName, SchemeName, TransportVelocity, ViscosityName,
-    WallVelocity,
+    Integrator, KernelCorrection, MorrisNormalisation, RiemannName, SchemeName, TransportVelocity,
+    ViscosityName, WallVelocity,
 };
 pub use run::{
     build_particles, prepare_restart, run_scene, run_scene_inspect, run_scene_on, run_simulation,

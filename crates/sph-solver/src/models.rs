@@ -56,7 +56,8 @@ display_as_word!(
     DensityMode,
     WallVelocity,
     KernelCorrection,
-    TransportVelocity
+    TransportVelocity,
+    MorrisNormalisation
 );
 
 /// The fluid scheme (scene key `scheme`).
@@ -129,6 +130,24 @@ pub enum ViscosityName {
     Laminar,
     /// None.
     None,
+}
+
+/// The normalisation of Morris' laminar viscous term (scene key `physics.morris_normalisation`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MorrisNormalisation {
+    /// The operator of Morris, Fox & Zhu (1997) as it stands (the default). At a fixed h/dp its
+    /// lattice moment m is not 1 and does not tend to 1 as dp → 0 (0.963 for Wendland C2 at
+    /// h = 1.3 dp, ε = 0.01): the viscosity comes out m times too small at every resolution.
+    #[default]
+    None,
+    /// Divided by its lattice moment m ([`sph_operators::pair::morris_lattice_moment`] of the
+    /// scene's kernel, dimension, h/dp and ε): exact for quadratic velocity fields on the
+    /// lattice, so only the O(h²) smoothing error remains. The term applies ν/m
+    /// ([`Scene::morris_nu`](crate::Scene::morris_nu)); no cost per pair. Exact where the
+    /// particles stay on the lattice (Eulerian R-ALE-SPH, channels), approximate where they do
+    /// not.
+    Lattice,
 }
 
 /// The density diffusion of δ-SPH (scene key `physics.diffusion`), mapped to

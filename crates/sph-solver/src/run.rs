@@ -566,7 +566,7 @@ fn viscosity_of(scene: &Scene) -> AnyViscosity<f64> {
             AnyViscosity::Artificial(ArtificialViscosity::new(p.alpha, p.beta, 0.01))
         }
         ViscosityName::Laminar => {
-            AnyViscosity::Laminar(LaminarViscosity::new(p.nu, p.morris_epsilon))
+            AnyViscosity::Laminar(LaminarViscosity::new(scene.morris_nu(), p.morris_epsilon))
         }
         ViscosityName::None => AnyViscosity::None,
     }

@@ -184,6 +184,7 @@ fn a_periodic_shifted_vortex_agrees_on_1_2_and_3_ranks() {
     ranks_agree(
         "taylor_green_2d",
         &[
+            "physics.transport=shifted",
             "dp=0.05",
             "t_end=0.1",
             "output.frame_interval=0",

@@ -52,6 +52,24 @@ fn lattice_viscosity_ratio(nx: usize, h_over_dp: f64) -> f64 {
     lam / (8.0 * PI * PI)
 }
 
+/// m: the Morris operator's lattice moment, its λ for k → 0 (the lattice sum of a quadratic:
+/// Σ_j V_j x_j² F(r_j) r_j²/(r_j² + 0.01h²), unit spacing), 0.963 at h = 1.3 dp.
+fn lattice_moment(h_over_dp: f64) -> f64 {
+    let h = h_over_dp;
+    let reach = (2.0 * h).ceil() as i64 + 1;
+    let mut m = 0.0;
+    for i in -reach..=reach {
+        for j in -reach..=reach {
+            let (x, y) = (i as f64, j as f64);
+            let r2 = x * x + y * y;
+            if r2 > 0.0 {
+                m += x * x * wendland_c2_f(r2.sqrt(), h) * r2 / (r2 + 0.01 * h * h);
+            }
+        }
+    }
+    m
+}
+
 /// The reference table is the exact decay (checked here against the formula), so the test below
 /// may use e^{bt} at the output times.
 #[test]
@@ -67,6 +85,8 @@ fn reference_table_is_the_exact_decay() {
     // and the lattice sum is what the module docs say
     let lam = lattice_viscosity_ratio(50, 1.3);
     assert!((lam - 0.959).abs() < 1e-3, "λ = {lam}");
+    let m = lattice_moment(1.3);
+    assert!((m - 0.963).abs() < 1e-3, "m = {m}");
 }
 
 struct Decay {
@@ -133,9 +153,11 @@ fn run_nx(scheme: &str, extra: &[&str], t_end: f64, nx: usize) -> Decay {
 /// order in smooth flow).
 #[test]
 fn eulerian_rale_sph_follows_the_lattice_decay_and_converges() {
+    // the plain Morris term, whose lattice decay λ this test predicts
     let common = [
         "physics.transport=eulerian",
         "physics.reconstruction=van-leer",
+        "physics.morris_normalisation=none",
     ];
     let fine = run("rale-sph", &common, 0.5);
     assert!(
@@ -167,14 +189,23 @@ fn eulerian_rale_sph_follows_the_lattice_decay_and_converges() {
 #[test]
 fn every_scheme_keeps_the_vortex_with_shifting_and_loses_it_without() {
     const BREAKDOWN: f64 = 0.25;
+    // Lagrangian particles (the scene's rale-sph is Eulerian) and the plain Morris term, whose
+    // lattice decay λ the bound uses
+    let lagrangian = "physics.transport=lagrangian";
     for (scheme, extra) in [
-        ("wcsph", vec![]),
-        ("delta-sph", vec!["physics.diffusion=molteni"]),
-        ("rsph", vec!["physics.reconstruction=van-leer"]),
-        ("rale-sph", vec!["physics.reconstruction=van-leer"]),
+        ("wcsph", vec![lagrangian]),
+        ("delta-sph", vec![lagrangian, "physics.diffusion=molteni"]),
+        ("rsph", vec![lagrangian, "physics.reconstruction=van-leer"]),
+        (
+            "rale-sph",
+            vec![
+                "physics.transport=shifted",
+                "physics.reconstruction=van-leer",
+            ],
+        ),
     ] {
         let mut sets = extra.clone();
-        sets.push("dp=0.04");
+        sets.extend(["dp=0.04", "physics.morris_normalisation=none"]);
         let d = run_nx(scheme, &sets, 1.0, 25);
         assert!(
             d.err_vs_lattice < BREAKDOWN && d.ke_ratio > 0.5,
@@ -183,7 +214,17 @@ fn every_scheme_keeps_the_vortex_with_shifting_and_loses_it_without() {
             d.ke_ratio
         );
     }
-    let broken = run_nx("wcsph", &["dp=0.04", "physics.shifting=0"], 1.0, 25);
+    let broken = run_nx(
+        "wcsph",
+        &[
+            "dp=0.04",
+            "physics.shifting=0",
+            lagrangian,
+            "physics.morris_normalisation=none",
+        ],
+        1.0,
+        25,
+    );
     assert!(
         broken.err_vs_lattice > BREAKDOWN,
         "without shifting the vortex should break up (max error {})",
@@ -274,15 +315,17 @@ fn decay_csv_l1_is_the_speed_error_against_the_exact_vortex() {
     assert!(*l1.last().unwrap() > 1e-4, "l1 at t_end = {:?}", l1.last());
 }
 
-/// The shipped scene (R-ALE-SPH, shifted transport, van Leer states; nx = 50, t = 1) against
-/// the references of issue 16:
-/// - L1 of the speed at t = 1 (`decay.csv` `l1`) below PySPH's best at the same resolution,
-///   0.036 (EDAC with the transport-velocity formulation, Ramachandran & Puri 2019; measured
-///   here 0.0116, 0.0096 before a change of summation order, docs/accuracy.md);
-/// - the decay rate, the least-squares slope of ln u_max(t) over 0 ≤ t ≤ 1, within the error a
-///   scheme that keeps its particles regular must make: the Morris operator's lattice deficit
-///   |λ − 1| (λ from the kernel formula above, 0.959) plus the weak compressibility O(Ma²) =
-///   1 % (measured −1.1 %).
+/// The shipped scene (Eulerian R-ALE-SPH, van Leer states, the Morris term divided by its
+/// lattice moment m; nx = 50, t = 1) against the targets of issue 16:
+/// - L1 of the speed at t = 1 (`decay.csv` `l1`) at most 0.01, the issue's target, under
+///   PySPH's best at this resolution and at nx = 100 (0.036 and 0.015, EDAC with the
+///   transport-velocity formulation, Ramachandran & Puri 2019); measured 0.0019. Without the
+///   normalisation it is 0.032, so the bound fails if the normalisation is lost;
+/// - the decay rate, the least-squares slope of ln u_max(t) over 0 ≤ t ≤ 1, within 1 % of
+///   b = −8π²/Re (the issue's target; measured −0.15 %), and within the error theory leaves
+///   an Eulerian scheme with the normalised operator: the smoothing deficit |λ/m − 1| of the
+///   vortex mode (λ, m from the kernel formula above) plus the weak compressibility
+///   O(Ma²) = 1 %.
 #[test]
 fn shipped_scene_beats_pysph_and_decays_within_the_lattice_bound() {
     let scene = Scene::load("taylor_green_2d", &["output.frame_interval=0".into()]).unwrap();
@@ -309,13 +352,17 @@ fn shipped_scene_beats_pysph_and_decays_within_the_lattice_bound() {
         / t.iter().map(|t| (t - mt) * (t - mt)).sum::<f64>();
     let b = -8.0 * PI * PI / RE;
     let rate_error = slope / b - 1.0;
-    let bound = (lattice_viscosity_ratio(50, 1.3) - 1.0).abs() + 0.01;
+    let m = lattice_moment(1.3);
+    let bound = (lattice_viscosity_ratio(50, 1.3) / m - 1.0).abs() + 0.01;
     let l1_end = *l1.last().unwrap();
     eprintln!(
         "TGV shipped: L1(t = {:.3}) = {l1_end:.4}, decay-rate error {rate_error:+.4} (bound {bound:.4}), {:.1} s",
         t.last().unwrap(),
         s.wall_seconds
     );
-    assert!(l1_end < 0.036, "L1 = {l1_end}");
-    assert!(rate_error.abs() <= bound, "decay-rate error {rate_error}");
+    assert!(l1_end <= 0.01, "L1 = {l1_end}");
+    assert!(
+        rate_error.abs() <= bound.min(0.01),
+        "decay-rate error {rate_error}"
+    );
 }

@@ -121,6 +121,9 @@ fn tvf_transport_of_rale_sph_beats_pysph_edac_at_nx_25() {
         "physics.shifting=0",
         "physics.transport_velocity=adami",
         "physics.background_pressure=1000",
+        // the scene's rale-sph is Eulerian, with the normalised Morris term
+        "physics.transport=shifted",
+        "physics.morris_normalisation=none",
     ]);
     assert!(d.l1 < 0.036, "L1 = {}", d.l1);
     assert!(d.decay_error < 0.064, "decay error {}", d.decay_error);
@@ -149,7 +152,18 @@ fn measurement_table() {
         let scheme = scheme.as_str();
         for &n in &nx {
             let dp = format!("dp={}", 1.0 / n as f64);
-            let mut sets = vec![format!("scheme={scheme}"), dp];
+            // the table's models: the scene's rale-sph is Eulerian with the normalised Morris
+            // term
+            let transport = match scheme {
+                "rale-sph" => "physics.transport=shifted",
+                _ => "physics.transport=lagrangian",
+            };
+            let mut sets = vec![
+                format!("scheme={scheme}"),
+                dp,
+                transport.into(),
+                "physics.morris_normalisation=none".into(),
+            ];
             if scheme == "delta-sph" {
                 sets.push("physics.diffusion=molteni".into());
             }

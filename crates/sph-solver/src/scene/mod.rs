@@ -6,11 +6,13 @@
 
 use crate::models::{
     BoundaryName, DensityMode, Device, DiffusionName, EosName, InitialField, Integrator,
-    KernelCorrection, RiemannName, SchemeName, TransportVelocity, ViscosityName, WallVelocity,
+    KernelCorrection, MorrisNormalisation, RiemannName, SchemeName, TransportVelocity,
+    ViscosityName, WallVelocity,
 };
 use serde::{Deserialize, Serialize};
 use sph_core::SphError;
 use sph_kernels::{Kernel as _, KernelName};
+use sph_operators::pair::morris_lattice_moment;
 use sph_schemes::{Reconstruction, Transport};
 
 /// Built-in scenes: name and TOML text (the same files as in `scenes/`).
@@ -215,6 +217,10 @@ pub struct Physics {
     /// C2 at h = 1.5 dp, 0.994 and 1.0008 for the quintic spline at h = dp, and the steady
     /// Poiseuille speed is 1/m − 1 too high (tests/channels.rs, docs/accuracy.md).
     pub morris_epsilon: f64,
+    /// `none` (the default) | `lattice`: the Morris term divided by its lattice moment
+    /// ([`MorrisNormalisation`]; for `laminar`, like `nu` and `morris_epsilon`: the other
+    /// viscosities have no Morris term).
+    pub morris_normalisation: MorrisNormalisation,
     /// `none` | `molteni` | `fourtakas` | `antuono` (δ-SPH density diffusion).
     pub diffusion: DiffusionName,
     /// Diffusion coefficient δ.
@@ -267,6 +273,7 @@ impl Default for Physics {
             beta: 0.0,
             nu: 1e-6,
             morris_epsilon: 0.01,
+            morris_normalisation: MorrisNormalisation::None,
             diffusion: DiffusionName::None,
             delta: 0.1,
             pressure_q: 2,
@@ -723,6 +730,21 @@ impl Scene {
         p
     }
 
+    /// The kinematic viscosity Morris' term applies (`laminar`): `physics.nu`, or ν/m with
+    /// `physics.morris_normalisation = "lattice"`, m the lattice moment of the scene's kernel at
+    /// its h/dp and ε ([`sph_operators::pair::morris_lattice_moment`]). The observables keep ν.
+    pub fn morris_nu(&self) -> f64 {
+        let p = &self.physics;
+        let m = match p.morris_normalisation {
+            MorrisNormalisation::None => 1.0,
+            MorrisNormalisation::Lattice => match self.dimension {
+                3 => morris_lattice_moment::<_, 3>(self.kernel, p.h_over_dp, p.morris_epsilon),
+                _ => morris_lattice_moment::<_, 2>(self.kernel, p.h_over_dp, p.morris_epsilon),
+            },
+        };
+        p.nu / m
+    }
+
     /// The background pressure p_b of the transport-velocity formulation
     /// (`physics.background_pressure`, default ρ0 c0²), or `None` when it is off.
     pub fn background_pressure(&self) -> Option<f64> {
@@ -890,20 +912,24 @@ mod tests {
             "{unknown}"
         );
         let (on, no_shift) = ("physics.transport_velocity=adami", "physics.shifting=0");
+        // the scene's rale-sph is Eulerian: the transport velocity shifts it
+        let shifted = "physics.transport=shifted";
         // ρ0 = 1, c0 = 10 in the scene: p_b = ρ0 c0² = 100 exactly
         assert_eq!(
-            parse(&[on, no_shift]).unwrap().background_pressure(),
+            parse(&[on, no_shift, shifted])
+                .unwrap()
+                .background_pressure(),
             Some(100.0)
         );
-        let set = parse(&[on, no_shift, "physics.background_pressure=25"]).unwrap();
+        let set = parse(&[on, no_shift, shifted, "physics.background_pressure=25"]).unwrap();
         assert_eq!(set.background_pressure(), Some(25.0));
         // the scene shifts (A = 10): the transport velocity replaces shifting
-        assert!(err(TGV, &[on]).contains("physics.shifting"));
+        assert!(err(TGV, &[on, shifted]).contains("physics.shifting"));
         for bad in [
             "physics.background_pressure=-1",
             "physics.background_pressure=0",
         ] {
-            assert!(err(TGV, &[on, no_shift, bad]).contains("physics.background_pressure"));
+            assert!(err(TGV, &[on, no_shift, shifted, bad]).contains("physics.background_pressure"));
         }
         assert!(
             err(TGV, &["physics.background_pressure=25"]).contains("physics.background_pressure")
@@ -920,7 +946,60 @@ mod tests {
         assert!(eulerian.contains("physics.transport"), "{eulerian}");
         // rale-sph's shifted transport takes its δv from the background pressure
         assert!(parse(&[on, no_shift, "scheme=rale-sph", "physics.transport=shifted"]).is_ok());
-        assert!(parse(&[on, no_shift, "scheme=rsph"]).is_ok());
+        assert!(parse(&[on, no_shift, "scheme=rsph", "physics.transport=lagrangian"]).is_ok());
+    }
+
+    /// The vortex ships Eulerian R-ALE-SPH: another scheme on it is refused with the key to
+    /// set and its value, and runs with that key set; the normalisation is a word.
+    #[test]
+    fn another_scheme_on_the_eulerian_vortex_names_the_transport_to_set() {
+        const TGV: &str = include_str!("../../../../scenes/taylor_green_2d.toml");
+        let parse = |sets: &[&str]| {
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            Scene::parse(TGV, &sets)
+        };
+        let shipped = parse(&[]).unwrap();
+        assert_eq!(shipped.physics.transport, Some(Transport::Eulerian));
+        assert_eq!(
+            shipped.physics.morris_normalisation,
+            MorrisNormalisation::Lattice
+        );
+        for scheme in ["wcsph", "delta-sph", "rsph"] {
+            let e = parse(&[&format!("scheme={scheme}")])
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("physics.transport") && e.contains("\"lagrangian\""),
+                "{e}"
+            );
+            let diffusion = match scheme {
+                "delta-sph" => "physics.diffusion=molteni",
+                _ => "physics.diffusion=none",
+            };
+            let sets = [
+                &format!("scheme={scheme}"),
+                "physics.transport=lagrangian",
+                diffusion,
+            ];
+            assert!(parse(&sets).is_ok(), "{scheme}");
+        }
+        let e = parse(&["physics.morris_normalisation=moment"])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("physics.morris_normalisation") && e.contains("lattice"),
+            "{e}"
+        );
+        // ν itself is the physical one; the Morris term applies ν/m, m = 0.963 (Wendland C2,
+        // h = 1.3 dp, ε = 0.01: crates/sph-solver/tests/channels.rs's lattice sum)
+        assert_eq!(shipped.physics.nu, 0.01);
+        assert!(
+            (shipped.morris_nu() - 0.01 / 0.9627).abs() < 1e-6,
+            "{}",
+            shipped.morris_nu()
+        );
+        let plain = parse(&["physics.morris_normalisation=none"]).unwrap();
+        assert_eq!(plain.morris_nu(), 0.01);
     }
 
     #[test]

@@ -55,12 +55,17 @@ impl Scene {
                 format!("must be positive, got {}", self.t_end),
             ));
         }
-        if let (Some(t), false) = (self.physics.transport, self.scheme == SchemeName::RaleSph) {
+        // `lagrangian` is what the other schemes do, so a scene written for rale-sph runs with
+        // `--set scheme=wcsph --set physics.transport=lagrangian`
+        if let (Some(t @ (Transport::Eulerian | Transport::Shifted)), false) =
+            (self.physics.transport, self.scheme == SchemeName::RaleSph)
+        {
             return Err(bad(
                 "physics.transport",
                 format!(
-                    "only rale-sph has a transport velocity (`{}` here); {} particles move with \
-                     the fluid (use physics.shifting for particle shifting)",
+                    "only rale-sph has a transport velocity of its own (`{}` here); {} particles \
+                     move with the fluid: set physics.transport = \"lagrangian\" (or leave the \
+                     key out; physics.shifting shifts them)",
                     crate::models::word(&t),
                     self.scheme
                 ),
