@@ -65,9 +65,13 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn sph_args(out: &Path, sets: &[&str]) -> Vec<String> {
+    scene_args("dam_break_2d", out, sets)
+}
+
+fn scene_args(scene: &str, out: &Path, sets: &[&str]) -> Vec<String> {
     let mut a = vec![
         "run".to_string(),
-        "dam_break_2d".into(),
+        scene.into(),
         "--quiet".into(),
         "--threads".into(),
         "1".into(),
@@ -82,15 +86,28 @@ fn sph_args(out: &Path, sets: &[&str]) -> Vec<String> {
 }
 
 fn on_ranks(ranks: usize, out: &Path, sets: &[&str]) -> Option<(i32, String, String)> {
+    scene_on_ranks("dam_break_2d", ranks, out, sets)
+}
+
+fn scene_on_ranks(
+    scene: &str,
+    ranks: usize,
+    out: &Path,
+    sets: &[&str],
+) -> Option<(i32, String, String)> {
     let mut c = mpirun()?;
     c.args(["-n", &ranks.to_string(), env!("CARGO_BIN_EXE_sph")]);
-    c.args(sph_args(out, sets));
+    c.args(scene_args(scene, out, sets));
     Some(finish(c, Duration::from_secs(300)))
 }
 
 fn one_rank(out: &Path, sets: &[&str]) -> (i32, String, String) {
+    scene_on_one_rank("dam_break_2d", out, sets)
+}
+
+fn scene_on_one_rank(scene: &str, out: &Path, sets: &[&str]) -> (i32, String, String) {
     let mut c = Command::new(env!("CARGO_BIN_EXE_sph"));
-    c.args(sph_args(out, sets));
+    c.args(scene_args(scene, out, sets));
     finish(c, Duration::from_secs(300))
 }
 
@@ -167,6 +184,39 @@ fn two_ranks_give_the_one_rank_run_to_round_off() {
     // one frame series, written once
     let pvd = std::fs::read_to_string(two.join("frames.pvd")).unwrap();
     assert_eq!(pvd.matches("<DataSet").count(), 3, "{pvd}");
+    for d in [&one, &two] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+/// The channel with an inlet and an outlet on 2 MPI ranks: the same particles created and
+/// removed (the ranks sum the passed masses and number new particles by their parents' ids,
+/// sph-solver's distributed tests), so `flux.csv` (masses and fluid particle count) and the
+/// final counts are the one-rank run's to round-off (measured 1e-13 dp in positions with
+/// thread ranks).
+#[test]
+fn an_open_channel_on_two_ranks_gives_the_one_rank_flux() {
+    let (one, two) = (tmp("open_one"), tmp("open_two"));
+    let sets = [
+        "t_end=0.3",
+        "output.frame_interval=0",
+        "output.observe_interval=0.05",
+    ];
+    let channel = "channel_inlet_outlet_2d";
+    let (code, _, err) = scene_on_one_rank(channel, &one, &sets);
+    assert_eq!(code, 0, "{err}");
+    let Some((code, _, err)) = scene_on_ranks(channel, 2, &two, &sets) else {
+        return;
+    };
+    assert_eq!(code, 0, "{err}");
+    let (s1, s2) = (summary(&one), summary(&two));
+    assert_eq!(s1["steps"], s2["steps"]);
+    assert_eq!(s1["fluid_particles_end"], s2["fluid_particles_end"]);
+    let inflow = s2["inflow_mass"].as_f64().unwrap();
+    assert!(inflow > 0.0, "{s2}");
+    assert!((inflow - s1["inflow_mass"].as_f64().unwrap()).abs() < 1e-9 * inflow);
+    let d = max_relative(&rows(&one.join("flux.csv")), &rows(&two.join("flux.csv")));
+    assert!(d < 1e-9, "flux.csv: relative difference {d:e}");
     for d in [&one, &two] {
         let _ = std::fs::remove_dir_all(d);
     }

@@ -496,15 +496,8 @@ where
     /// between the ranks' subdomains and keeps this rank's halo current
     /// ([`DomainExchange`]). Every rank builds its solver from the whole scene (or loads the
     /// whole state of a checkpoint); this keeps the rank's own share
-    /// ([`DomainExchange::distribute`]). Open boundaries are refused (their particle creation
-    /// is not distributed yet).
+    /// ([`DomainExchange::distribute`]).
     pub fn with_exchange(mut self, exchange: Box<dyn DomainExchange<T, D>>) -> SphResult<Self> {
-        if self.core.open.is_open() {
-            return Err(SphError::invalid(
-                "inlet/outlet",
-                "open boundaries do not run on several ranks yet: run this scene on one rank",
-            ));
-        }
         let mut exchange = exchange;
         let core = &mut self.core;
         let resumed = core.resumed_decomposition.take();
@@ -897,6 +890,36 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         }
     }
 
+    /// The end-of-step events of the open boundaries on this rank's own particles
+    /// ([`OpenFlow::step_events`]; the halo is dropped first and chosen anew by the next
+    /// step), with the passed mass summed over the ranks and the new particles numbered from
+    /// the parents of every rank ([`OpenFlow::create_particles`]), so that every rank holds the
+    /// same flux and id counter and the ids do not depend on the rank count. Returns whether
+    /// this rank created particles.
+    fn open_boundary_events(&mut self, dt: T, c0: T) -> SphResult<bool> {
+        if !self.open.is_open() {
+            return Ok(false);
+        }
+        let owned = self.owned();
+        self.state.truncate(owned);
+        let mut flux = self.open.step_events(&mut self.state, dt, c0)?;
+        let mut parents: Vec<u32> = self.open.spawn_parents().collect();
+        if let Some(ex) = &mut self.exchange {
+            let mut masses = [flux.inflow, flux.outflow];
+            ex.global_sum(&mut masses)?;
+            [flux.inflow, flux.outflow] = masses;
+            parents = ex.gather_ids(&parents)?;
+            parents.sort_unstable();
+        }
+        let created = self
+            .open
+            .create_particles(&mut self.state, flux, &parents)?;
+        if let Some(ex) = &mut self.exchange {
+            ex.set_owned(self.state.len());
+        }
+        Ok(created)
+    }
+
     /// The largest fluid speed over the owned particles of every rank (U of shifting).
     fn fluid_speed(&mut self) -> SphResult<T> {
         let n = self.owned();
@@ -938,7 +961,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         if m.transport() == Transport::Lagrangian {
             self.shift(m, dt)?;
         }
-        if self.open.step_events(&mut self.state, dt, m.c0())? {
+        if self.open_boundary_events(dt, m.c0())? {
             self.update_pressure(m);
         }
         self.clock.time += dt;
@@ -1089,6 +1112,11 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
             &self.state.zone,
             self.params.gravity.norm(),
         );
+        if self.open.is_open() {
+            // a halo buffer particle's ghost node may reach past this rank's halo: its owner's
+            // values
+            self.sync_halo(StateFields::STATE)?;
+        }
         self.update_pressure(m);
         self.pair_fields(m)?;
         let walls_evolve = self.boundary.evolves_wall_density();

@@ -112,13 +112,22 @@ fn ranks_agree(name: &str, sets: &[&str], min_steps: u64) {
 }
 
 fn ranks_agree_on(name: &str, sets: &[&str], min_steps: u64, rank_counts: &[usize]) -> Summary {
-    let sc = scene(name, sets);
-    let (s1, p1) = run_on(&sc, 1, &format!("{name}_1"));
+    scene_agrees_on(&scene(name, sets), name, min_steps, rank_counts)
+}
+
+fn scene_agrees_on(sc: &Scene, name: &str, min_steps: u64, rank_counts: &[usize]) -> Summary {
+    let (s1, p1) = run_on(sc, 1, &format!("{name}_1"));
     assert!(s1.steps >= min_steps, "{name}: {} steps", s1.steps);
     let steps = s1.steps;
+    // the masses passed through open boundaries, where the scene has them: summed over the
+    // ranks in another order, so equal to round-off
+    let flux = |s: &Summary| {
+        ["inflow_mass", "outflow_mass"].map(|k| s.extra.get(k).and_then(|v| v.as_f64()))
+    };
+    let flux1 = flux(&s1);
     let mut last = s1;
     for &ranks in rank_counts {
-        let (s, p) = run_on(&sc, ranks, &format!("{name}_{ranks}"));
+        let (s, p) = run_on(sc, ranks, &format!("{name}_{ranks}"));
         assert_eq!(s.steps, steps, "{name} on {ranks} ranks");
         let (dx, drho) = difference(&p1, &p, sc.dp);
         eprintln!("{name}, {ranks} ranks: max |dx| = {dx:.2e} dp, max |drho|/rho = {drho:.2e}");
@@ -126,6 +135,14 @@ fn ranks_agree_on(name: &str, sets: &[&str], min_steps: u64, rank_counts: &[usiz
             dx < 1e-9 && drho < 1e-9,
             "{name} on {ranks} ranks: |dx| {dx:e} dp, |drho|/rho {drho:e}"
         );
+        for (a, b) in flux1.iter().zip(flux(&s)) {
+            if let (Some(a), Some(b)) = (a, b) {
+                assert!(
+                    (a - b).abs() <= 1e-12 * a.abs().max(1.0),
+                    "{name} on {ranks} ranks: passed mass {b} against {a}"
+                );
+            }
+        }
         let counts = s.extra["rank_particles"].as_array().unwrap();
         assert_eq!(counts.len(), ranks);
         let total: f64 = counts.iter().map(|c| c.as_f64().unwrap()).sum();
@@ -177,6 +194,83 @@ fn a_dam_break_whose_ranks_are_rebalanced_agrees_with_one_rank() {
         s.extra
     );
     assert!(s.extra["migrated_particles"].as_f64().unwrap() > 100.0);
+}
+
+/// The shipped channel's models with its geometry turned: 1 m along the flow and 2 m across,
+/// so that the first cut of the bisection runs along the flow and splits the inlet and the
+/// outlet between the ranks.
+fn wide_channel(sets: &[&str]) -> Scene {
+    let shipped = include_str!("../../../scenes/channel_inlet_outlet_2d.toml");
+    let models = &shipped[..shipped.find("[domain]").unwrap()];
+    let wide = format!(
+        "{models}
+[domain]
+min = [-0.2, -0.15]
+max = [1.2, 2.15]
+[[fluid]]
+min = [0.0, 0.0]
+max = [1.0, 2.0]
+velocity = [1.0, 0.0]
+[[wall]]
+min = [-0.2, -0.15]
+max = [1.2, 0.0]
+[[wall]]
+min = [-0.2, 2.0]
+max = [1.2, 2.15]
+[[inlet]]
+min = [-0.2, 0.0]
+max = [0.0, 2.0]
+normal = [1.0, 0.0]
+velocity = [1.0, 0.0]
+pressure = \"extrapolated\"
+[[outlet]]
+min = [1.0, 0.0]
+max = [1.2, 2.0]
+normal = [-1.0, 0.0]
+velocity = \"zero-gradient\"
+pressure = 0.0
+[observables]
+flux = true
+"
+    );
+    let mut sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    sets.push("name=channel_wide".into());
+    Scene::parse(&wide, &sets).unwrap()
+}
+
+/// Open boundaries on ranks: each rank turns its own inlet buffer particles into fluid, creates
+/// their replacements, turns fluid entering the outlet into buffer and removes what leaves; the
+/// passed masses are summed over the ranks and the new particles are numbered from their
+/// parents' ids, so every particle has the same id on any rank count (the comparison is by id:
+/// one id assigned in another order moves a particle by at least dp). The shipped channel (its
+/// inlet and outlet each inside one rank: the first cut is across the flow) and a wide one,
+/// 1 m long and 2 m across, whose first cut runs along the flow, so that the inlet and outlet
+/// are split between the ranks. By t = 0.3 s each inlet has created six columns (0.3 s at
+/// 1 m/s over dp = 0.05 m).
+#[test]
+fn channels_with_an_inlet_and_an_outlet_agree_on_1_2_and_3_ranks() {
+    let sets = [
+        "t_end=0.3",
+        "output.frame_interval=0",
+        "output.observe_interval=0.1",
+    ];
+    let s = ranks_agree_on("channel_inlet_outlet_2d", &sets, 300, &[2, 3]);
+    assert!(
+        s.extra["inflow_mass"].as_f64().unwrap() > 0.0,
+        "{:?}",
+        s.extra
+    );
+    let sc = wide_channel(&sets);
+    assert_eq!(
+        sc.inlet[0].max[1], 2.0,
+        "the wide channel's inlet spans y = 0 … 2"
+    );
+    let s = scene_agrees_on(&sc, "channel_wide", 300, &[2, 3]);
+    assert!(
+        s.extra["inflow_mass"].as_f64().unwrap() > 0.0,
+        "{:?}",
+        s.extra
+    );
 }
 
 #[test]
@@ -245,27 +339,53 @@ fn a_two_rank_checkpoint_continues_bit_for_bit_on_two_ranks_and_on_one_and_three
         "output.observe_interval=0.01",
         "output.checkpoint_interval=0.015",
     ];
-    let with = |extra: &str| {
+    let with = |t_end: &str| {
         let mut v = base.to_vec();
-        v.push(extra);
+        v.push(t_end);
         scene("dam_break_2d", &v)
     };
-    let (s_want, want) = run_on(&with("t_end=0.06"), 2, "ck_straight");
-    let first = dir("ck_first");
-    let sc = with("t_end=0.03");
-    run_ranks(2, "ck_first", &|| (sc.clone(), RunOptions::new(&first)));
+    checkpoint_continues("ck", &with, ["t_end=0.03", "t_end=0.06"], 0.025);
+}
+
+/// The same with open boundaries split between the ranks: the checkpoint holds the passed
+/// masses and the next particle id, which every rank has alike, so the restart creates the same
+/// particles with the same ids.
+#[test]
+fn a_two_rank_checkpoint_with_open_boundaries_continues_on_two_ranks_and_on_one_and_three() {
+    let base = [
+        "output.frame_interval=0",
+        "output.observe_interval=0.05",
+        "output.checkpoint_interval=0.1",
+    ];
+    let with = |t_end: &str| {
+        let mut v = base.to_vec();
+        v.push(t_end);
+        wide_channel(&v)
+    };
+    checkpoint_continues("ck_open", &with, ["t_end=0.15", "t_end=0.3"], 0.05);
+}
+
+/// A run of 2 ranks to `t_end[0]` restarted to `t_end[1]` on 2 ranks (bit for bit against the
+/// straight run), and on 1 and 3 (to round-off).
+fn checkpoint_continues(tag: &str, with: &dyn Fn(&str) -> Scene, t_end: [&str; 2], dp: f64) {
+    let (s_want, want) = run_on(&with(t_end[1]), 2, &format!("{tag}_straight"));
+    let first = dir(&format!("{tag}_first"));
+    let sc = with(t_end[0]);
+    run_ranks(2, &format!("{tag}_first"), &|| {
+        (sc.clone(), RunOptions::new(&first))
+    });
     let ck = sph_io::CHECKPOINT_NAME;
     for ranks in [2, 1, 3] {
-        let d = dir(&format!("ck_restart_{ranks}"));
+        let d = dir(&format!("{tag}_restart_{ranks}"));
         std::fs::create_dir_all(&d).unwrap();
         for e in std::fs::read_dir(&first).unwrap() {
             let e = e.unwrap();
             std::fs::copy(e.path(), d.join(e.file_name())).unwrap();
         }
         assert!(d.join(ck).is_file());
-        let tag = format!("restart on {ranks}");
+        let tag = format!("{tag}: restart on {ranks}");
         let (s, got) = run_ranks(ranks, &tag, &|| {
-            sph_solver::prepare_restart(&d, &["t_end=0.06".to_string()]).unwrap()
+            sph_solver::prepare_restart(&d, &[t_end[1].to_string()]).unwrap()
         });
         assert_eq!(s.steps, s_want.steps, "{tag}");
         if ranks == 2 {
@@ -274,7 +394,7 @@ fn a_two_rank_checkpoint_continues_bit_for_bit_on_two_ranks_and_on_one_and_three
                 "{tag}: the restarted run differs from the straight one"
             );
         } else {
-            let (dx, drho) = difference(&want, &got, 0.025);
+            let (dx, drho) = difference(&want, &got, dp);
             eprintln!("{tag}: max |dx| = {dx:.2e} dp, max |drho|/rho = {drho:.2e}");
             assert!(
                 dx < 1e-9 && drho < 1e-9,
@@ -423,6 +543,15 @@ fn a_rank_that_fails_in_the_middle_of_a_step_ends_every_rank_with_its_message() 
         }
         fn global_max(&mut self, v: &mut [f64]) -> sph_core::SphResult<()> {
             self.inner.global_max(v)
+        }
+        fn global_sum(&mut self, v: &mut [f64]) -> sph_core::SphResult<()> {
+            self.inner.global_sum(v)
+        }
+        fn gather_ids(&mut self, ids: &[u32]) -> sph_core::SphResult<Vec<u32>> {
+            self.inner.gather_ids(ids)
+        }
+        fn set_owned(&mut self, owned: usize) {
+            self.inner.set_owned(owned)
         }
         fn stats(&self) -> HaloStats {
             self.inner.stats()

@@ -475,6 +475,37 @@ impl<const D: usize> DomainExchange<f64, D> for Halo<D> {
         Ok(())
     }
 
+    fn global_sum(&mut self, values: &mut [f64]) -> SphResult<()> {
+        self.peers_alive()?;
+        self.reduce(values, Reduce::Sum);
+        Ok(())
+    }
+
+    fn gather_ids(&mut self, ids: &[u32]) -> SphResult<Vec<u32>> {
+        self.peers_alive()?;
+        let (me, size) = (self.comm.rank(), self.comm.size());
+        // the counts, then every rank's ids in its slot (u32 is exact in f64)
+        let mut counts = vec![0.0; size];
+        counts[me] = ids.len() as f64;
+        self.reduce(&mut counts, Reduce::Sum);
+        let total = counts.iter().sum::<f64>() as usize;
+        if total == 0 {
+            return Ok(Vec::new());
+        }
+        let start = counts[..me].iter().sum::<f64>() as usize;
+        let mut all = vec![0.0; total];
+        for (slot, &id) in all[start..].iter_mut().zip(ids) {
+            *slot = f64::from(id);
+        }
+        self.reduce(&mut all, Reduce::Sum);
+        Ok(all.into_iter().map(|x| x as u32).collect())
+    }
+
+    fn set_owned(&mut self, owned: usize) {
+        self.owned = owned;
+        self.recv.iter_mut().for_each(|r| *r = 0);
+    }
+
     fn stats(&self) -> HaloStats {
         self.stats
     }

@@ -60,6 +60,14 @@ pub trait DomainExchange<T: Real, const D: usize>: Send {
     fn owned(&self) -> usize;
     /// Each entry of `values` replaced by its largest value over the ranks.
     fn global_max(&mut self, values: &mut [T]) -> SphResult<()>;
+    /// Each entry of `values` replaced by its sum over the ranks.
+    fn global_sum(&mut self, values: &mut [T]) -> SphResult<()>;
+    /// Every rank's `ids`, concatenated in rank order (collective).
+    fn gather_ids(&mut self, ids: &[u32]) -> SphResult<Vec<u32>>;
+    /// Between steps the owned particles changed in number (open boundaries created and
+    /// removed some after the caller dropped the halo): the state holds `owned` particles and
+    /// no halo until the next [`begin_step`](Self::begin_step).
+    fn set_owned(&mut self, owned: usize);
     /// Halo size, bytes and communication time so far.
     fn stats(&self) -> HaloStats;
 }

@@ -263,6 +263,10 @@ impl<const D: usize> Simulation<D> for Ranks<'_, D> {
             ids: &self.gathered.ids,
         })
     }
+    fn open_flux(&self) -> Option<(f64, f64)> {
+        // every rank holds the masses summed over the ranks (Solver::step)
+        self.sim.open_flux()
+    }
 }
 
 /// `r` on every rank if it is `Ok` on every rank; otherwise, on every rank, the error of the

@@ -12,6 +12,14 @@ use sph_kernels::{Kernel, ScaledKernel};
 use sph_neighbors::NeighborVisitor;
 use sph_schemes::EquationOfState;
 
+/// The fluid mass the open boundaries passed in one step, on one rank (inflow through inlets,
+/// outflow through outlets, both net of back flow).
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct StepFlux<T: Real> {
+    pub inflow: T,
+    pub outflow: T,
+}
+
 /// The open boundaries of a run and the mass they have passed.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct OpenFlow<T: Real, const D: usize> {
@@ -114,16 +122,24 @@ impl<T: Real, const D: usize> OpenFlow<T, D> {
         }
     }
 
-    /// The end-of-step events ([`OpenBoundary::classify`]): buffer particles advance with their
+    /// The end-of-step events ([`OpenBoundary::classify`]) of the particles in `s` (a rank's
+    /// own particles: the caller drops its halo first): buffer particles advance with their
     /// velocity; inlet buffer particles that crossed the interface become fluid (their leapfrog
-    /// history their own state) and are replaced at the back of the buffer; fluid entering an
-    /// outlet becomes buffer; particles leaving a buffer's far side (or flowing back into an
-    /// inlet) are removed. The state is compacted and extended in place, so storage grows only
-    /// when the particle count exceeds its largest value so far. Returns whether particles
-    /// were created (their pressure is then due).
-    pub fn step_events(&mut self, s: &mut ParticleState<T, D>, dt: T, c0: T) -> SphResult<bool> {
+    /// history their own state) and are to be replaced at the back of the buffer; fluid
+    /// entering an outlet becomes buffer; particles leaving a buffer's far side (or flowing back
+    /// into an inlet) are removed. The state is compacted in place. Returns this step's flux;
+    /// the replacements wait in [`spawn_parents`](Self::spawn_parents) for
+    /// [`create_particles`](Self::create_particles).
+    pub fn step_events(
+        &mut self,
+        s: &mut ParticleState<T, D>,
+        dt: T,
+        c0: T,
+    ) -> SphResult<StepFlux<T>> {
+        let mut flux = StepFlux::default();
+        self.spawn.clear();
         if !self.is_open() {
-            return Ok(false);
+            return Ok(flux);
         }
         let n = s.len();
         {
@@ -137,7 +153,6 @@ impl<T: Real, const D: usize> OpenFlow<T, D> {
         }
         self.keep.clear();
         self.keep.resize(n, true);
-        self.spawn.clear();
         let mut removed = false;
         for i in 0..n {
             let p = &mut s.particles;
@@ -155,22 +170,24 @@ impl<T: Real, const D: usize> OpenFlow<T, D> {
                             }
                             match z.kind {
                                 OpenKind::Inlet => {
-                                    self.inflow_mass += p.mass[i];
+                                    flux.inflow += p.mass[i];
                                     let x = z.spawn_position(&p.pos[i]);
                                     if z.below_level(&x) {
+                                        // `id` holds the parent's id until the new particle
+                                        // gets its own
                                         self.spawn.push(NewParticle {
                                             pos: x,
                                             vel: p.vel[i],
                                             rho: p.rho[i],
                                             mass: p.mass[i],
                                             kind: ParticleKind::Buffer,
-                                            id: 0,
+                                            id: s.ids[i],
                                             sound: c0,
                                             zone: s.zone[i],
                                         });
                                     }
                                 }
-                                OpenKind::Outlet => self.outflow_mass -= p.mass[i],
+                                OpenKind::Outlet => flux.outflow -= p.mass[i],
                             }
                             s.zone[i] = NO_ZONE;
                         }
@@ -187,13 +204,13 @@ impl<T: Real, const D: usize> OpenFlow<T, D> {
                             OpenEvent::EnterBuffer => {
                                 p.kind[i] = ParticleKind::Buffer;
                                 s.zone[i] = zi as u8;
-                                self.outflow_mass += p.mass[i];
+                                flux.outflow += p.mass[i];
                                 break;
                             }
                             OpenEvent::Remove => {
                                 self.keep[i] = false;
                                 removed = true;
-                                self.inflow_mass -= p.mass[i];
+                                flux.inflow -= p.mass[i];
                                 break;
                             }
                             _ => {}
@@ -206,13 +223,43 @@ impl<T: Real, const D: usize> OpenFlow<T, D> {
         if removed {
             s.retain(&self.keep)?;
         }
+        // in the order of the parents' ids, as `create_particles` numbers them
+        self.spawn.sort_unstable_by_key(|q| q.id);
+        Ok(flux)
+    }
+
+    /// The ids of the particles whose replacements this step's events created, ascending.
+    pub fn spawn_parents(&self) -> impl Iterator<Item = u32> + '_ {
+        self.spawn.iter().map(|q| q.id)
+    }
+
+    /// Add this step's `flux` (of every rank) to the passed masses and append the replacements
+    /// [`step_events`](Self::step_events) found. `parents` are the parents of every rank's
+    /// replacements, ascending: each new particle is numbered `next_id` + the rank of its
+    /// parent among them, so the ids do not depend on how the particles are split over ranks
+    /// or ordered in memory. Returns whether particles were created here (their pressure is
+    /// then due).
+    pub fn create_particles(
+        &mut self,
+        s: &mut ParticleState<T, D>,
+        flux: StepFlux<T>,
+        parents: &[u32],
+    ) -> SphResult<bool> {
+        self.inflow_mass += flux.inflow;
+        self.outflow_mass += flux.outflow;
         for q in &self.spawn {
+            let rank = parents.binary_search(&q.id).map_err(|_| {
+                sph_core::SphError::Other(format!(
+                    "open boundary: particle {} spawned a replacement no rank announced",
+                    q.id
+                ))
+            })?;
             s.push(NewParticle {
-                id: self.next_id,
+                id: self.next_id.wrapping_add(rank as u32),
                 ..*q
             });
-            self.next_id = self.next_id.wrapping_add(1);
         }
+        self.next_id = self.next_id.wrapping_add(parents.len() as u32);
         Ok(!self.spawn.is_empty())
     }
 }
