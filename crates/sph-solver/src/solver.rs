@@ -95,6 +95,9 @@ struct Clock<T> {
     have_rates: bool,
     /// Whether the next neighbour refresh re-sorts the state by cell.
     needs_resort: bool,
+    /// Whether the halo holds its owners' current state (`DomainExchange::begin_step` has just
+    /// sent it, every array): the next neighbour refresh need not refresh it again.
+    halo_current: bool,
 }
 
 /// Buffers a pass fills and reads within one step (nothing here survives a re-sort).
@@ -684,6 +687,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
                 next_dt: T::zero(),
                 have_rates: false,
                 needs_resort: true,
+                halo_current: false,
             },
             scratch: Scratch::default(),
             up,
@@ -776,6 +780,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
             next_dt,
             have_rates,
             needs_resort,
+            halo_current: _,
         } = self.clock;
         w.f64s(
             "clock",
@@ -854,6 +859,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
             next_dt: T::lit(next_dt),
             have_rates: have_rates != 0,
             needs_resort: needs_resort != 0,
+            halo_current: false,
         };
         self.open.inflow_mass = T::lit(inflow);
         self.open.outflow_mass = T::lit(outflow);
@@ -952,6 +958,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
             ex.begin_step(&mut self.state, resort)
                 .map_err(|e| self.at().name(e))?;
             self.clock.needs_resort = false;
+            self.clock.halo_current = true;
         }
         let dt = match self.params.integrator {
             Integrator::Verlet => self.step_verlet(m)?,
@@ -1004,6 +1011,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         let dt = self.clock.next_dt;
         let update = self.update(m, dt);
         integrate::kick_drift(&mut self.state, &update, dt);
+        self.clock.halo_current = false;
         self.wrap_positions();
         self.refresh_neighbors()?;
         // summation density recomputes ρ from the new positions in the force pass: the drift
@@ -1069,7 +1077,11 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
     /// Rebuild the neighbour structure; when a re-sort is due, reorder the whole state by cell
     /// first (the memory locality of the pair loop).
     fn refresh_neighbors(&mut self) -> SphResult<()> {
-        self.sync_halo(StateFields::STATE)?;
+        // the first refresh of a step follows begin_step's full halo (Verlet, the first
+        // evaluations of the two-stage integrators): nothing has moved since
+        if !std::mem::take(&mut self.clock.halo_current) {
+            self.sync_halo(StateFields::STATE)?;
+        }
         self.neighbors
             .rebuild(&self.state.particles.pos)
             .map_err(|e| self.at().name(e))?;
