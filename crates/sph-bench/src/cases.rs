@@ -155,18 +155,30 @@ impl Case {
         }
     }
 
-    /// Scene overrides every run of the case gets (no VTK frames; the dam break to 0.8 s as in
-    /// its validation test, which covers every experimental point). The Taylor–Green vortex runs
-    /// with the shifted transport and the plain Morris term, the hydrostatic tank runs
-    /// to t = 3 s without kernel correction, Poiseuille with Wendland C2 at h = 1.5 dp and
-    /// Morris' ε = 0.01, and the cavity as δ-SPH (Molteni, shifting A = 2, Wendland C2 at
-    /// h = 1.3 dp): the model sets of the documented sweep. The shipped scenes' MLS tank,
-    /// quintic channel and transport-velocity cavity are measured by tests/hydrostatic.rs,
-    /// tests/channels.rs and tests/cavity.rs in sph-solver.
-    pub fn base_overrides(self) -> Vec<String> {
+    /// What every run of the case gets, shipped or documented: no VTK frames, the dam break to
+    /// 0.8 s as in its validation test (which covers every experimental point), the
+    /// hydrostatic tank to 3 s (the sweep's measure).
+    pub fn run_overrides(self) -> Vec<String> {
         let mut v = vec!["output.frame_interval=0".to_string()];
         match self {
             Case::DamBreak => v.push("t_end=0.8".into()),
+            Case::Hydrostatic => v.push("t_end=3".into()),
+            Case::TaylorGreen | Case::Poiseuille | Case::Cavity => {}
+        }
+        v
+    }
+
+    /// Scene overrides every documented run of the case gets: [`run_overrides`](Self::run_overrides),
+    /// then the model sets of the documented sweep. The Taylor–Green vortex runs with the
+    /// shifted transport and the plain Morris term, the hydrostatic tank without kernel
+    /// correction, Poiseuille with Wendland C2 at h = 1.5 dp and Morris' ε = 0.01, and the
+    /// cavity as δ-SPH (Molteni, shifting A = 2, Wendland C2 at h = 1.3 dp). The shipped scenes
+    /// are the [`Setup::Shipped`] runs, and tests/taylor_green.rs, tests/hydrostatic.rs,
+    /// tests/channels.rs and tests/cavity.rs in sph-solver check them.
+    pub fn base_overrides(self) -> Vec<String> {
+        let mut v = self.run_overrides();
+        match self {
+            Case::DamBreak => {}
             Case::TaylorGreen => v.extend(
                 // the documented sweep's vortex: R-ALE-SPH with the shifted transport and the
                 // plain Morris term (the scene ships the Eulerian transport with the Morris
@@ -177,10 +189,7 @@ impl Case {
                 ]
                 .map(String::from),
             ),
-            Case::Hydrostatic => {
-                v.push("t_end=3".into());
-                v.push("physics.kernel_correction=none".into());
-            }
+            Case::Hydrostatic => v.push("physics.kernel_correction=none".into()),
             Case::Poiseuille => v.extend(
                 // the documented sweep's channel (the scene ships the quintic spline at h = dp
                 // with ε = 0)
@@ -212,6 +221,20 @@ impl Case {
     }
 }
 
+/// The model set of a run of the sweep (`sph-bench accuracy --setups`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Setup {
+    /// The documented sweep's models ([`Case::base_overrides`]) with the run's scheme, kernel,
+    /// h/dx and boundary model.
+    #[default]
+    Documented,
+    /// The built-in scene as it ships, every model its own (its best validated set-up), at the
+    /// run's dp and end time ([`Case::run_overrides`]): the shipped defaults as points on the
+    /// Pareto plots. The run's scheme, kernel, h/dx and boundary are the scene's.
+    Shipped,
+}
+
 /// One run: a case at one point of the grid.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSpec {
@@ -231,12 +254,23 @@ pub struct RunSpec {
     pub boundary: BoundaryName,
     /// End time, if not the case's default.
     pub t_end: Option<f64>,
+    /// The model set (documented sweep or shipped scene).
+    #[serde(default)]
+    pub setup: Setup,
 }
 
 impl RunSpec {
     /// The `--set` overrides of this run on top of the case's scene (geometry that depends on
     /// the support radius is adjusted afterwards by [`scene`](Self::scene)).
     pub fn overrides(&self, base: &Scene) -> Vec<String> {
+        if self.setup == Setup::Shipped {
+            let mut v = self.case.run_overrides();
+            v.push(format!("dp={}", self.dp));
+            if let Some(t) = self.t_end {
+                v.push(format!("t_end={t}"));
+            }
+            return v;
+        }
         let mut v = self.case.base_overrides();
         v.push(format!("dp={}", self.dp));
         v.push(format!("kernel={}", self.kernel));
@@ -258,8 +292,8 @@ impl RunSpec {
     /// kernel support (⌈κ h/dp⌉ layers, at least the scene's), validated. An unknown or
     /// unavailable model (a scheme not in this build) is an error naming the key.
     pub fn scene(&self) -> Result<Scene, String> {
-        let base = Scene::load(self.case.scene(), &self.case.base_overrides())
-            .map_err(|e| e.to_string())?;
+        let base =
+            Scene::load(self.case.scene(), &self.base_overrides()).map_err(|e| e.to_string())?;
         let mut scene =
             Scene::load(self.case.scene(), &self.overrides(&base)).map_err(|e| e.to_string())?;
         let kappa = self.kernel.support();
@@ -287,15 +321,44 @@ impl RunSpec {
         Ok(scene)
     }
 
+    /// The overrides of the case under this run's setup, before the run's own.
+    fn base_overrides(&self) -> Vec<String> {
+        match self.setup {
+            Setup::Documented => self.case.base_overrides(),
+            Setup::Shipped => self.case.run_overrides(),
+        }
+    }
+
+    /// The shipped scene of `case` at `dp` ([`Setup::Shipped`]), with its own scheme, kernel,
+    /// h/dx and boundary model; `None` if the scene does not load.
+    pub fn shipped(case: Case, dp: f64, t_end: Option<f64>) -> Option<Self> {
+        let s = Scene::load(case.scene(), &case.run_overrides()).ok()?;
+        Some(Self {
+            case,
+            scheme: s.scheme,
+            diffusion: s.physics.diffusion,
+            kernel: s.kernel,
+            h_over_dp: s.physics.h_over_dp,
+            dp,
+            boundary: s.boundary,
+            t_end,
+            setup: Setup::Shipped,
+        })
+    }
+
     /// A short label of the model choice (everything but dp).
     pub fn model_label(&self) -> String {
-        format!(
+        let label = format!(
             "{} {} h/dx={} {}",
             scheme_label(self.scheme, self.diffusion),
             self.kernel,
             self.h_over_dp,
             self.boundary
-        )
+        );
+        match self.setup {
+            Setup::Documented => label,
+            Setup::Shipped => format!("shipped: {label}"),
+        }
     }
 
     /// A file-system-safe identifier of the run.
@@ -311,6 +374,10 @@ impl RunSpec {
             self.boundary
         )
         .replace(['.', '+'], "p")
+            + match self.setup {
+                Setup::Documented => "",
+                Setup::Shipped => "_shipped",
+            }
     }
 }
 
@@ -553,6 +620,7 @@ mod tests {
             dp: 0.05,
             boundary: BoundaryName::Dbc,
             t_end: None,
+            setup: Setup::Documented,
         };
         // R-SPH on the dam break: artificial viscosity and Verlet are replaced
         let s = spec.scene().unwrap();
@@ -573,6 +641,7 @@ mod tests {
             dp: 0.05,
             boundary: BoundaryName::Dbc,
             t_end: None,
+            setup: Setup::Documented,
         };
         // support 2h = 4 dp: four layers; on DBC the lid a support radius clear of the side
         // walls, on mDBC over the whole top

@@ -83,6 +83,10 @@ struct AccuracyArgs {
     /// Boundary models, comma-separated (dbc, mdbc).
     #[arg(long, value_delimiter = ',')]
     boundaries: Option<Vec<String>>,
+    /// Model sets, comma-separated: `documented` (the documented sweep's models over the grid's
+    /// axes) and `shipped` (each built-in scene as it ships, at the grid's resolutions).
+    #[arg(long, value_delimiter = ',')]
+    setups: Option<Vec<String>>,
     /// Time limit of one run (s); a run past it is recorded as `timeout`.
     #[arg(long, default_value_t = 600)]
     timeout: u64,
@@ -226,6 +230,12 @@ fn accuracy(a: AccuracyArgs) -> Result<(), String> {
     }
     if let Some(h) = &a.h_over_dp {
         grid.h_over_dp = h.clone();
+    }
+    if let Some(s) = &a.setups {
+        grid.setups = s
+            .iter()
+            .map(|s| from_word("--setups", s.trim()).map_err(|e| e.to_string()))
+            .collect::<Result<_, _>>()?;
     }
     let specs = if a.quick || a.full || custom_schemes || a.kernels.is_some() {
         grid.specs()

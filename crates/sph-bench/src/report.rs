@@ -16,6 +16,7 @@ pub const CSV_HEADER: &[&str] = &[
     "h_over_dp",
     "dp",
     "boundary",
+    "setup",
     "status",
     "error",
     "secondary",
@@ -51,6 +52,7 @@ pub fn to_csv(records: &[Record]) -> String {
             r.spec.h_over_dp.to_string(),
             format!("{:e}", r.spec.dp),
             r.spec.boundary.to_string(),
+            sph_solver::word(&r.spec.setup),
             r.status.as_str().to_string(),
             num(r.error),
             num(r.secondary),
@@ -364,7 +366,7 @@ pub fn plot_case(records: &[Record], case: Case, out: &Path) -> Result<(), PlotE
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cases::RunSpec;
+    use crate::cases::{RunSpec, Setup};
 
     fn rec(dp: f64, wall: f64, err: f64) -> Record {
         let spec = RunSpec {
@@ -376,6 +378,7 @@ mod tests {
             dp,
             boundary: sph_solver::BoundaryName::Dbc,
             t_end: None,
+            setup: Setup::Documented,
         };
         let mut r = Record::empty(spec, Status::Completed, "");
         r.wall_seconds = wall;

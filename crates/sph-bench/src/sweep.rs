@@ -1,7 +1,7 @@
 //! The grid of runs, one run in this process ([`run_one`]) and one run in a child process
 //! ([`run_child`]), which is how the sweep measures each run's peak memory on its own.
 
-use crate::cases::{measure, scheme_label, Case, RunSpec, BOUNDARIES, SCHEMES};
+use crate::cases::{measure, scheme_label, Case, RunSpec, Setup, BOUNDARIES, SCHEMES};
 use crate::memory::peak_rss_bytes;
 use serde::{Deserialize, Serialize};
 use sph_io::RunStatus;
@@ -245,6 +245,9 @@ pub struct Grid {
     pub dp: Vec<(Case, Vec<f64>)>,
     /// End time per case, where not the scene's.
     pub t_end: Vec<(Case, f64)>,
+    /// Model sets: the documented sweep's models over the axes above, and the shipped scenes
+    /// at the grid's resolutions ([`Setup`]).
+    pub setups: Vec<Setup>,
 }
 
 /// The scene's h/dx of a case.
@@ -280,13 +283,15 @@ impl Grid {
                 (Case::Hydrostatic, 2.5),
                 (Case::Cavity, 3.0),
             ],
+            setups: vec![Setup::Documented],
         }
     }
 
     /// The documented sweep of docs/accuracy.md (about 15 minutes on 2 cores, and about as long
     /// again for the lid-driven cavity, whose runs reach a steady state at t = 5): every scheme and
     /// diffusion at three resolutions with the scene's kernel and h/dx, plus every kernel at
-    /// two h/dx with the scene's scheme (see [`Grid::standard_specs`]); Taylor–Green to t = 0.5.
+    /// two h/dx with the scene's scheme (see [`Grid::standard_specs`]), plus each shipped scene
+    /// at the same resolutions; Taylor–Green to t = 0.5.
     pub fn standard() -> Self {
         Self {
             cases: Case::ALL.to_vec(),
@@ -302,6 +307,7 @@ impl Grid {
                 (Case::Cavity, vec![0.04, 1.0 / 30.0, 0.025]),
             ],
             t_end: vec![(Case::TaylorGreen, 0.5)],
+            setups: vec![Setup::Documented, Setup::Shipped],
         }
     }
 
@@ -352,13 +358,27 @@ impl Grid {
             dp,
             boundary: *b,
             t_end: self.t_end_of(case),
+            setup: Setup::Documented,
         }
     }
 
-    /// The Cartesian product of every axis.
+    /// [`Setup::Shipped`]: each case's shipped scene at the grid's resolutions.
+    fn add_shipped(&self, out: &mut Vec<RunSpec>) {
+        if !self.setups.contains(&Setup::Shipped) {
+            return;
+        }
+        for &case in &self.cases {
+            for dp in self.dps(case) {
+                out.extend(RunSpec::shipped(case, dp, self.t_end_of(case)));
+            }
+        }
+    }
+
+    /// The Cartesian product of every axis (for the documented models), and the shipped scenes.
     pub fn specs(&self) -> Vec<RunSpec> {
         let mut out = Vec::new();
-        for &case in &self.cases {
+        let documented = self.setups.contains(&Setup::Documented);
+        for &case in self.cases.iter().filter(|_| documented) {
             let hs = if self.h_over_dp.is_empty() {
                 vec![scene_h_over_dp(case)]
             } else {
@@ -376,6 +396,7 @@ impl Grid {
                 }
             }
         }
+        self.add_shipped(&mut out);
         out
     }
 
@@ -385,7 +406,8 @@ impl Grid {
     /// × resolution with the scene's scheme, kernel and h/dx, on the cases with walls. Convergence orders come from the groups of (a) and (b) with three resolutions.
     pub fn standard_specs(&self) -> Vec<RunSpec> {
         let mut out: Vec<RunSpec> = Vec::new();
-        for &case in &self.cases {
+        let documented = self.setups.contains(&Setup::Documented);
+        for &case in self.cases.iter().filter(|_| documented) {
             let scene = sph_solver::Scene::load(case.scene(), &case.base_overrides()).ok();
             let (k0, h0) = scene.as_ref().map_or((KernelName::WendlandC2, 1.3), |s| {
                 (s.kernel, s.physics.h_over_dp)
@@ -423,6 +445,7 @@ impl Grid {
                 }
             }
         }
+        self.add_shipped(&mut out);
         out
     }
 }
@@ -466,11 +489,56 @@ mod tests {
             dp: 0.1,
             boundary: BoundaryName::Dbc,
             t_end: None,
+            setup: Setup::Documented,
         };
         let r = Record::empty(spec.clone(), Status::Skipped, "not available");
         let back: Record = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
         assert_eq!(back.spec, spec);
         assert_eq!(back.status, Status::Skipped);
         assert!(back.error.is_nan() && back.wall_seconds.is_nan());
+        // a record written before the setup existed reads as the documented models
+        let mut old = serde_json::to_value(&r).unwrap();
+        old["spec"].as_object_mut().unwrap().remove("setup");
+        let back: Record = serde_json::from_value(old).unwrap();
+        assert_eq!(back.spec.setup, Setup::Documented);
+    }
+
+    /// The standard grid measures each shipped scene at the case's resolutions with the
+    /// scene's own models (none of the documented sweep's pins); the quick grid (CI) does not.
+    #[test]
+    fn the_standard_grid_runs_each_shipped_scene_at_its_resolutions() {
+        let grid = Grid::standard();
+        let specs = grid.standard_specs();
+        for case in Case::ALL {
+            let shipped: Vec<&RunSpec> = specs
+                .iter()
+                .filter(|s| s.case == case && s.setup == Setup::Shipped)
+                .collect();
+            assert_eq!(shipped.len(), grid.dps(case).len(), "{case:?}");
+            let scene = sph_solver::Scene::load(case.scene(), &[]).unwrap();
+            for s in shipped {
+                assert_eq!(
+                    (s.scheme, s.kernel),
+                    (scene.scheme, scene.kernel),
+                    "{case:?}"
+                );
+                assert!(s.model_label().starts_with("shipped: "));
+                assert!(s.id().ends_with("_shipped"));
+                let run = s.scene().unwrap();
+                assert_eq!(run.dp, s.dp);
+                assert_eq!(
+                    run.physics,
+                    {
+                        let mut p = scene.physics.clone();
+                        // the scene's own models; only the resolution-dependent keys may differ
+                        p.c0 = run.physics.c0;
+                        p
+                    },
+                    "{case:?}: the shipped run changed a model"
+                );
+            }
+        }
+        let quick = Grid::quick().standard_specs();
+        assert!(quick.iter().all(|s| s.setup == Setup::Documented));
     }
 }
