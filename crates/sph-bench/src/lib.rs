@@ -1,6 +1,7 @@
 //! Accuracy against cost for the SPH solver: the validation scenes (Taylor–Green, dam break,
-//! Poiseuille, hydrostatic tank; the lid-driven cavity once it has a scene) run over a grid of
-//! kernel × h/dx × resolution × scheme × diffusion × boundary model.
+//! Poiseuille, hydrostatic tank, lid-driven cavity) run over a grid of kernel × h/dx ×
+//! resolution × scheme × diffusion × boundary model, and as they ship at the same resolutions
+//! ([`cases::Setup`]).
 //!
 //! Each run goes through a child process of the `sph-bench` executable (`run-one`), which
 //! measures its own peak memory; the sweep records the error against the reference, wall time,
@@ -10,7 +11,7 @@
 //! `failed` or `skipped`, never an abort.
 //!
 //! ```
-//! use sph_bench::cases::{Case, RunSpec};
+//! use sph_bench::cases::{Case, RunSpec, Setup};
 //! use sph_bench::sweep::{run_one, Status};
 //! use sph_solver::{BoundaryName, DiffusionName, KernelName, SchemeName};
 //!
@@ -23,6 +24,7 @@
 //!     dp: 0.1,
 //!     boundary: BoundaryName::Dbc,
 //!     t_end: Some(0.05),
+//!     setup: Setup::Documented,
 //! };
 //! let dir = std::env::temp_dir().join(format!("sph-bench-doc-{}", std::process::id()));
 //! let r = run_one(&spec, &dir);
