@@ -263,22 +263,18 @@ impl RunSpec {
     /// The `--set` overrides of this run on top of the case's scene (geometry that depends on
     /// the support radius is adjusted afterwards by [`scene`](Self::scene)).
     pub fn overrides(&self, base: &Scene) -> Vec<String> {
-        if self.setup == Setup::Shipped {
-            let mut v = self.case.run_overrides();
-            v.push(format!("dp={}", self.dp));
-            if let Some(t) = self.t_end {
-                v.push(format!("t_end={t}"));
-            }
-            return v;
-        }
-        let mut v = self.case.base_overrides();
+        let mut v = self.base_overrides();
         v.push(format!("dp={}", self.dp));
-        v.push(format!("kernel={}", self.kernel));
-        v.push(format!("physics.h_over_dp={}", self.h_over_dp));
-        v.push(format!("boundary={}", self.boundary));
         if let Some(t) = self.t_end {
             v.push(format!("t_end={t}"));
         }
+        if self.setup == Setup::Shipped {
+            // the scene's own models
+            return v;
+        }
+        v.push(format!("kernel={}", self.kernel));
+        v.push(format!("physics.h_over_dp={}", self.h_over_dp));
+        v.push(format!("boundary={}", self.boundary));
         v.extend(scheme_overrides(self.scheme, self.diffusion, base));
         if let Some(t) = &base.tank {
             // walls across this run's kernel support, for every scheme alike

@@ -909,17 +909,14 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         let owned = self.owned();
         self.state.truncate(owned);
         let mut flux = self.open.step_events(&mut self.state, dt, c0)?;
-        let mut parents: Vec<u32> = self.open.spawn_parents().collect();
         if let Some(ex) = &mut self.exchange {
             let mut masses = [flux.inflow, flux.outflow];
             ex.global_sum(&mut masses)?;
             [flux.inflow, flux.outflow] = masses;
-            parents = ex.gather_ids(&parents)?;
-            parents.sort_unstable();
+            ex.gather_ids(&mut self.open.parents)?;
+            self.open.parents.sort_unstable();
         }
-        let created = self
-            .open
-            .create_particles(&mut self.state, flux, &parents)?;
+        let created = self.open.create_particles(&mut self.state, flux)?;
         if let Some(ex) = &mut self.exchange {
             ex.set_owned(self.state.len());
         }

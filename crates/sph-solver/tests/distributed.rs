@@ -547,7 +547,7 @@ fn a_rank_that_fails_in_the_middle_of_a_step_ends_every_rank_with_its_message() 
         fn global_sum(&mut self, v: &mut [f64]) -> sph_core::SphResult<()> {
             self.inner.global_sum(v)
         }
-        fn gather_ids(&mut self, ids: &[u32]) -> sph_core::SphResult<Vec<u32>> {
+        fn gather_ids(&mut self, ids: &mut Vec<u32>) -> sph_core::SphResult<()> {
             self.inner.gather_ids(ids)
         }
         fn set_owned(&mut self, owned: usize) {

@@ -103,6 +103,8 @@ pub struct Halo<const D: usize> {
     /// Per step: the owned particles that left, by new owner, and the keep mask of the rest.
     leaving: Vec<Vec<u32>>,
     keep: Vec<bool>,
+    /// The reduction buffer of [`gather_ids`](DomainExchange::gather_ids).
+    gathered: Vec<f64>,
     stats: HaloStats,
 }
 
@@ -136,6 +138,7 @@ impl<const D: usize> Halo<D> {
             scratch: StateScratch::default(),
             leaving: Vec::new(),
             keep: Vec::new(),
+            gathered: Vec::new(),
             stats: HaloStats::default(),
         })
     }
@@ -481,24 +484,29 @@ impl<const D: usize> DomainExchange<f64, D> for Halo<D> {
         Ok(())
     }
 
-    fn gather_ids(&mut self, ids: &[u32]) -> SphResult<Vec<u32>> {
+    fn gather_ids(&mut self, ids: &mut Vec<u32>) -> SphResult<()> {
         self.peers_alive()?;
         let (me, size) = (self.comm.rank(), self.comm.size());
         // the counts, then every rank's ids in its slot (u32 is exact in f64)
-        let mut counts = vec![0.0; size];
-        counts[me] = ids.len() as f64;
-        self.reduce(&mut counts, Reduce::Sum);
-        let total = counts.iter().sum::<f64>() as usize;
-        if total == 0 {
-            return Ok(Vec::new());
+        let mut buf = std::mem::take(&mut self.gathered);
+        buf.clear();
+        buf.resize(size, 0.0);
+        buf[me] = ids.len() as f64;
+        self.reduce(&mut buf, Reduce::Sum);
+        let total = buf.iter().sum::<f64>() as usize;
+        let start = buf[..me].iter().sum::<f64>() as usize;
+        if total > 0 {
+            buf.clear();
+            buf.resize(total, 0.0);
+            for (slot, &id) in buf[start..].iter_mut().zip(ids.iter()) {
+                *slot = f64::from(id);
+            }
+            self.reduce(&mut buf, Reduce::Sum);
         }
-        let start = counts[..me].iter().sum::<f64>() as usize;
-        let mut all = vec![0.0; total];
-        for (slot, &id) in all[start..].iter_mut().zip(ids) {
-            *slot = f64::from(id);
-        }
-        self.reduce(&mut all, Reduce::Sum);
-        Ok(all.into_iter().map(|x| x as u32).collect())
+        ids.clear();
+        ids.extend(buf.iter().take(total).map(|&x| x as u32));
+        self.gathered = buf;
+        Ok(())
     }
 
     fn set_owned(&mut self, owned: usize) {

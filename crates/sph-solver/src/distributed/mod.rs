@@ -62,8 +62,8 @@ pub trait DomainExchange<T: Real, const D: usize>: Send {
     fn global_max(&mut self, values: &mut [T]) -> SphResult<()>;
     /// Each entry of `values` replaced by its sum over the ranks.
     fn global_sum(&mut self, values: &mut [T]) -> SphResult<()>;
-    /// Every rank's `ids`, concatenated in rank order (collective).
-    fn gather_ids(&mut self, ids: &[u32]) -> SphResult<Vec<u32>>;
+    /// `ids` replaced by every rank's `ids`, concatenated in rank order (collective).
+    fn gather_ids(&mut self, ids: &mut Vec<u32>) -> SphResult<()>;
     /// Between steps the owned particles changed in number (open boundaries created and
     /// removed some after the caller dropped the halo): the state holds `owned` particles and
     /// no halo until the next [`begin_step`](Self::begin_step).

@@ -34,6 +34,10 @@ pub(crate) struct OpenFlow<T: Real, const D: usize> {
     /// Per-step scratch: which particles stay, which are created, the buffer values.
     keep: Vec<bool>,
     spawn: Vec<NewParticle<T, D>>,
+    /// The ids of the particles whose replacements are created this step, ascending: this
+    /// rank's after [`step_events`](Self::step_events), every rank's once the caller has
+    /// gathered them.
+    pub parents: Vec<u32>,
     values: Vec<(Vector<T, D>, T)>,
 }
 
@@ -47,6 +51,7 @@ impl<T: Real, const D: usize> OpenFlow<T, D> {
             outflow_mass: T::zero(),
             keep: Vec::new(),
             spawn: Vec::new(),
+            parents: Vec::new(),
             values: Vec::new(),
         }
     }
@@ -128,8 +133,8 @@ impl<T: Real, const D: usize> OpenFlow<T, D> {
     /// history their own state) and are to be replaced at the back of the buffer; fluid
     /// entering an outlet becomes buffer; particles leaving a buffer's far side (or flowing back
     /// into an inlet) are removed. The state is compacted in place. Returns this step's flux;
-    /// the replacements wait in [`spawn_parents`](Self::spawn_parents) for
-    /// [`create_particles`](Self::create_particles).
+    /// the replacements wait for [`create_particles`](Self::create_particles), their parents in
+    /// [`parents`](Self::parents).
     pub fn step_events(
         &mut self,
         s: &mut ParticleState<T, D>,
@@ -138,6 +143,7 @@ impl<T: Real, const D: usize> OpenFlow<T, D> {
     ) -> SphResult<StepFlux<T>> {
         let mut flux = StepFlux::default();
         self.spawn.clear();
+        self.parents.clear();
         if !self.is_open() {
             return Ok(flux);
         }
@@ -225,28 +231,24 @@ impl<T: Real, const D: usize> OpenFlow<T, D> {
         }
         // in the order of the parents' ids, as `create_particles` numbers them
         self.spawn.sort_unstable_by_key(|q| q.id);
+        self.parents.extend(self.spawn.iter().map(|q| q.id));
         Ok(flux)
     }
 
-    /// The ids of the particles whose replacements this step's events created, ascending.
-    pub fn spawn_parents(&self) -> impl Iterator<Item = u32> + '_ {
-        self.spawn.iter().map(|q| q.id)
-    }
-
     /// Add this step's `flux` (of every rank) to the passed masses and append the replacements
-    /// [`step_events`](Self::step_events) found. `parents` are the parents of every rank's
-    /// replacements, ascending: each new particle is numbered `next_id` + the rank of its
-    /// parent among them, so the ids do not depend on how the particles are split over ranks
-    /// or ordered in memory. Returns whether particles were created here (their pressure is
-    /// then due).
+    /// [`step_events`](Self::step_events) found. [`parents`](Self::parents) must hold the
+    /// parents of every rank's replacements, ascending: each new particle is numbered
+    /// `next_id` + the rank of its parent among them, so the ids do not depend on how the
+    /// particles are split over ranks or ordered in memory. Returns whether particles were
+    /// created here (their pressure is then due).
     pub fn create_particles(
         &mut self,
         s: &mut ParticleState<T, D>,
         flux: StepFlux<T>,
-        parents: &[u32],
     ) -> SphResult<bool> {
         self.inflow_mass += flux.inflow;
         self.outflow_mass += flux.outflow;
+        let parents = &self.parents;
         for q in &self.spawn {
             let rank = parents.binary_search(&q.id).map_err(|_| {
                 sph_core::SphError::Other(format!(

@@ -891,17 +891,20 @@ mod tests {
         Scene::parse(DAM, &all)
     }
 
+    const TGV: &str = include_str!("../../../../scenes/taylor_green_2d.toml");
+
+    /// The Taylor–Green scene with `sets`, parsed.
+    fn tgv(sets: &[&str]) -> Result<Scene, SphError> {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        Scene::parse(TGV, &sets)
+    }
+
     /// `physics.transport_velocity` is a typed word (an unknown one is an error naming the key
     /// and listing the valid words), off by default; its background pressure defaults to
     /// ρ0 c0² and the combinations without a meaning are errors naming the key.
     #[test]
     fn transport_velocity_is_a_word_and_its_conflicts_name_the_key() {
-        const TGV: &str = include_str!("../../../../scenes/taylor_green_2d.toml");
-        let parse = |sets: &[&str]| {
-            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-            Scene::parse(TGV, &sets)
-        };
-        let off = parse(&[]).unwrap();
+        let off = tgv(&[]).unwrap();
         assert_eq!(off.physics.transport_velocity, TransportVelocity::None);
         assert_eq!(off.background_pressure(), None);
         let unknown = err(TGV, &["physics.transport_velocity=tvf"]);
@@ -916,12 +919,10 @@ mod tests {
         let shifted = "physics.transport=shifted";
         // ρ0 = 1, c0 = 10 in the scene: p_b = ρ0 c0² = 100 exactly
         assert_eq!(
-            parse(&[on, no_shift, shifted])
-                .unwrap()
-                .background_pressure(),
+            tgv(&[on, no_shift, shifted]).unwrap().background_pressure(),
             Some(100.0)
         );
-        let set = parse(&[on, no_shift, shifted, "physics.background_pressure=25"]).unwrap();
+        let set = tgv(&[on, no_shift, shifted, "physics.background_pressure=25"]).unwrap();
         assert_eq!(set.background_pressure(), Some(25.0));
         // the scene shifts (A = 10): the transport velocity replaces shifting
         assert!(err(TGV, &[on, shifted]).contains("physics.shifting"));
@@ -945,29 +946,22 @@ mod tests {
         );
         assert!(eulerian.contains("physics.transport"), "{eulerian}");
         // rale-sph's shifted transport takes its δv from the background pressure
-        assert!(parse(&[on, no_shift, "scheme=rale-sph", "physics.transport=shifted"]).is_ok());
-        assert!(parse(&[on, no_shift, "scheme=rsph", "physics.transport=lagrangian"]).is_ok());
+        assert!(tgv(&[on, no_shift, "scheme=rale-sph", "physics.transport=shifted"]).is_ok());
+        assert!(tgv(&[on, no_shift, "scheme=rsph", "physics.transport=lagrangian"]).is_ok());
     }
 
     /// The vortex ships Eulerian R-ALE-SPH: another scheme on it is refused with the key to
     /// set and its value, and runs with that key set; the normalisation is a word.
     #[test]
     fn another_scheme_on_the_eulerian_vortex_names_the_transport_to_set() {
-        const TGV: &str = include_str!("../../../../scenes/taylor_green_2d.toml");
-        let parse = |sets: &[&str]| {
-            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-            Scene::parse(TGV, &sets)
-        };
-        let shipped = parse(&[]).unwrap();
+        let shipped = tgv(&[]).unwrap();
         assert_eq!(shipped.physics.transport, Some(Transport::Eulerian));
         assert_eq!(
             shipped.physics.morris_normalisation,
             MorrisNormalisation::Lattice
         );
         for scheme in ["wcsph", "delta-sph", "rsph"] {
-            let e = parse(&[&format!("scheme={scheme}")])
-                .unwrap_err()
-                .to_string();
+            let e = tgv(&[&format!("scheme={scheme}")]).unwrap_err().to_string();
             assert!(
                 e.contains("physics.transport") && e.contains("\"lagrangian\""),
                 "{e}"
@@ -981,9 +975,9 @@ mod tests {
                 "physics.transport=lagrangian",
                 diffusion,
             ];
-            assert!(parse(&sets).is_ok(), "{scheme}");
+            assert!(tgv(&sets).is_ok(), "{scheme}");
         }
-        let e = parse(&["physics.morris_normalisation=moment"])
+        let e = tgv(&["physics.morris_normalisation=moment"])
             .unwrap_err()
             .to_string();
         assert!(
@@ -998,7 +992,7 @@ mod tests {
             "{}",
             shipped.morris_nu()
         );
-        let plain = parse(&["physics.morris_normalisation=none"]).unwrap();
+        let plain = tgv(&["physics.morris_normalisation=none"]).unwrap();
         assert_eq!(plain.morris_nu(), 0.01);
     }
 
