@@ -4,8 +4,14 @@ use crate::{check_input, NeighborList, NeighborSearch, Periodicity};
 use rayon::prelude::*;
 use sph_core::{Real, SphResult, Vector};
 
-/// Largest number of cells per axis of the neighbourhood of a cell (offsets −1, 0, +1).
-const MAX_AXIS_CELLS: usize = 3;
+/// Cells per axis between a cell and the farthest that can hold neighbours: cells have edge
+/// ≥ R / STENCIL, so the neighbours of a particle lie within ±STENCIL cells along each axis.
+/// Cells of R/2 (5^D cells, 31 % fewer candidate distances in 2D) were no faster on the 2D
+/// dam break and the MLS tank (one thread, alternating runs: within the host's noise).
+const STENCIL: i64 = 1;
+
+/// Largest number of cells per axis of the neighbourhood of a cell (offsets −S … S).
+const MAX_AXIS_CELLS: usize = 2 * STENCIL as usize + 1;
 
 /// Cell linked list (the lecture's linked-list algorithm; Monaghan & Lattanzio 1985) over a grid
 /// of cells of edge ≥ R: the neighbours of a particle lie in its own cell and the 3^D − 1 cells
@@ -84,6 +90,27 @@ impl<const D: usize> Grid<D> {
         key
     }
 
+    /// The cells along axis 0 that can hold neighbours of a particle in cell `c0`, as runs of
+    /// consecutive cells (first, last): their keys are consecutive too (axis 0 varies fastest),
+    /// so each run is one slot range. One run, or two where a periodic axis wraps around; in
+    /// the order of the offsets −S … S, as [`axis_cells`](Self::axis_cells) lists them.
+    #[inline(always)]
+    fn axis0_runs(&self, c0: i64) -> ([(i64, i64); 2], usize) {
+        let n = self.n[0];
+        let (lo, hi) = (c0 - STENCIL, c0 + STENCIL);
+        if !self.periodic[0] {
+            ([(lo.max(0), hi.min(n - 1)), (0, 0)], 1)
+        } else if n < MAX_AXIS_CELLS as i64 {
+            ([(0, n - 1), (0, 0)], 1)
+        } else if lo < 0 {
+            ([(lo + n, n - 1), (0, hi)], 2)
+        } else if hi >= n {
+            ([(lo, n - 1), (0, hi - n)], 2)
+        } else {
+            ([(lo, hi), (0, 0)], 1)
+        }
+    }
+
     fn cell_count(&self) -> u128 {
         self.n.iter().map(|&n| n as u128).product()
     }
@@ -95,13 +122,13 @@ impl<const D: usize> Grid<D> {
         let mut counts = [0usize; D];
         for k in 0..D {
             let n = self.n[k];
-            if self.periodic[k] && n < 3 {
+            if self.periodic[k] && n < MAX_AXIS_CELLS as i64 {
                 for (m, cell) in cells[k].iter_mut().take(n as usize).enumerate() {
                     *cell = m as i64;
                 }
                 counts[k] = n as usize;
             } else {
-                for o in -1..=1 {
+                for o in -STENCIL..=STENCIL {
                     let mut ck = c[k] + o;
                     if self.periodic[k] {
                         ck = ck.rem_euclid(n);
@@ -225,7 +252,7 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
             }
         }
         let eps = T::EPSILON.to_f64();
-        let cell = r * (1.0 + 1e-6) + 16.0 * eps * scale;
+        let cell = (r * (1.0 + 1e-6) + 16.0 * eps * scale) / STENCIL as f64;
         let mut g = Grid::empty();
         for k in 0..D {
             if self.periodicity.periodic[k] {
@@ -253,7 +280,9 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
             }
         }
         let cells = g.cell_count();
-        g.dense = cells <= (4 * pos.len() as u128).max(1 << 16) && cells < u32::MAX as u128;
+        let per_particle = 4 * (STENCIL as u128).pow(D as u32);
+        g.dense =
+            cells <= (per_particle * pos.len() as u128).max(1 << 16) && cells < u32::MAX as u128;
         g
     }
 
@@ -337,19 +366,18 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
         self.sparse_start.push(self.sparse_pairs.len() as u32);
     }
 
+    /// The slot range of the cells with keys `first..=last`.
     #[inline(always)]
-    fn cell_range(&self, key: u64) -> (usize, usize) {
+    fn key_range(&self, first: u64, last: u64) -> (usize, usize) {
         if self.grid.dense {
-            let k = key as usize;
-            (self.cell_start[k] as usize, self.cell_start[k + 1] as usize)
+            (
+                self.cell_start[first as usize] as usize,
+                self.cell_start[last as usize + 1] as usize,
+            )
         } else {
-            match self.sparse_keys.binary_search(&key) {
-                Ok(s) => (
-                    self.sparse_start[s] as usize,
-                    self.sparse_start[s + 1] as usize,
-                ),
-                Err(_) => (0, 0),
-            }
+            let a = self.sparse_keys.partition_point(|&k| k < first);
+            let b = self.sparse_keys.partition_point(|&k| k <= last);
+            (self.sparse_start[a] as usize, self.sparse_start[b] as usize)
         }
     }
 
@@ -375,7 +403,9 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
         });
     }
 
-    /// Call `f(lo, hi)` with the slot range of every cell that can hold neighbours of `x`.
+    /// Call `f(lo, hi)` with the slot ranges of the cells that can hold neighbours of `x`, a
+    /// range per run of cells along axis 0 ([`Grid::axis0_runs`]; 3 or 9 ranges in 2D or 3D
+    /// instead of 9 or 27 cells), in the order of the cells.
     #[inline(always)]
     fn visit_cells<F: FnMut(usize, usize)>(&self, x: &Vector<T, D>, mut f: F) {
         if self.order.is_empty() {
@@ -383,16 +413,20 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
         }
         let c = self.grid.coord(x);
         let (cells, counts) = self.grid.axis_cells(&c);
+        let (runs, nruns) = self.grid.axis0_runs(c[0]);
         let mut idx = [0usize; D];
         'outer: loop {
             let mut cc = [0i64; D];
-            for k in 0..D {
+            for k in 1..D {
                 cc[k] = cells[k][idx[k]];
             }
-            let (lo, hi) = self.cell_range(self.grid.key(&cc));
-            f(lo, hi);
-            // next combination of per-axis cells
-            for k in 0..D {
+            let row = self.grid.key(&cc);
+            for &(first, last) in &runs[..nruns] {
+                let (lo, hi) = self.key_range(row + first as u64, row + last as u64);
+                f(lo, hi);
+            }
+            // next combination of the cells along the other axes
+            for k in 1..D {
                 idx[k] += 1;
                 if idx[k] < counts[k] {
                     continue 'outer;

@@ -51,6 +51,15 @@ impl<T: Real, const D: usize> Default for Renormalization<T, D> {
 }
 
 impl<T: Real, const D: usize> Renormalization<T, D> {
+    /// The correction L_i = M_i⁻¹ alone of [`from_moment`](Self::from_moment) (the identity
+    /// where M_i is ill-conditioned), without the smallest eigenvalue that only free-surface
+    /// detection reads: the support pass calls this once or twice per fluid particle and
+    /// evaluation, where the Jacobi sweeps of the eigenvalue took 3 % of an MLS tank's run.
+    #[inline]
+    pub fn matrix_of(m: &Matrix<T, D>, cfg: &RenormalizationConfig<T>) -> Matrix<T, D> {
+        try_inverse_conditioned(m, cfg.max_condition).unwrap_or_else(Matrix::identity)
+    }
+
     /// From an accumulated moment matrix M_i ([`pair::renormalization_moment`]).
     #[inline]
     pub fn from_moment(m: &Matrix<T, D>, cfg: &RenormalizationConfig<T>) -> Self {

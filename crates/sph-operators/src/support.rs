@@ -165,10 +165,10 @@ impl<T: Real, const D: usize> SupportSums<T, D> {
     }
 
     /// The MLS kernel correction L_i = M_i⁻¹, the identity where M_i is ill-conditioned
-    /// ([`Renormalization::from_moment`]).
+    /// ([`Renormalization::matrix_of`]).
     #[inline(always)]
     pub fn mls_correction(&self, cfg: &RenormalizationConfig<T>) -> Matrix<T, D> {
-        Renormalization::from_moment(&self.moment, cfg).matrix
+        Renormalization::matrix_of(&self.moment, cfg)
     }
 
     /// The renormalised gradients (⟨∇ρ⟩^L_i, ⟨∇v⟩^L_i) = (L^f_i Σ(ρ_j − ρ_i)∇W V_j,
@@ -178,7 +178,7 @@ impl<T: Real, const D: usize> SupportSums<T, D> {
         &self,
         cfg: &RenormalizationConfig<T>,
     ) -> (Vector<T, D>, Matrix<T, D>) {
-        let l = Renormalization::from_moment(&self.fluid_moment, cfg).matrix;
+        let l = Renormalization::matrix_of(&self.fluid_moment, cfg);
         (l * self.grad_rho, (l * self.grad_vel).transpose())
     }
 

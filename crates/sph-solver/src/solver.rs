@@ -20,7 +20,7 @@ use crate::passes::checks::{check_state, At};
 use crate::passes::density::{lattice_kappa, summation_density, update_pressure};
 use crate::passes::integrate::{self, StepStart, Update};
 use crate::passes::open::OpenFlow;
-use crate::passes::pairs::{self, BlockScratch};
+use crate::passes::pairs::{self, BlockScratch, PairInputs, PairRatesOf};
 use crate::passes::shifting::shift_particles;
 use crate::passes::support::{support_pass, SupportModels};
 use crate::passes::timestep::{add_gravity, cfl_time_step, gravity_at};
@@ -191,26 +191,20 @@ trait Discretisation<T: Real, const D: usize, N>: Sync {
         mode: WallVelocity,
         out: &mut [Vector<T, D>],
     );
+    /// The symmetric pair loop ([`pairs::pair_rates`]): the rates of a force evaluation and the
+    /// largest |μ_ij|, or the density and mass rates alone (and zero).
     #[allow(clippy::too_many_arguments)]
-    fn force_rates(
+    fn pair_rates(
         &self,
         nb: &N,
         s: &mut ParticleState<T, D>,
+        rates: PairRatesOf,
         up: Vector<T, D>,
         walls_evolve: bool,
         drift_scale: T,
         owned: usize,
         blocks: &mut Vec<BlockScratch<T, D>>,
     ) -> T;
-    fn density_rates(
-        &self,
-        nb: &N,
-        s: &mut ParticleState<T, D>,
-        up: Vector<T, D>,
-        walls_evolve: bool,
-        drift_scale: T,
-        owned: usize,
-    );
     #[allow(clippy::too_many_arguments)]
     fn shift_particles(
         &self,
@@ -336,30 +330,30 @@ where
     ) {
         dbc_wall_velocities(nb, &self.kernel, p, mode, out);
     }
-    fn force_rates(
+    fn pair_rates(
         &self,
         nb: &N,
         s: &mut ParticleState<T, D>,
+        rates: PairRatesOf,
         up: Vector<T, D>,
         walls_evolve: bool,
         drift_scale: T,
         owned: usize,
         blocks: &mut Vec<BlockScratch<T, D>>,
     ) -> T {
-        let (k, sc) = (&self.kernel, &self.scheme);
-        pairs::force_rates(nb, k, sc, s, up, walls_evolve, drift_scale, owned, blocks)
-    }
-    fn density_rates(
-        &self,
-        nb: &N,
-        s: &mut ParticleState<T, D>,
-        up: Vector<T, D>,
-        walls_evolve: bool,
-        drift_scale: T,
-        owned: usize,
-    ) {
-        let (k, sc) = (&self.kernel, &self.scheme);
-        pairs::density_rates(nb, k, sc, s, up, walls_evolve, drift_scale, owned);
+        let inputs = PairInputs {
+            nb,
+            kernel: &self.kernel,
+            scheme: &self.scheme,
+            up,
+            walls_evolve,
+            drift_scale,
+            owned,
+        };
+        match rates {
+            PairRatesOf::Forces => pairs::pair_rates::<T, D, K, S, N, true>(&inputs, s, blocks),
+            PairRatesOf::Density => pairs::pair_rates::<T, D, K, S, N, false>(&inputs, s, blocks),
+        }
     }
     fn shift_particles(
         &self,
@@ -1133,9 +1127,10 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         // the rates below)
         let drift_scale = self.drift_scale(self.clock.last_dt);
         let owned = self.owned();
-        let mu_max = m.force_rates(
+        let mu_max = m.pair_rates(
             &self.neighbors,
             &mut self.state,
+            PairRatesOf::Forces,
             self.up,
             walls_evolve,
             drift_scale,
@@ -1170,13 +1165,15 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         self.pair_fields(m)?;
         let drift_scale = self.drift_scale(self.clock.last_dt);
         let owned = self.owned();
-        m.density_rates(
+        m.pair_rates(
             &self.neighbors,
             &mut self.state,
+            PairRatesOf::Density,
             self.up,
             self.boundary.evolves_wall_density(),
             drift_scale,
             owned,
+            &mut self.scratch.blocks,
         );
         Ok(())
     }

@@ -1,11 +1,10 @@
-//! The pair loops: the symmetric loop of a force evaluation (accelerations, density and mass
-//! rates, every pair once) and the one-sided loop of the density rates alone (kick–drift–kick).
-//! These are the only code generic over the scheme: everything a pair needs of the particles
-//! is gathered by [`PairView`], and what a pair of kinds contributes is decided in one match
-//! per loop.
+//! The pair loop: the symmetric loop, every pair once, of a force evaluation (accelerations,
+//! density and mass rates) and of the density rates alone (kick–drift–kick). It is the only
+//! code generic over the scheme: everything a pair needs of the particles is gathered by
+//! [`PairView`], and what a pair of kinds contributes is decided in one match.
 
+use super::each_block;
 use super::integrate::Drift;
-use super::{each_block, each_particle};
 use crate::state::ParticleState;
 use rayon::prelude::*;
 use sph_core::{Matrix, ParticleKind, Particles, Real, Vector};
@@ -168,6 +167,30 @@ impl<T: Real, const D: usize> Default for BlockScratch<T, D> {
     }
 }
 
+/// What the symmetric pair loop computes ([`pair_rates`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum PairRatesOf {
+    /// A force evaluation: accelerations, density and mass rates, the largest |μ_ij|.
+    Forces,
+    /// The density and mass rates alone (the density drift of kick–drift–kick).
+    Density,
+}
+
+/// What the symmetric pair loop reads besides the state ([`pair_rates`]).
+pub(crate) struct PairInputs<'a, T: Real, const D: usize, K: Kernel, S, N> {
+    pub nb: &'a N,
+    pub kernel: &'a ScaledKernel<K, T, D>,
+    pub scheme: &'a S,
+    /// The unit vector up (the hydrostatic terms' z_ij).
+    pub up: Vector<T, D>,
+    /// Whether wall densities evolve (DBC).
+    pub walls_evolve: bool,
+    /// The scale of the shifted transport velocity ([`Drift`]).
+    pub drift_scale: T,
+    /// The particles this rank owns (the halo follows them).
+    pub owned: usize,
+}
+
 /// Particles per block of the symmetric pair loop, for small runs ([`pair_blocks`]): small
 /// enough that a run of a thousand particles still has a block per thread and some to balance
 /// (at 1024 such runs had one block, a serial pair loop, and took 1.6× the wall time on 2
@@ -188,8 +211,8 @@ pub(crate) fn pair_blocks(n: usize) -> usize {
     (n / PAIR_BLOCK).clamp(1, MAX_PAIR_BLOCKS)
 }
 
-/// The rates of the symmetric pair loop into `s.acc`, `s.drho`, `s.dmass` (gravity not yet
-/// added); returns the largest |μ_ij| for the time step. `drift_scale` is the scale of the
+/// `FORCES = true`: the rates of a force evaluation into `s.acc`, `s.drho`, `s.dmass` (gravity
+/// not yet added); returns the largest |μ_ij| for the time step. `drift_scale` is the scale of the
 /// shifted transport velocity (see [`Drift`]).
 ///
 /// Every pair is evaluated once, from its lower index, and both particles receive their share
@@ -204,16 +227,16 @@ pub(crate) fn pair_blocks(n: usize) -> usize {
 /// fluid–wall pair takes the scheme's wall term for the fluid and, when `walls_evolve` (DBC),
 /// the wall's density rate. A wall particle still owns its pairs with later fluid particles
 /// even when wall densities do not evolve (mDBC), since they give the fluid its wall term.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn force_rates<T, const D: usize, K, S, N>(
-    nb: &N,
-    kernel: &ScaledKernel<K, T, D>,
-    scheme: &S,
+///
+/// `FORCES = false`: the density (and mass) rates alone, into `s.drho` and `s.dmass`, with
+/// `s.acc` left as it is and the returned maximum zero: the density drift of the
+/// kick–drift–kick integrator, which drifts ρ with the half-step velocity. Same pairs and
+/// kinds, every pair once (as a one-sided loop over each particle's neighbours it took more
+/// time than the whole force evaluation: 43 % against 40 % of an R-SPH dam break); the
+/// accelerations it does not accumulate are not computed where the compiler sees them unused.
+pub(crate) fn pair_rates<T, const D: usize, K, S, N, const FORCES: bool>(
+    inputs: &PairInputs<'_, T, D, K, S, N>,
     s: &mut ParticleState<T, D>,
-    up: Vector<T, D>,
-    walls_evolve: bool,
-    drift_scale: T,
-    owned: usize,
     blocks: &mut Vec<BlockScratch<T, D>>,
 ) -> T
 where
@@ -222,6 +245,15 @@ where
     S: FluidScheme<T, D>,
     N: NeighborVisitor<T, D>,
 {
+    let PairInputs {
+        nb,
+        kernel,
+        scheme,
+        up,
+        walls_evolve,
+        drift_scale,
+        owned,
+    } = *inputs;
     let n = s.len();
     let (view, (acc_out, drho_out, dmass_out)) = split(s, scheme.transport(), drift_scale);
     let (pos, kind) = (&view.p.pos, &view.p.kind);
@@ -241,11 +273,15 @@ where
         let start = b * block_len;
         let end = start + acc.len();
         let spill_len = window.min(n - end);
-        acc.fill(zero);
+        if FORCES {
+            acc.fill(zero);
+        }
         drho.fill(T::zero());
         dmass.fill(T::zero());
         scratch.acc.clear();
-        scratch.acc.resize(spill_len, zero);
+        if FORCES {
+            scratch.acc.resize(spill_len, zero);
+        }
         scratch.drho.clear();
         scratch.drho.resize(spill_len, T::zero());
         scratch.dmass.clear();
@@ -312,22 +348,28 @@ where
                     }
                     (Buffer, _) => return,
                 };
-                a_i += ri.acc;
+                if FORCES {
+                    a_i += ri.acc;
+                    mu = mu.max(ri.mu);
+                }
                 d_i += ri.drho;
-                mu = mu.max(ri.mu);
                 if S::EVOLVES_MASS {
                     m_i += ri.dmass;
                 }
                 if j >= owned {
                     // a halo particle: its rates are its owner's
                 } else if j < end {
-                    acc[j - start] += rj.acc;
+                    if FORCES {
+                        acc[j - start] += rj.acc;
+                    }
                     drho[j - start] += rj.drho;
                     if S::EVOLVES_MASS {
                         dmass[j - start] += rj.dmass;
                     }
                 } else if j - end < spill_len {
-                    scratch.acc[j - end] += rj.acc;
+                    if FORCES {
+                        scratch.acc[j - end] += rj.acc;
+                    }
                     scratch.drho[j - end] += rj.drho;
                     if S::EVOLVES_MASS {
                         scratch.dmass[j - end] += rj.dmass;
@@ -336,7 +378,9 @@ where
                     scratch.overflow.push((j as u32, rj.acc, rj.drho, rj.dmass));
                 }
             });
-            acc[i - start] += a_i;
+            if FORCES {
+                acc[i - start] += a_i;
+            }
             drho[i - start] += d_i;
             dmass[i - start] += m_i;
             scratch.mu = mu;
@@ -345,76 +389,25 @@ where
     let mut mu_max = T::zero();
     for (b, scratch) in blocks.iter().take(nblocks).enumerate() {
         let end = ((b + 1) * block_len).min(n);
-        for (k, (a, d)) in scratch.acc.iter().zip(&scratch.drho).enumerate() {
+        for (k, a) in scratch.acc.iter().enumerate() {
             acc_out[end + k] += *a;
+        }
+        for (k, d) in scratch.drho.iter().enumerate() {
             drho_out[end + k] += *d;
         }
         for (k, m) in scratch.dmass.iter().enumerate() {
             dmass_out[end + k] += *m;
         }
         for &(j, a, d, m) in &scratch.overflow {
-            acc_out[j as usize] += a;
+            if FORCES {
+                acc_out[j as usize] += a;
+            }
             drho_out[j as usize] += d;
             dmass_out[j as usize] += m;
         }
         mu_max = mu_max.max(scratch.mu);
     }
     mu_max
-}
-
-/// Density (and mass) rates alone, at the current positions and velocities, into `s.drho` and
-/// `s.dmass`: a one-sided loop over each particle's neighbours (the kick–drift–kick integrator
-/// drifts ρ with the half-step velocity). Fluid particles take the scheme's fluid term from
-/// fluid and buffer neighbours and its wall term from walls; walls, when `walls_evolve` (DBC),
-/// their density rate from the fluid.
-pub(crate) fn density_rates<T, const D: usize, K, S, N>(
-    nb: &N,
-    kernel: &ScaledKernel<K, T, D>,
-    scheme: &S,
-    s: &mut ParticleState<T, D>,
-    up: Vector<T, D>,
-    walls_evolve: bool,
-    drift_scale: T,
-    owned: usize,
-) where
-    T: Real,
-    K: Kernel,
-    S: FluidScheme<T, D>,
-    N: NeighborVisitor<T, D>,
-{
-    let (view, (_, drho_out, dmass_out)) = split(s, scheme.transport(), drift_scale);
-    let (pos, kind) = (&view.p.pos, &view.p.kind);
-    let outs = drho_out.par_iter_mut().zip(dmass_out.par_iter_mut());
-    each_particle(outs, |i, (drho, dmass)| {
-        let pi = view.get(i);
-        let (mut d, mut dm) = (T::zero(), T::zero());
-        let fluid_i = kind[i] == ParticleKind::Fluid;
-        // the halo's rates are its owners'
-        if i < owned && (fluid_i || (walls_evolve && kind[i] == ParticleKind::Boundary)) {
-            nb.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
-                let fluid_j = kind[j] == ParticleKind::Fluid;
-                let f = kernel.f(r2.sqrt());
-                let pair = view.pair(i, j, x_ij, r2, f, &up, (fluid_i, fluid_j));
-                let pj = view.get(j);
-                use ParticleKind::{Boundary, Buffer, Fluid};
-                let r = match (kind[i], kind[j]) {
-                    (Fluid, Fluid | Buffer) => scheme.fluid_pair(&pi, &pj, &pair),
-                    (Fluid, Boundary) => scheme.wall_pair(&pi, &pj, &pair),
-                    (Boundary, Fluid) => PairRates {
-                        drho: scheme.wall_density_rate(&pi, &pj, &pair),
-                        ..PairRates::default()
-                    },
-                    _ => PairRates::default(),
-                };
-                d += r.drho;
-                if S::EVOLVES_MASS {
-                    dm += r.dmass;
-                }
-            });
-        }
-        *drho = d;
-        *dmass = dm;
-    });
 }
 
 #[cfg(test)]
