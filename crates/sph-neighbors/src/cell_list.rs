@@ -93,7 +93,8 @@ impl<const D: usize> Grid<D> {
     /// The cells along axis 0 that can hold neighbours of a particle in cell `c0`, as runs of
     /// consecutive cells (first, last): their keys are consecutive too (axis 0 varies fastest),
     /// so each run is one slot range. One run, or two where a periodic axis wraps around; in
-    /// the order of the offsets −S … S, as [`axis_cells`](Self::axis_cells) lists them.
+    /// the order of the offsets −S … S, as [`axis_cells`](Self::axis_cells) lists the other
+    /// axes' cells.
     #[inline(always)]
     fn axis0_runs(&self, c0: i64) -> ([(i64, i64); 2], usize) {
         let n = self.n[0];
@@ -115,12 +116,14 @@ impl<const D: usize> Grid<D> {
         self.n.iter().map(|&n| n as u128).product()
     }
 
-    /// The (deduplicated) cells along each axis that can hold neighbours of cell `c`.
+    /// The (deduplicated) cells along each axis but axis 0 (which goes by
+    /// [`axis0_runs`](Self::axis0_runs)) that can hold neighbours of cell `c`, in the order of
+    /// the offsets −S … S; entry 0 is left empty.
     #[inline(always)]
     fn axis_cells(&self, c: &[i64; D]) -> ([[i64; MAX_AXIS_CELLS]; D], [usize; D]) {
         let mut cells = [[0i64; MAX_AXIS_CELLS]; D];
         let mut counts = [0usize; D];
-        for k in 0..D {
+        for k in 1..D {
             let n = self.n[k];
             if self.periodic[k] && n < MAX_AXIS_CELLS as i64 {
                 for (m, cell) in cells[k].iter_mut().take(n as usize).enumerate() {
