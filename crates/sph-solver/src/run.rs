@@ -51,7 +51,7 @@ pub struct RunOptions<'a> {
     /// Output directory (created).
     pub out_dir: PathBuf,
     /// Called after every observation interval.
-    pub progress: Option<&'a mut dyn FnMut(&Progress)>,
+    pub progress: Option<&'a mut (dyn FnMut(&Progress) + Send)>,
     /// Write VTK frames (the scene's `output.frame_interval` sets how often).
     pub write_frames: bool,
     /// Set (by a signal handler, say) to stop the run at the end of the current step: it
@@ -140,7 +140,9 @@ fn write_checkpoint<const D: usize>(
 
 /// Run a validated scene. Set-up problems (bad geometry, unwritable directory) are returned as
 /// errors before anything runs; a run that starts always ends with `summary.json` written, with
-/// `status: failed` and the error if it diverged.
+/// `status: failed` and the error if it diverged. Without `opts.comm`, the run goes on a
+/// thread of rayon's pool (the global one, or the caller's if it is in one), so the callbacks
+/// of `opts` are `Send`.
 pub fn run_scene(scene: &Scene, opts: RunOptions<'_>) -> SphResult<Summary> {
     run_scene_on(scene, opts, None)
 }
@@ -187,7 +189,7 @@ pub fn run_scene_on(
         }
     }
     create_out_dir(&opts.out_dir)?;
-    match scene.dimension {
+    on_worker(opts.comm.is_some(), move || match scene.dimension {
         2 => Dispatch::<2> {
             scene,
             opts,
@@ -204,11 +206,25 @@ pub fn run_scene_on(
             "dimension",
             format!("must be 2 or 3, got {d}"),
         )),
+    })
+}
+
+/// Run a whole CPU run on a thread of rayon's pool (the global one, or the one the caller is
+/// in): a pass's parallel loop then starts from a worker, which takes its share of the work,
+/// and a loop of one task (the per-particle updates of a small run) runs inline, where from
+/// any other thread every loop is handed to the pool and waited for. Ranks of a distributed
+/// run stay on their own threads (`ranks`): ranks that are threads of one program block on one
+/// another, and more of them than workers would wait for ever in the pool's queue.
+fn on_worker<R: Send>(ranks: bool, run: impl FnOnce() -> R + Send) -> R {
+    if ranks {
+        run()
+    } else {
+        rayon::scope(|_| run())
     }
 }
 
 /// What [`run_scene_inspect`] calls with the particles at the end of a run.
-pub type Inspect<'a, const D: usize> = dyn FnMut(&Particles<f64, D>) + 'a;
+pub type Inspect<'a, const D: usize> = dyn FnMut(&Particles<f64, D>) + Send + 'a;
 
 /// The particles [`run_scene_inspect`] hands over at the end of a run, by dimension.
 pub enum Inspector<'a, 'b> {
@@ -241,7 +257,7 @@ pub fn run_scene_inspect(
         ));
     }
     create_out_dir(&opts.out_dir)?;
-    match inspector {
+    on_worker(opts.comm.is_some(), move || match inspector {
         Inspector::Two(inspect) => Dispatch::<2> {
             scene,
             opts,
@@ -254,7 +270,7 @@ pub fn run_scene_inspect(
             inspect: Some(inspect),
         }
         .run(),
-    }
+    })
 }
 
 fn create_out_dir(dir: &Path) -> SphResult<()> {

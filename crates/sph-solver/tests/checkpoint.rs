@@ -91,6 +91,31 @@ fn particles_are_bit_identical_for_1_2_and_3_threads() {
     }
 }
 
+/// A run started from a thread outside rayon's pool (this test's) runs on one of its workers
+/// (`run::on_worker`), so that every pass's parallel loop starts from a worker rather than
+/// being handed over and waited for: the progress callback, which the run loop calls, sees a
+/// worker's index; and the inspector, called at the end of the run, does too.
+#[test]
+fn a_run_started_outside_the_pool_runs_on_one_of_its_workers() {
+    assert_eq!(rayon::current_thread_index(), None, "the test's own thread");
+    let mut sets = DAM.to_vec();
+    sets.push("output.observe_interval=0.001");
+    let sc = scene("dam_break_2d", &sets);
+    let d = dir("on_worker");
+    let mut seen = Vec::new();
+    let mut report = |_: &sph_solver::Progress| seen.push(rayon::current_thread_index());
+    let mut opts = RunOptions::new(&d);
+    opts.progress = Some(&mut report);
+    let mut at_end = None;
+    let mut inspect = |_: &Particles<f64, 2>| at_end = Some(rayon::current_thread_index());
+    let s = run_scene_inspect(&sc, opts, Inspector::Two(&mut inspect)).unwrap();
+    let _ = std::fs::remove_dir_all(&d);
+    assert_eq!(s.status, RunStatus::Completed, "{:?}", s.error);
+    assert!(seen.len() >= 3, "progress reported {} times", seen.len());
+    assert!(seen.iter().all(Option::is_some), "progress on {seen:?}");
+    assert!(matches!(at_end, Some(Some(_))), "inspector on {at_end:?}");
+}
+
 /// Run `sets` straight to t_end in one directory, and in another with a checkpoint at
 /// `t_ckpt`; then restart the second from its checkpoint (its CSV rows and frames after the
 /// checkpoint are there, as if it had been killed just before the end) and require the same
