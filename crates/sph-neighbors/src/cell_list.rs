@@ -72,8 +72,8 @@ impl<const D: usize> Grid<D> {
             let t = (x[k].to_f64() - self.origin[k]) * self.inv_cell[k];
             // Saturating float → int conversion; clamping is conservative (see module tests).
             // Off the periodic axes truncation gives the cell of floor(t): the two differ only
-            // for t < 0, which clamps to cell 0 either way (floor is a libm call on x86-64
-            // without SSE4.1: 1.3 % of the solver's integration tests).
+            // for t < 0, which clamps to cell 0 either way (floor is a libm call on baseline
+            // x86-64, which has no SSE4.1 rounding instruction).
             c[k] = if self.periodic[k] {
                 (t.floor() as i64).rem_euclid(self.n[k])
             } else {
