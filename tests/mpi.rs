@@ -7,7 +7,17 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
+
+/// One `mpirun` at a time: the ranks poll for messages while they wait, so two runs of 2 ranks
+/// each on a 2-core machine take turns slowly (the six tests: 45 s side by side, 19 s one
+/// after another). Each test holds this for its whole length; a failed test does not block the
+/// others (a poisoned lock is still taken).
+fn one_mpirun_at_a_time() -> MutexGuard<'static, ()> {
+    static MPIRUN: Mutex<()> = Mutex::new(());
+    MPIRUN.lock().unwrap_or_else(|e| e.into_inner())
+}
 
 /// `mpirun` with what a root CI container needs: loopback shared memory, more ranks than
 /// cores allowed.
@@ -148,6 +158,7 @@ const DAM: &[&str] = &[
 
 #[test]
 fn two_ranks_give_the_one_rank_run_to_round_off() {
+    let _one = one_mpirun_at_a_time();
     let (one, two) = (tmp("one"), tmp("two"));
     let (code, _, err) = one_rank(&one, DAM);
     assert_eq!(code, 0, "{err}");
@@ -196,6 +207,7 @@ fn two_ranks_give_the_one_rank_run_to_round_off() {
 /// thread ranks).
 #[test]
 fn an_open_channel_on_two_ranks_gives_the_one_rank_flux() {
+    let _one = one_mpirun_at_a_time();
     let (one, two) = (tmp("open_one"), tmp("open_two"));
     let sets = [
         "t_end=0.3",
@@ -224,6 +236,7 @@ fn an_open_channel_on_two_ranks_gives_the_one_rank_flux() {
 
 #[test]
 fn a_diverging_run_fails_on_every_rank_with_its_message() {
+    let _one = one_mpirun_at_a_time();
     let out = tmp("diverge");
     // a fixed step about 100 times the CFL one: the state explodes within a few steps
     let sets = [
@@ -246,6 +259,7 @@ fn a_diverging_run_fails_on_every_rank_with_its_message() {
 
 #[test]
 fn a_bad_scene_ends_every_rank_with_one_message() {
+    let _one = one_mpirun_at_a_time();
     let out = tmp("bad");
     let Some((code, _, err)) = on_ranks(2, &out, &["physics.alfa=0.1"]) else {
         return;
@@ -258,6 +272,7 @@ fn a_bad_scene_ends_every_rank_with_one_message() {
 
 #[test]
 fn a_one_rank_checkpoint_continues_on_two_ranks() {
+    let _one = one_mpirun_at_a_time();
     let (straight, split) = (tmp("straight"), tmp("split"));
     let base = [
         "dp=0.025",
@@ -311,6 +326,7 @@ fn a_one_rank_checkpoint_continues_on_two_ranks() {
 /// front, byte for byte, as the run that was never stopped.
 #[test]
 fn a_two_rank_run_stopped_by_ctrl_c_continues_bit_for_bit_on_two_ranks() {
+    let _one = one_mpirun_at_a_time();
     let (straight, split) = (tmp("ctrl_c_straight"), tmp("ctrl_c_split"));
     // about 2,100 particles and 4,000 steps: seconds, and long enough to be stopped midway
     let sets = [
