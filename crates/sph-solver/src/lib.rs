@@ -20,6 +20,7 @@
 //! ```
 
 mod checkpoint;
+mod dispatch;
 pub mod distributed;
 mod models;
 mod observe;
@@ -27,19 +28,19 @@ mod passes;
 pub mod probes;
 mod run;
 pub mod scene;
+mod setup;
 mod solver;
 pub mod state;
 
+pub use dispatch::{run_scene, run_scene_inspect, run_scene_on, DeviceBackend, Inspect, Inspector};
 pub use models::{
     from_word, word, BoundaryName, DensityMode, Device, DiffusionName, EosName, InitialField,
     Integrator, KernelCorrection, MorrisNormalisation, RiemannName, SchemeName, TransportVelocity,
     ViscosityName, WallVelocity,
 };
-pub use run::{
-    build_particles, prepare_restart, run_scene, run_scene_inspect, run_scene_on, run_simulation,
-    DeviceBackend, HostState, Inspect, Inspector, Progress, RunOptions, Simulation,
-};
+pub use run::{prepare_restart, run_simulation, HostState, Progress, RunOptions, Simulation};
 pub use scene::{Scene, BUILTIN_SCENES};
+pub use setup::build_particles;
 pub use solver::{Solver, SolverParams};
 /// The lower crates' name enums that scenes hold directly (with their `serde` feature).
 pub use sph_kernels::KernelName;

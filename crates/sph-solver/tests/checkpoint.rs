@@ -92,7 +92,7 @@ fn particles_are_bit_identical_for_1_2_and_3_threads() {
 }
 
 /// A run started from a thread outside rayon's pool (this test's) runs on one of its workers
-/// (`run::on_worker`), so that every pass's parallel loop starts from a worker rather than
+/// (`dispatch::on_worker`), so that every pass's parallel loop starts from a worker rather than
 /// being handed over and waited for: the progress callback, which the run loop calls, sees a
 /// worker's index; and the inspector, called at the end of the run, does too.
 #[test]

@@ -1271,7 +1271,7 @@ mod tests {
             let e = s.particle_estimate();
             let (f, w, b) = match s.dimension {
                 2 => {
-                    let p = crate::run::build_particles::<2>(&s).unwrap();
+                    let p = crate::setup::build_particles::<2>(&s).unwrap();
                     (
                         p.count(ParticleKind::Fluid),
                         p.count(ParticleKind::Boundary),
@@ -1279,7 +1279,7 @@ mod tests {
                     )
                 }
                 _ => {
-                    let p = crate::run::build_particles::<3>(&s).unwrap();
+                    let p = crate::setup::build_particles::<3>(&s).unwrap();
                     (
                         p.count(ParticleKind::Fluid),
                         p.count(ParticleKind::Boundary),

@@ -1,0 +1,358 @@
+//! From a scene to a running solver: the entry points, and the choice of the monomorphised
+//! solver (scheme family, kernel type, dimension) with the scene's models as run-time values.
+
+use crate::distributed::{run_distributed, Halo};
+use crate::models::{Device, DiffusionName, RiemannName, SchemeName, ViscosityName};
+use crate::run::{run_simulation, RunOptions};
+use crate::scene::Scene;
+use crate::setup::{eos_of, solver_inputs, SolverInputs};
+use crate::solver::Solver;
+use sph_boundary::BoundaryModel;
+use sph_core::{ParticleKind, Particles, SphError, SphResult};
+use sph_io::Summary;
+use sph_kernels::{Kernel, KernelName, WendlandC2};
+use sph_schemes::{
+    Antuono, AnyDiffusion, AnyRiemann, AnyViscosity, ArtificialViscosity, FluidScheme, Fourtakas,
+    LaminarViscosity, LowDissipationRiemann, Molteni, PressureForm, RaleSph, Reconstruction,
+    RiemannSph, Transport, Wcsph,
+};
+use std::path::Path;
+
+/// Run a validated scene. Set-up problems (bad geometry, unwritable directory) are returned as
+/// errors before anything runs; a run that starts always ends with `summary.json` written, with
+/// `status: failed` and the error if it diverged. Without `opts.comm`, the run goes on a
+/// thread of rayon's pool (the global one, or the caller's if it is in one), so the callbacks
+/// of `opts` are `Send`.
+pub fn run_scene(scene: &Scene, opts: RunOptions<'_>) -> SphResult<Summary> {
+    run_scene_on(scene, opts, None)
+}
+
+/// A device implementation of whole runs (the GPU crate implements it; the solver only defines
+/// the seam, so a CPU-only build compiles no device code).
+pub trait DeviceBackend {
+    /// The device a scene selects it with (`device = "gpu"`).
+    fn device(&self) -> Device;
+    /// Run a validated scene whose `device` is [`device`](Self::device). Same contract as
+    /// [`run_scene`]: set-up errors before the run, `summary.json` always written once it starts.
+    fn run(&self, scene: &Scene, opts: RunOptions<'_>) -> SphResult<Summary>;
+}
+
+/// [`run_scene`], with scenes whose `device` is not `cpu` handed to `backend`. Without a backend
+/// for the scene's device the run ends before it starts, with an error naming `device`.
+pub fn run_scene_on(
+    scene: &Scene,
+    opts: RunOptions<'_>,
+    backend: Option<&dyn DeviceBackend>,
+) -> SphResult<Summary> {
+    scene.validate()?;
+    if scene.device != Device::Cpu && opts.comm.as_ref().is_some_and(|c| c.size() > 1) {
+        return Err(SphError::invalid(
+            "device",
+            "runs on several ranks are CPU runs: use device = \"cpu\"",
+        ));
+    }
+    match (scene.device, backend) {
+        (Device::Cpu, _) => {}
+        (Device::Gpu, Some(b)) if b.device() == scene.device => {
+            create_out_dir(&opts.out_dir)?;
+            return b.run(scene, opts);
+        }
+        (Device::Gpu, _) => {
+            return Err(SphError::invalid(
+                "device",
+                format!(
+                    "`{}` is not available in this build (build with the `gpu` feature), use \
+                     device = \"cpu\"",
+                    scene.device
+                ),
+            ))
+        }
+    }
+    create_out_dir(&opts.out_dir)?;
+    on_worker(opts.comm.is_some(), move || match scene.dimension {
+        2 => Dispatch::<2> {
+            scene,
+            opts,
+            inspect: None,
+        }
+        .run(),
+        3 => Dispatch::<3> {
+            scene,
+            opts,
+            inspect: None,
+        }
+        .run(),
+        d => Err(SphError::invalid(
+            "dimension",
+            format!("must be 2 or 3, got {d}"),
+        )),
+    })
+}
+
+/// Run a whole CPU run on a thread of rayon's pool (the global one, or the one the caller is
+/// in): a pass's parallel loop then starts from a worker, which takes its share of the work,
+/// and a loop of one task (the per-particle updates of a small run) runs inline, where from
+/// any other thread every loop is handed to the pool and waited for. Ranks of a distributed
+/// run stay on their own threads (`ranks`): ranks that are threads of one program block on one
+/// another, and more of them than workers would wait for ever in the pool's queue.
+fn on_worker<R: Send>(ranks: bool, run: impl FnOnce() -> R + Send) -> R {
+    if ranks {
+        run()
+    } else {
+        rayon::scope(|_| run())
+    }
+}
+
+/// What [`run_scene_inspect`] calls with the particles at the end of a run.
+pub type Inspect<'a, const D: usize> = dyn FnMut(&Particles<f64, D>) + Send + 'a;
+
+/// The particles [`run_scene_inspect`] hands over at the end of a run, by dimension.
+pub enum Inspector<'a, 'b> {
+    /// For a 2D scene.
+    Two(&'a mut Inspect<'b, 2>),
+    /// For a 3D scene.
+    Three(&'a mut Inspect<'b, 3>),
+}
+
+/// [`run_scene`] on the CPU, then inspect the particles at the end of the run (completed or
+/// not) with the closure of the scene's dimension: for tests and tools that measure a field the
+/// observables do not write. Not generic, so a caller does not compile the solvers again.
+pub fn run_scene_inspect(
+    scene: &Scene,
+    opts: RunOptions<'_>,
+    inspector: Inspector<'_, '_>,
+) -> SphResult<Summary> {
+    scene.validate()?;
+    let d = match &inspector {
+        Inspector::Two(_) => 2,
+        Inspector::Three(_) => 3,
+    };
+    if scene.device != Device::Cpu || scene.dimension != d {
+        return Err(SphError::invalid(
+            "dimension",
+            format!(
+                "run_scene_inspect with a {d}D inspector runs {d}D scenes on the CPU, got {}D on `{}`",
+                scene.dimension, scene.device
+            ),
+        ));
+    }
+    create_out_dir(&opts.out_dir)?;
+    on_worker(opts.comm.is_some(), move || match inspector {
+        Inspector::Two(inspect) => Dispatch::<2> {
+            scene,
+            opts,
+            inspect: Some(inspect),
+        }
+        .run(),
+        Inspector::Three(inspect) => Dispatch::<3> {
+            scene,
+            opts,
+            inspect: Some(inspect),
+        }
+        .run(),
+    })
+}
+
+fn create_out_dir(dir: &Path) -> SphResult<()> {
+    std::fs::create_dir_all(dir).map_err(|e| {
+        SphError::Other(format!(
+            "cannot create output directory {}: {e}",
+            dir.display()
+        ))
+    })
+}
+
+struct Dispatch<'a, 'b, 'c, const D: usize> {
+    scene: &'a Scene,
+    opts: RunOptions<'b>,
+    inspect: Option<&'a mut Inspect<'c, D>>,
+}
+
+impl<const D: usize> Dispatch<'_, '_, '_, D> {
+    /// The shipped kernel (Wendland C2) runs as its own type; every other kernel runs as the
+    /// run-time [`KernelName`], with the same values bit for bit and one branch per kernel
+    /// call, so the build compiles two solvers per scheme and dimension instead of five.
+    fn run(self) -> SphResult<Summary> {
+        match self.scene.kernel {
+            KernelName::WendlandC2 => {
+                choose_models(WendlandC2, self.scene, self.opts, self.inspect)
+            }
+            named => choose_models(named, self.scene, self.opts, self.inspect),
+        }
+    }
+}
+
+/// The viscosity of the scene (validated), as a run-time choice.
+fn viscosity_of(scene: &Scene) -> AnyViscosity<f64> {
+    let p = &scene.physics;
+    match p.viscosity {
+        ViscosityName::Artificial => {
+            AnyViscosity::Artificial(ArtificialViscosity::new(p.alpha, p.beta, 0.01))
+        }
+        ViscosityName::Laminar => {
+            AnyViscosity::Laminar(LaminarViscosity::new(scene.morris_nu(), p.morris_epsilon))
+        }
+        ViscosityName::None => AnyViscosity::None,
+    }
+}
+
+/// The density diffusion of the scene (validated), as a run-time choice.
+fn diffusion_of(scene: &Scene) -> AnyDiffusion<f64> {
+    let p = &scene.physics;
+    let g = scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
+    match p.diffusion {
+        DiffusionName::Molteni => AnyDiffusion::Molteni(Molteni::new(p.delta)),
+        DiffusionName::Antuono => AnyDiffusion::Antuono(Antuono::new(p.delta)),
+        DiffusionName::Fourtakas => {
+            AnyDiffusion::Fourtakas(Fourtakas::new(p.delta, p.rho0, g, scene.c0()))
+        }
+        DiffusionName::None => AnyDiffusion::None,
+    }
+}
+
+/// The Riemann solver and reconstruction of `rsph` / `rale-sph` (validated by the scene).
+fn riemann_of(scene: &Scene) -> (AnyRiemann<f64>, Reconstruction) {
+    let p = &scene.physics;
+    let riemann = match p.riemann {
+        RiemannName::LowDissipation => AnyRiemann::LowDissipation(LowDissipationRiemann::default()),
+        RiemannName::Linearised => AnyRiemann::Linearised,
+        RiemannName::Hllc => AnyRiemann::Hllc,
+        RiemannName::Centred => AnyRiemann::Centred,
+    };
+    (riemann, p.reconstruction)
+}
+
+/// The transport velocity of `rale-sph`: the scene's, else shifted when shifting or the
+/// transport-velocity formulation is on.
+fn transport_of(scene: &Scene) -> Transport {
+    match scene.physics.transport {
+        Some(t) => t,
+        None if scene.physics.shifting > 0.0 || scene.background_pressure().is_some() => {
+            Transport::Shifted
+        }
+        None => Transport::Lagrangian,
+    }
+}
+
+/// One compiled solver per scheme family, kernel type and dimension: the models inside a scheme
+/// (viscosity, diffusion, q-form, Riemann solver, limiter) are run-time choices, one
+/// predictable branch per pair, which keeps the build to twelve solver instances (three
+/// families, Wendland C2 or the run-time [`KernelName`], 2D or 3D).
+fn choose_models<K: Kernel, const D: usize>(
+    kernel: K,
+    scene: &Scene,
+    opts: RunOptions<'_>,
+    inspect: Option<&mut Inspect<'_, D>>,
+) -> SphResult<Summary> {
+    let h = scene.h();
+    let visc = viscosity_of(scene);
+    // the stress term of the transport-velocity formulation (rale-sph's ALE fluxes need none)
+    let tvf = scene.background_pressure().is_some();
+    match scene.scheme {
+        SchemeName::Rsph | SchemeName::RaleSph => {
+            let (riemann, rec) = riemann_of(scene);
+            let g = scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
+            let rho0_g = scene.physics.rho0 * g;
+            if scene.scheme == SchemeName::RaleSph {
+                let s = RaleSph::<f64, D, _, _, _>::new(
+                    eos_of(scene),
+                    riemann,
+                    visc,
+                    h,
+                    transport_of(scene),
+                );
+                drive::<K, D, _>(
+                    kernel,
+                    scene,
+                    opts,
+                    inspect,
+                    s.with_reconstruction(rec).with_hydrostatic(rho0_g),
+                )
+            } else {
+                let s = RiemannSph::<f64, D, _, _, _>::new(eos_of(scene), riemann, visc, h);
+                drive::<K, D, _>(
+                    kernel,
+                    scene,
+                    opts,
+                    inspect,
+                    s.with_reconstruction(rec)
+                        .with_hydrostatic(rho0_g)
+                        .with_transport_velocity(tvf),
+                )
+            }
+        }
+        SchemeName::Wcsph | SchemeName::DeltaSph => {
+            let s = Wcsph::<f64, D, _, PressureForm, _, _>::new(
+                eos_of(scene),
+                visc,
+                diffusion_of(scene),
+                h,
+            )
+            .with_pressure_form(PressureForm::of_q(scene.physics.pressure_q).unwrap_or_default())
+            .with_transport_velocity(tvf);
+            drive::<K, D, _>(kernel, scene, opts, inspect, s)
+        }
+    }
+}
+
+/// Build the solver for one combination of models, and run it.
+fn drive<K, const D: usize, S>(
+    kernel: K,
+    scene: &Scene,
+    opts: RunOptions<'_>,
+    inspect: Option<&mut Inspect<'_, D>>,
+    scheme: S,
+) -> SphResult<Summary>
+where
+    K: Kernel,
+    S: FluidScheme<f64, D>,
+{
+    let SolverInputs {
+        particles,
+        params,
+        boundary,
+        zones,
+    } = solver_inputs::<D>(scene)?;
+    let buffers = particles.count(ParticleKind::Buffer);
+    let mut solver =
+        Solver::<f64, D, K, S>::with_kernel(kernel, particles, params, scheme, boundary)?;
+    if !zones.is_empty() {
+        // an inlet can fill the domain by its own buffer before the outlet drains anything
+        solver = solver.with_open_boundaries(zones, 2 * buffers)?;
+    }
+    let mut opts = opts;
+    if let Some(r) = opts.resume.as_mut() {
+        solver.load_checkpoint(r)?;
+    }
+    if let Some(comm) = opts.comm.clone() {
+        let radius = solver.kernel().radius();
+        let p = solver.particles();
+        // mDBC: a wall's density comes from the fluid around its mirror point x + 2n
+        let wall_reach = if solver.boundary().ghost_nodes().is_some() {
+            (0..p.len())
+                .filter(|&i| p.kind[i] == ParticleKind::Boundary)
+                .map(|i| p.normal[i].norm())
+                .fold(0.0, f64::max)
+        } else {
+            0.0
+        };
+        let halo = Halo::<D>::new(
+            comm.clone(),
+            radius,
+            Halo::<D>::width_for(radius, wall_reach),
+            solver.params().periodicity,
+        )?;
+        solver = solver.with_exchange(Box::new(halo))?;
+        let (summary, gathered) = run_distributed(scene, opts, &mut solver, comm)?;
+        // rank 0 inspects every rank's particles, by id
+        if let (Some(f), Some(g)) = (inspect, gathered) {
+            f(&g.particles);
+        }
+        return Ok(summary);
+    }
+    let summary = run_simulation(scene, opts, &mut solver)?;
+    if let Some(f) = inspect {
+        f(solver.particles());
+    }
+    Ok(summary)
+}
