@@ -44,6 +44,9 @@ enum Cmd {
         /// Output directory of the run.
         #[arg(long)]
         out: PathBuf,
+        /// Scene overrides after the case's own.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
     },
     /// Run one spec (JSON) and write result.json into --out (used by `accuracy`).
     #[command(hide = true)]
@@ -104,6 +107,11 @@ struct PerfArgs {
     /// Runs of each case and thread count (interleaved); the report gives their median.
     #[arg(long, default_value_t = 3)]
     repeats: usize,
+    /// Scene overrides after each case's own, repeatable (`--set dp=0.002 --set t_end=0.01`:
+    /// the case at another size, for memory and scaling); the report then gives no ratio to
+    /// DualSPHysics, whose figures are for the case as it is.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
     /// Output directory.
     #[arg(long, default_value = "out/perf")]
     out: PathBuf,
@@ -127,9 +135,14 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
-        Cmd::PerfOne { case, threads, out } => {
+        Cmd::PerfOne {
+            case,
+            threads,
+            out,
+            sets,
+        } => {
             match sph_bench::perf::case(&case)
-                .and_then(|c| sph_bench::perf::run_case(c, threads, &out))
+                .and_then(|c| sph_bench::perf::run_case(c, threads, &out, &sets))
             {
                 Ok(r) => match serde_json::to_string(&r) {
                     Ok(t) => {
@@ -388,6 +401,7 @@ fn perf(a: PerfArgs) -> Result<(), String> {
                     .arg(threads.to_string())
                     .arg("--out")
                     .arg(&dir)
+                    .args(a.sets.iter().flat_map(|s| ["--set", s.as_str()]))
                     .output()
                     .map_err(|e| format!("cannot start {}: {e}", exe.display()))?;
                 if !out.status.success() {

@@ -102,12 +102,26 @@ pub struct PerfRun {
     pub peak_rss_bytes: Option<u64>,
     /// The bytes of the per-particle arrays themselves (`BYTES_PER_PARTICLE_*` × particles).
     pub array_bytes: u64,
+    /// `--set` overrides on top of the case's own (a run at another size, say): such a run is
+    /// not DualSPHysics' case, so the report gives it no ratio.
+    #[serde(default)]
+    pub overrides: Vec<String>,
 }
 
-/// Run `case` in this process with `threads` rayon threads (the `perf-one` child); frames and
-/// CSV observables go to `out`.
-pub fn run_case(case: &PerfCase, threads: usize, out: &Path) -> Result<PerfRun, String> {
-    let sets: Vec<String> = case.sets.iter().map(|s| s.to_string()).collect();
+/// Run `case` in this process with `threads` rayon threads (the `perf-one` child), with the
+/// scene overrides `extra` after the case's own; frames and CSV observables go to `out`.
+pub fn run_case(
+    case: &PerfCase,
+    threads: usize,
+    out: &Path,
+    extra: &[String],
+) -> Result<PerfRun, String> {
+    let sets: Vec<String> = case
+        .sets
+        .iter()
+        .map(|s| s.to_string())
+        .chain(extra.iter().cloned())
+        .collect();
     let scene = Scene::load(case.scene, &sets).map_err(|e| e.to_string())?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -135,6 +149,7 @@ pub fn run_case(case: &PerfCase, threads: usize, out: &Path) -> Result<PerfRun, 
         force_evaluations_per_second: summary.force_evaluations_per_second,
         peak_rss_bytes: crate::memory::peak_rss_bytes(),
         array_bytes: per * particles as u64,
+        overrides: extra.to_vec(),
     })
 }
 
@@ -160,13 +175,16 @@ pub fn report(runs: &[PerfRun]) -> String {
         "| case | threads | particles | steps | particle-steps/s (median, min–max) | force evaluations/s | × DualSPHysics | peak RSS / particle | RSS / arrays |\n\
          |---|---|---|---|---|---|---|---|---|\n",
     );
-    let mut keys: Vec<(String, usize)> = runs.iter().map(|r| (r.case.clone(), r.threads)).collect();
+    let mut keys: Vec<(String, Vec<String>, usize)> = runs
+        .iter()
+        .map(|r| (r.case.clone(), r.overrides.clone(), r.threads))
+        .collect();
     keys.sort();
     keys.dedup();
-    for (name, threads) in keys {
+    for (name, overrides, threads) in keys {
         let rs: Vec<&PerfRun> = runs
             .iter()
-            .filter(|r| r.case == name && r.threads == threads)
+            .filter(|r| r.case == name && r.overrides == overrides && r.threads == threads)
             .collect();
         let ps: Vec<f64> = rs.iter().map(|r| r.particle_steps_per_second).collect();
         let fe: Vec<f64> = rs.iter().map(|r| r.force_evaluations_per_second).collect();
@@ -176,11 +194,15 @@ pub fn report(runs: &[PerfRun]) -> String {
                 (a.min(x), b.max(x))
             });
         let m = median(&ps);
-        let reference = case(&name).ok().and_then(|c| match threads {
-            2 => Some(c.reference.two_threads),
-            1 => c.reference.one_thread,
-            _ => None,
-        });
+        let reference =
+            case(&name)
+                .ok()
+                .filter(|_| overrides.is_empty())
+                .and_then(|c| match threads {
+                    2 => Some(c.reference.two_threads),
+                    1 => c.reference.one_thread,
+                    _ => None,
+                });
         let ratio = reference.map_or("—".to_string(), |r| format!("{:.2}", m / r));
         let rss: Vec<f64> = rs
             .iter()
@@ -190,8 +212,13 @@ pub fn report(runs: &[PerfRun]) -> String {
             .iter()
             .filter_map(|r| r.peak_rss_bytes.map(|b| b as f64 / r.array_bytes as f64))
             .collect();
+        let label = if overrides.is_empty() {
+            name.clone()
+        } else {
+            format!("{name} ({})", overrides.join(", "))
+        };
         md.push_str(&format!(
-            "| {name} | {threads} | {} | {} | {m:.3e} ({lo:.3e}–{hi:.3e}) | {:.3e} | {ratio} | {} | {} |\n",
+            "| {label} | {threads} | {} | {} | {m:.3e} ({lo:.3e}–{hi:.3e}) | {:.3e} | {ratio} | {} | {} |\n",
             rs[0].particles,
             rs[0].steps,
             median(&fe),
@@ -221,11 +248,29 @@ mod tests {
             force_evaluations_per_second: p,
             peak_rss_bytes: Some(100 * 600),
             array_bytes: 100 * 300,
+            overrides: Vec::new(),
         };
         let md = report(&[run(1.83e6), run(3.66e6), run(5.49e6)]);
         // the median 3.66e6 over DualSPHysics' 1.83e6, and 600 B against 300 B of arrays
         assert!(md.contains("| 2.00 |"), "{md}");
         assert!(md.contains("| 600 B | 2.00 |"), "{md}");
+        // a run at another dp is another row, its own median, and no ratio: it is not
+        // DualSPHysics' case
+        let resized = |p: f64| PerfRun {
+            overrides: vec!["dp=0.005".into()],
+            ..run(p)
+        };
+        let md = report(&[run(1.83e6), resized(7.32e6), run(1.83e6)]);
+        assert!(
+            md.contains("| 2d | 2 | 100 | 10 | 1.830e6 (1.830e6–1.830e6) | 1.830e6 | 1.00 |"),
+            "{md}"
+        );
+        assert!(
+            md.contains(
+                "| 2d (dp=0.005) | 2 | 100 | 10 | 7.320e6 (7.320e6–7.320e6) | 7.320e6 | — |"
+            ),
+            "{md}"
+        );
         assert!(case("4d").unwrap_err().contains("2d, 3d"));
     }
 
