@@ -1,0 +1,135 @@
+//! Reading a scene: TOML text or a file (built-in names first), `--set KEY=VALUE` overrides on
+//! the TOML tree, and errors that name the file, line and column or the key.
+
+use super::*;
+
+impl Scene {
+    /// Parse a scene from TOML text, applying `--set KEY=VALUE` overrides, and validate it.
+    pub fn parse(text: &str, overrides: &[String]) -> Result<Scene, SphError> {
+        Scene::parse_from(text, "scene file", overrides)
+    }
+
+    /// [`parse`](Self::parse) with the name of the text's source (a file path), which a TOML
+    /// syntax error names with the line and column: `scenes/x.toml:3:7: TOML syntax error: …`.
+    pub fn parse_from(text: &str, source: &str, overrides: &[String]) -> Result<Scene, SphError> {
+        Scene::parse_from_dir(text, source, overrides, None)
+    }
+
+    /// [`parse_from`](Self::parse_from) with the directory relative mesh files are read from
+    /// (the scene file's), which [`Scene::base_dir`] keeps.
+    pub fn parse_from_dir(
+        text: &str,
+        source: &str,
+        overrides: &[String],
+        base_dir: Option<&std::path::Path>,
+    ) -> Result<Scene, SphError> {
+        let mut value: toml::Value = toml::from_str(text).map_err(|e| {
+            let at = e
+                .span()
+                .map(|s| line_column(text, s.start))
+                .map_or(String::new(), |(l, c)| format!(":{l}:{c}"));
+            // toml's message has a line per expectation: keep it on one line
+            let msg = e.message().trim_end().replace('\n', "; ");
+            SphError::Other(format!("{source}{at}: TOML syntax error: {msg}"))
+        })?;
+        for o in overrides {
+            apply_override(&mut value, o)?;
+        }
+        let mut scene: Scene = serde_path_to_error::deserialize(value).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            if path.is_empty() || path == "." {
+                SphError::Other(format!("scene: {}", inner.message()))
+            } else {
+                SphError::invalid(path, inner.message().to_string())
+            }
+        })?;
+        if let Some(re) = scene.initial.as_ref().and_then(|i| i.reynolds) {
+            if !(re > 0.0 && re.is_finite()) {
+                return Err(bad(
+                    "initial.reynolds",
+                    format!("must be positive, got {re}"),
+                ));
+            }
+            if scene.physics.viscosity != ViscosityName::Laminar {
+                return Err(bad(
+                    "initial.reynolds",
+                    "sets the laminar viscosity ν = U L / Re: needs physics.viscosity = \"laminar\"",
+                ));
+            }
+            let Some((lo, hi)) = scene.bounds() else {
+                return Err(bad(
+                    "initial.reynolds",
+                    "needs a [domain] for the length scale L",
+                ));
+            };
+            let u0 = scene.initial.as_ref().map_or(1.0, |i| i.u0);
+            scene.physics.nu = u0 * (hi[0] - lo[0]) / re;
+        }
+        scene.base_dir = base_dir.map(|d| d.to_path_buf());
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// Load a scene by built-in name or file path.
+    pub fn load(name_or_path: &str, overrides: &[String]) -> Result<Scene, SphError> {
+        if let Some((name, text)) = BUILTIN_SCENES.iter().find(|(n, _)| *n == name_or_path) {
+            return Scene::parse_from(text, &format!("built-in scene {name}"), overrides);
+        }
+        let text = std::fs::read_to_string(name_or_path).map_err(|e| {
+            SphError::Other(format!(
+                "cannot read scene `{name_or_path}` ({e}); built-in scenes: {}",
+                BUILTIN_SCENES
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))
+        })?;
+        Scene::parse_from_dir(
+            &text,
+            name_or_path,
+            overrides,
+            std::path::Path::new(name_or_path).parent(),
+        )
+    }
+}
+
+/// 1-based line and column (in characters) of byte offset `at` of `text`.
+pub(super) fn line_column(text: &str, at: usize) -> (usize, usize) {
+    let before = &text[..text.floor_char_boundary(at.min(text.len()))];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+/// Apply one `KEY=VALUE` override (dotted path for nested keys) to the TOML tree.
+fn apply_override(root: &mut toml::Value, spec: &str) -> Result<(), SphError> {
+    let (key, raw) = spec
+        .split_once('=')
+        .ok_or_else(|| bad("--set", format!("`{spec}` is not KEY=VALUE")))?;
+    let key = key.trim();
+    if key.is_empty() {
+        return Err(bad("--set", format!("`{spec}` names no key")));
+    }
+    // TOML literal if it parses as one (numbers, booleans, arrays), else a plain string.
+    let value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.trim().to_string()));
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut cur = root;
+    for (n, part) in parts.iter().enumerate() {
+        let table = cur
+            .as_table_mut()
+            .ok_or_else(|| bad(key, format!("`{}` is not a table", parts[..n].join("."))))?;
+        if n + 1 == parts.len() {
+            table.insert(part.to_string(), value);
+            return Ok(());
+        }
+        cur = table
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    }
+    Ok(())
+}

@@ -1,0 +1,495 @@
+use super::parse::line_column;
+use super::*;
+
+fn err(text: &str, sets: &[&str]) -> String {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    Scene::parse(text, &sets).unwrap_err().to_string()
+}
+
+const DAM: &str = include_str!("../../../../scenes/dam_break_2d.toml");
+
+/// The dam break as plain WCSPH on one layer of DBC: the validation rules below are written
+/// against those models, whatever the scene's shipped defaults.
+const WCSPH_DBC: [&str; 4] = [
+    "scheme=wcsph",
+    "physics.diffusion=none",
+    "boundary=dbc",
+    "tank.layers=1",
+];
+
+/// [`err`] on the dam break as [`WCSPH_DBC`], then `sets`.
+fn dam_err(sets: &[&str]) -> String {
+    let all: Vec<&str> = WCSPH_DBC.iter().chain(sets).copied().collect();
+    err(DAM, &all)
+}
+
+/// The dam break as [`WCSPH_DBC`], then `sets`, parsed.
+fn dam(sets: &[&str]) -> Result<Scene, SphError> {
+    let all: Vec<String> = WCSPH_DBC
+        .iter()
+        .chain(sets)
+        .map(|s| s.to_string())
+        .collect();
+    Scene::parse(DAM, &all)
+}
+
+const TGV: &str = include_str!("../../../../scenes/taylor_green_2d.toml");
+
+/// The Taylor–Green scene with `sets`, parsed.
+fn tgv(sets: &[&str]) -> Result<Scene, SphError> {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    Scene::parse(TGV, &sets)
+}
+
+/// `physics.transport_velocity` is a typed word (an unknown one is an error naming the key
+/// and listing the valid words), off by default; its background pressure defaults to
+/// ρ0 c0² and the combinations without a meaning are errors naming the key.
+#[test]
+fn transport_velocity_is_a_word_and_its_conflicts_name_the_key() {
+    let off = tgv(&[]).unwrap();
+    assert_eq!(off.physics.transport_velocity, TransportVelocity::None);
+    assert_eq!(off.background_pressure(), None);
+    let unknown = err(TGV, &["physics.transport_velocity=tvf"]);
+    assert!(
+        unknown.contains("physics.transport_velocity")
+            && unknown.contains("`none`")
+            && unknown.contains("`adami`"),
+        "{unknown}"
+    );
+    let (on, no_shift) = ("physics.transport_velocity=adami", "physics.shifting=0");
+    // the scene's rale-sph is Eulerian: the transport velocity shifts it
+    let shifted = "physics.transport=shifted";
+    // ρ0 = 1, c0 = 10 in the scene: p_b = ρ0 c0² = 100 exactly
+    assert_eq!(
+        tgv(&[on, no_shift, shifted]).unwrap().background_pressure(),
+        Some(100.0)
+    );
+    let set = tgv(&[on, no_shift, shifted, "physics.background_pressure=25"]).unwrap();
+    assert_eq!(set.background_pressure(), Some(25.0));
+    // the scene shifts (A = 10): the transport velocity replaces shifting
+    assert!(err(TGV, &[on, shifted]).contains("physics.shifting"));
+    for bad in [
+        "physics.background_pressure=-1",
+        "physics.background_pressure=0",
+    ] {
+        assert!(err(TGV, &[on, no_shift, shifted, bad]).contains("physics.background_pressure"));
+    }
+    assert!(err(TGV, &["physics.background_pressure=25"]).contains("physics.background_pressure"));
+    let eulerian = err(
+        TGV,
+        &[
+            on,
+            no_shift,
+            "scheme=rale-sph",
+            "physics.transport=eulerian",
+        ],
+    );
+    assert!(eulerian.contains("physics.transport"), "{eulerian}");
+    // rale-sph's shifted transport takes its δv from the background pressure
+    assert!(tgv(&[on, no_shift, "scheme=rale-sph", "physics.transport=shifted"]).is_ok());
+    assert!(tgv(&[on, no_shift, "scheme=rsph", "physics.transport=lagrangian"]).is_ok());
+}
+
+/// The vortex ships Eulerian R-ALE-SPH: another scheme on it is refused with the key to
+/// set and its value, and runs with that key set; the normalisation is a word.
+#[test]
+fn another_scheme_on_the_eulerian_vortex_names_the_transport_to_set() {
+    let shipped = tgv(&[]).unwrap();
+    assert_eq!(shipped.physics.transport, Some(Transport::Eulerian));
+    assert_eq!(
+        shipped.physics.morris_normalisation,
+        MorrisNormalisation::Lattice
+    );
+    for scheme in ["wcsph", "delta-sph", "rsph"] {
+        let e = tgv(&[&format!("scheme={scheme}")]).unwrap_err().to_string();
+        assert!(
+            e.contains("physics.transport") && e.contains("\"lagrangian\""),
+            "{e}"
+        );
+        let diffusion = match scheme {
+            "delta-sph" => "physics.diffusion=molteni",
+            _ => "physics.diffusion=none",
+        };
+        let sets = [
+            &format!("scheme={scheme}"),
+            "physics.transport=lagrangian",
+            diffusion,
+        ];
+        assert!(tgv(&sets).is_ok(), "{scheme}");
+    }
+    let e = tgv(&["physics.morris_normalisation=moment"])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("physics.morris_normalisation") && e.contains("lattice"),
+        "{e}"
+    );
+    // ν itself is the physical one; the Morris term applies ν/m, m = 0.963 (Wendland C2,
+    // h = 1.3 dp, ε = 0.01: crates/sph-solver/tests/channels.rs's lattice sum)
+    assert_eq!(shipped.physics.nu, 0.01);
+    assert!(
+        (shipped.morris_nu() - 0.01 / 0.9627).abs() < 1e-6,
+        "{}",
+        shipped.morris_nu()
+    );
+    let plain = tgv(&["physics.morris_normalisation=none"]).unwrap();
+    assert_eq!(plain.morris_nu(), 0.01);
+}
+
+#[test]
+fn builtins_parse() {
+    for (name, text) in BUILTIN_SCENES {
+        let s = Scene::parse(text, &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(&s.name, name);
+    }
+}
+
+/// A `--set dp` that leaves a channel's plates a fractional number of layers is refused
+/// with the box, the axis and the count (it used to run with the plates' face rows 1.5 dp
+/// from the fluid: a 13 % profile error); a divisor of the plates' thickness runs, and so
+/// does every built-in scene.
+#[test]
+fn wall_boxes_hold_whole_layers() {
+    let channel = include_str!("../../../../scenes/poiseuille_2d.toml");
+    let at = |dp: &str| Scene::parse(channel, &[format!("dp={dp}")]).unwrap();
+    let e = at("4e-5").check_wall_layers().unwrap_err().to_string();
+    assert!(
+        e.contains("wall[0]") && e.contains("axis 1") && e.contains("2.500 spacings"),
+        "{e}"
+    );
+    assert!(at("2.5e-5").check_wall_layers().is_ok());
+    for (name, text) in BUILTIN_SCENES {
+        let s = Scene::parse(text, &[]).unwrap();
+        s.check_wall_layers()
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+}
+
+#[test]
+fn bad_input_names_the_key() {
+    assert!(dam_err(&["dp=0"]).contains("dp"));
+    assert!(dam_err(&["dp=-0.1"]).contains("dp"));
+    assert!(dam_err(&["kernel=wendland"]).contains("kernel"));
+    assert!(dam_err(&["scheme=sph"]).contains("scheme"));
+    assert!(dam_err(&["physics.alpah=0.1"]).contains("alpah"));
+    assert!(dam_err(&["nonsense=1"]).contains("nonsense"));
+    assert!(dam_err(&["observables.centreline=true"]).contains("centreline"));
+    let d3 = include_str!("../../../../scenes/dam_break_3d.toml");
+    assert!(err(d3, &["observables.centerline=true"]).contains("observables.centerline"));
+    assert!(dam_err(&["=1"]).contains("--set"));
+    assert!(dam_err(&["physics.viscosity=magic"]).contains("physics.viscosity"));
+    let laminar = |eps: &str| {
+        dam_err(&[
+            "physics.viscosity=laminar",
+            &format!("physics.morris_epsilon={eps}"),
+        ])
+    };
+    assert!(laminar("-0.01").contains("physics.morris_epsilon"));
+    assert!(laminar("nan").contains("physics.morris_epsilon"));
+    assert!(dam_err(&["physics.diffusion=molteni"]).contains("delta-sph"));
+    assert!(dam_err(&["time.integrator=euler"]).contains("time.integrator"));
+    assert!(dam_err(&["physics.gravity=[0.0, 0.0]"]).contains("physics.c0"));
+    let rsph = ["scheme=rsph", "physics.viscosity=none"];
+    assert!(dam_err(&rsph).contains("time.integrator"));
+    assert!(dam_err(&["scheme=rsph", "time.integrator=symplectic"]).contains("physics.viscosity"));
+    let ok = [rsph[0], rsph[1], "time.integrator=symplectic"];
+    // the one-layer DBC floor cannot hold the Riemann schemes' mirrored wall states
+    let thin = dam_err(&ok);
+    assert!(
+        thin.contains("tank.layers") && thin.contains("at least 3"),
+        "{thin}"
+    );
+    let three = [ok[0], ok[1], ok[2], "tank.layers=3"];
+    assert!(dam(&three).is_ok());
+    // a wider support needs more: Wendland at h = 2 dp reaches 4 dp
+    let wide = [
+        ok[0],
+        ok[1],
+        ok[2],
+        "tank.layers=3",
+        "physics.h_over_dp=2.0",
+    ];
+    assert!(dam_err(&wide).contains("at least 4"));
+    // mDBC's walls carry the fluid's state too
+    let mdbc = dam_err(&["boundary=mdbc"]);
+    assert!(
+        mdbc.contains("tank.layers") && mdbc.contains("mdbc"),
+        "{mdbc}"
+    );
+    assert!(dam(&["boundary=mdbc", "tank.layers=3"]).is_ok());
+    assert!(dam_err(&["boundary=ghost"]).contains("boundary"));
+    assert!(dam_err(&["physics.wall_velocity=slip"]).contains("physics.wall_velocity"));
+    assert!(
+        dam_err(&["physics.kernel_correction=renormalise"]).contains("physics.kernel_correction")
+    );
+    let missing = DAM.replace("t_end", "# t_end");
+    assert!(
+        err(&missing, &[]).contains("t_end"),
+        "{}",
+        err(&missing, &[])
+    );
+    // a fluid block outside the tank
+    let outside = DAM.replace(
+        "min = [0.0, 0.0]\nmax = [1.0, 2.0]",
+        "min = [-1.0, 0.0]\nmax = [1.0, 2.0]",
+    );
+    assert_ne!(outside, DAM, "test edit must apply");
+    assert!(err(&outside, &[]).contains("fluid[0]"));
+}
+
+/// Every model name is a typed key: an unknown word names the key and lists the valid
+/// words (serde's message, with the key path from serde_path_to_error).
+#[test]
+fn unknown_model_names_name_the_key_and_list_the_words() {
+    let tg = include_str!("../../../../scenes/taylor_green_2d.toml");
+    let ch = include_str!("../../../../scenes/channel_inlet_outlet_2d.toml");
+    for (text, set, key, words) in [
+        (
+            DAM,
+            "scheme=sph",
+            "scheme",
+            &["wcsph", "delta-sph", "rsph", "rale-sph"][..],
+        ),
+        (
+            DAM,
+            "kernel=wendland",
+            "kernel",
+            &["wendland-c2", "cubic-spline"],
+        ),
+        (DAM, "boundary=ghost", "boundary", &["dbc", "mdbc"]),
+        (DAM, "device=tpu", "device", &["cpu", "gpu"]),
+        (DAM, "physics.eos=cole", "physics.eos", &["tait", "linear"]),
+        (
+            DAM,
+            "physics.viscosity=magic",
+            "physics.viscosity",
+            &["artificial", "laminar", "none"],
+        ),
+        (
+            DAM,
+            "physics.riemann=roe",
+            "physics.riemann",
+            &["low-dissipation", "linearised", "hllc", "centred"],
+        ),
+        (
+            DAM,
+            "physics.reconstruction=weno",
+            "physics.reconstruction",
+            &["first-order", "minmod", "van-leer"],
+        ),
+        (
+            DAM,
+            "physics.transport=ale",
+            "physics.transport",
+            &["lagrangian", "eulerian", "shifted"],
+        ),
+        (
+            DAM,
+            "physics.diffusion=ferrari",
+            "physics.diffusion",
+            &["none", "molteni", "fourtakas", "antuono"],
+        ),
+        (
+            DAM,
+            "physics.density=sum",
+            "physics.density",
+            &["continuity", "summation"],
+        ),
+        (
+            DAM,
+            "physics.wall_velocity=slip",
+            "physics.wall_velocity",
+            &["wall", "no-slip", "free-slip"],
+        ),
+        (
+            DAM,
+            "physics.kernel_correction=renormalise",
+            "physics.kernel_correction",
+            &["none", "shepard", "mls"],
+        ),
+        (
+            DAM,
+            "time.integrator=euler",
+            "time.integrator",
+            &["verlet", "symplectic", "predictor-corrector"],
+        ),
+        (
+            tg,
+            "initial.field=vortex",
+            "initial.field",
+            &["taylor-green"],
+        ),
+    ] {
+        let e = err(text, &[set]);
+        assert!(e.contains(&format!("`{key}`")), "{set}: {e}");
+        for w in words {
+            assert!(
+                e.contains(&format!("`{w}`")),
+                "{set}: `{w}` not listed in {e}"
+            );
+        }
+    }
+    // open-boundary rules: the key path reaches into the array
+    let (head, inlet) = ch.split_once("[[inlet]]").unwrap();
+    let bad_rule = format!(
+        "{head}[[inlet]]{}",
+        inlet.replacen("velocity = [", "velocity = \"upwind\" # [", 1)
+    );
+    assert_ne!(bad_rule, ch, "test edit must apply");
+    let e = err(&bad_rule, &[]);
+    assert!(
+        e.contains("inlet[0].velocity")
+            && e.contains("`zero-gradient`")
+            && e.contains("`extrapolated`"),
+        "{e}"
+    );
+    let bad_rule = ch.replacen("pressure = 0.0", "pressure = \"atmospheric\"", 1);
+    assert_ne!(bad_rule, ch, "test edit must apply");
+    let e = err(&bad_rule, &[]);
+    assert!(
+        e.contains("outlet[0].pressure") && e.contains("`hydrostatic`"),
+        "{e}"
+    );
+}
+
+/// The words written to summary.json are the scene words (the enums' serde names).
+#[test]
+fn words_are_the_scene_words() {
+    use crate::models::word;
+    assert_eq!(word(&WallVelocity::Prescribed), "wall");
+    assert_eq!(word(&SchemeName::DeltaSph), "delta-sph");
+    assert_eq!(word(&Integrator::PredictorCorrector), "predictor-corrector");
+    assert_eq!(SchemeName::RaleSph.to_string(), "rale-sph");
+    for k in KernelName::ALL {
+        assert_eq!(word(&k), k.as_str());
+    }
+    for r in Reconstruction::ALL {
+        assert_eq!(word(&r), r.name());
+    }
+    for t in Transport::ALL {
+        let back: Transport = crate::models::from_word("physics.transport", &word(&t)).unwrap();
+        assert_eq!(back, t);
+    }
+    let e = crate::models::from_word::<SchemeName>("--schemes", "isph")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--schemes") && e.contains("`rale-sph`"), "{e}");
+}
+
+/// `--set scheme=rsph` on the dam break: one error that lists every key to change.
+#[test]
+fn riemann_scheme_error_lists_every_key_to_change() {
+    let e = dam_err(&["scheme=rsph"]);
+    for fix in [
+        "time.integrator=symplectic",
+        "physics.viscosity=none",
+        "tank.layers=3",
+    ] {
+        assert!(e.contains(&format!("--set {fix}")), "{fix} missing: {e}");
+    }
+    let h = include_str!("../../../../scenes/hydrostatic_2d.toml");
+    let e = err(h, &["scheme=rale-sph"]);
+    assert!(e.contains("--set physics.diffusion=none"), "{e}");
+    // following the advice gives a valid scene
+    let sets = [
+        "scheme=rsph",
+        "time.integrator=symplectic",
+        "physics.viscosity=none",
+        "tank.layers=3",
+    ];
+    assert!(dam(&sets).is_ok());
+}
+
+/// The estimate counts exactly the particles `build_particles` makes (buffers before the
+/// water level: at least as many).
+#[test]
+fn particle_estimate_matches_the_particles_built() {
+    use sph_core::ParticleKind;
+    for (name, text) in BUILTIN_SCENES {
+        let s = Scene::parse(text, &[]).unwrap();
+        let e = s.particle_estimate();
+        let (f, w, b) = match s.dimension {
+            2 => {
+                let p = crate::setup::build_particles::<2>(&s).unwrap();
+                (
+                    p.count(ParticleKind::Fluid),
+                    p.count(ParticleKind::Boundary),
+                    p.count(ParticleKind::Buffer),
+                )
+            }
+            _ => {
+                let p = crate::setup::build_particles::<3>(&s).unwrap();
+                (
+                    p.count(ParticleKind::Fluid),
+                    p.count(ParticleKind::Boundary),
+                    p.count(ParticleKind::Buffer),
+                )
+            }
+        };
+        assert_eq!(e.fluid, f as f64, "{name}: fluid");
+        assert_eq!(e.wall, w as f64, "{name}: wall");
+        assert!(
+            e.buffer >= b as f64 && e.buffer <= 2.0 * b as f64 + 1.0,
+            "{name}: buffer {} vs {b}",
+            e.buffer
+        );
+    }
+}
+
+/// A runaway dp is refused before anything is allocated, naming dp, the count, the memory
+/// and the override.
+#[test]
+fn too_many_particles_are_refused_before_allocating() {
+    let e = dam_err(&["dp=1e-7"]);
+    assert!(e.contains("`dp`") && e.contains("dp = 0.0000001"), "{e}");
+    assert!(
+        e.contains("2.00e14 fluid + 1.10e8 wall)") && e.contains("PiB"),
+        "{e}"
+    );
+    assert!(
+        e.contains("--max-particles") && e.contains("max_particles"),
+        "{e}"
+    );
+    // the limit is a scene key
+    let e = dam_err(&["max_particles=1000"]);
+    assert!(e.contains("limit is 1000"), "{e}");
+    assert!(dam(&["max_particles=6000"]).is_ok());
+}
+
+/// A TOML syntax error names the source, line and column.
+#[test]
+fn toml_syntax_errors_name_file_line_and_column() {
+    let text = "name = \"x\"\ndp = 0.1\nt_end = = 1.0\n";
+    let e = Scene::parse_from(text, "scenes/x.toml", &[])
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("scenes/x.toml:3:9: TOML syntax error"), "{e}");
+    assert_eq!(line_column("ab\ncdé\nf", 7), (2, 4));
+    assert_eq!(line_column("ab\ncdé\nf", 8), (3, 1));
+    let dir = std::env::temp_dir().join(format!("sph_scene_toml_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("broken.toml");
+    std::fs::write(&path, DAM.replacen("[physics]", "[physics", 1)).unwrap();
+    let p = path.to_str().unwrap();
+    let e = Scene::load(p, &[]).unwrap_err().to_string();
+    assert!(e.starts_with(&format!("{p}:")), "{e}");
+    let line = DAM.lines().position(|l| l.starts_with("[physics")).unwrap() + 1;
+    assert!(e.contains(&format!(":{line}:")), "line {line}: {e}");
+}
+
+#[test]
+fn overrides_apply() {
+    let s = Scene::parse(
+        DAM,
+        &[
+            "dp=0.05".into(),
+            "physics.alpha=0.1".into(),
+            "scheme=delta-sph".into(),
+            "physics.diffusion=fourtakas".into(),
+        ],
+    )
+    .unwrap();
+    assert_eq!(s.dp, 0.05);
+    assert_eq!(s.physics.alpha, 0.1);
+    assert_eq!(s.scheme, SchemeName::DeltaSph);
+}
