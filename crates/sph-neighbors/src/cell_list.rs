@@ -10,6 +10,10 @@ use sph_core::{Real, SphResult, Vector};
 /// dam break and the MLS tank (one thread, alternating runs: within the host's noise).
 const STENCIL: i64 = 1;
 
+/// Candidate slots per batch of distance tests ([`CellLinkedList::scan`]); at most 256 (hits
+/// are kept as `u8` offsets).
+const SCAN_BATCH: usize = 64;
+
 /// Largest number of cells per axis of the neighbourhood of a cell (offsets −S … S).
 const MAX_AXIS_CELLS: usize = 2 * STENCIL as usize + 1;
 
@@ -394,18 +398,63 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
     where
         F: FnMut(usize, Vector<T, D>, T),
     {
-        let r2 = self.radius * self.radius;
         self.visit_cells(x, |lo, hi| {
-            for s in lo..hi {
+            self.scan(x, lo, hi, |s, d, rr| {
                 let j = self.order[s] as usize;
-                if j == skip {
-                    continue;
-                }
-                if let Some((d, rr)) = self.periodicity.within(x, &self.sorted_pos[s], r2) {
+                if j != skip {
                     f(j, d, rr);
                 }
-            }
+            });
         });
+    }
+
+    /// Call `f(s, d, r²)` for the slots s in `lo..hi` whose particles lie within R of `x`, in
+    /// slot order, with d = x − x_s (minimum image) and r² = |d|².
+    ///
+    /// The distances are tested in batches of [`SCAN_BATCH`] slots into a list of hits, without
+    /// a branch per candidate (about one candidate in six is a neighbour in 3D: a branch on each
+    /// is a branch the processor mostly mispredicts), and without the minimum image where no
+    /// axis is periodic; then `f` runs on the hits. d and r² are those of
+    /// [`Periodicity::within`], bit for bit.
+    #[inline(always)]
+    fn scan<F: FnMut(usize, Vector<T, D>, T)>(
+        &self,
+        x: &Vector<T, D>,
+        lo: usize,
+        hi: usize,
+        mut f: F,
+    ) {
+        let r2 = self.radius * self.radius;
+        let periodic = self.periodicity.any();
+        let mut first = lo;
+        while first < hi {
+            let batch = &self.sorted_pos[first..hi.min(first + SCAN_BATCH)];
+            let mut hits = [0u8; SCAN_BATCH];
+            let mut count = 0usize;
+            if periodic {
+                for (k, xj) in batch.iter().enumerate() {
+                    let d = self.periodicity.displacement(x, xj);
+                    hits[count % SCAN_BATCH] = k as u8;
+                    count += (d.norm_squared() <= r2) as usize;
+                }
+            } else {
+                for (k, xj) in batch.iter().enumerate() {
+                    let d = x - xj;
+                    hits[count % SCAN_BATCH] = k as u8;
+                    count += (d.norm_squared() <= r2) as usize;
+                }
+            }
+            for &k in &hits[..count] {
+                let xj = &batch[k as usize];
+                let d = if periodic {
+                    self.periodicity.displacement(x, xj)
+                } else {
+                    x - xj
+                };
+                f(first + k as usize, d, d.norm_squared());
+            }
+            first += batch.len();
+        }
     }
 
     /// Call `f(lo, hi)` with the slot ranges of the cells that can hold neighbours of `x`, a
@@ -453,17 +502,16 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
     where
         F: FnMut(usize, Vector<T, D>, T),
     {
-        let r2 = self.radius * self.radius;
         self.visit_cells(x, |lo, hi| {
-            let lo = if self.identity { lo.max(i + 1) } else { lo };
-            for s in lo..hi {
-                let j = self.order[s] as usize;
-                if j <= i {
-                    continue;
-                }
-                if let Some((d, rr)) = self.periodicity.within(x, &self.sorted_pos[s], r2) {
-                    f(j, d, rr);
-                }
+            if self.identity {
+                self.scan(x, lo.max(i + 1), hi, &mut f);
+            } else {
+                self.scan(x, lo, hi, |s, d, rr| {
+                    let j = self.order[s] as usize;
+                    if j > i {
+                        f(j, d, rr);
+                    }
+                });
             }
         });
     }

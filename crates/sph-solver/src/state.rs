@@ -10,7 +10,7 @@
 //! it, never a silent skip.
 //!
 //! Buffers a pass fills and reads within one step (summation-density output, the shifting
-//! displacements, the pair loop's spill windows) are not state and live in the solver's
+//! displacements, the pair loop's spill chunks) are not state and live in the solver's
 //! scratch: nothing permutes them, and no pass reads them after a re-sort.
 
 use sph_core::{

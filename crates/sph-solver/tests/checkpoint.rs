@@ -22,7 +22,7 @@ fn scene(name: &str, sets: &[&str]) -> Scene {
 }
 
 /// Every bit of every particle array, in the solver's order.
-fn bits(p: &Particles<f64, 2>) -> Vec<u64> {
+fn bits<const D: usize>(p: &Particles<f64, D>) -> Vec<u64> {
     let mut b = Vec::new();
     for v in [&p.pos, &p.vel, &p.normal] {
         b.extend(v.iter().flat_map(|x| x.iter().map(|c| c.to_bits())));
@@ -37,8 +37,14 @@ fn bits(p: &Particles<f64, 2>) -> Vec<u64> {
 /// Run `scene` (with `opts`) and return the bits of its final particles and its summary.
 fn run(scene: &Scene, opts: RunOptions<'_>) -> (Vec<u64>, Summary) {
     let mut out = Vec::new();
-    let mut inspect = |p: &Particles<f64, 2>| out = bits(p);
-    let s = run_scene_inspect(scene, opts, Inspector::Two(&mut inspect)).unwrap();
+    let s = if scene.dimension == 3 {
+        let mut inspect = |p: &Particles<f64, 3>| out = bits(p);
+        run_scene_inspect(scene, opts, Inspector::Three(&mut inspect))
+    } else {
+        let mut inspect = |p: &Particles<f64, 2>| out = bits(p);
+        run_scene_inspect(scene, opts, Inspector::Two(&mut inspect))
+    }
+    .unwrap();
     assert_eq!(s.status, RunStatus::Completed, "{:?}", s.error);
     (out, s)
 }
@@ -67,9 +73,23 @@ const CHANNEL: &[&str] = &[
     "output.observe_interval=0.01",
 ];
 
+/// The 3D building dam break at dp 0.025 (about 10,000 particles): in 3D a block's later
+/// neighbours lie a plane of cells away, in the pair loop's spill chunks rather than next to the
+/// block.
+const BUILDING: &[&str] = &[
+    "dp=0.025",
+    "t_end=0.01",
+    "output.frame_interval=0",
+    "output.observe_interval=0.01",
+];
+
 #[test]
 fn particles_are_bit_identical_for_1_2_and_3_threads() {
-    for (name, sets) in [("dam_break_2d", DAM), ("channel_inlet_outlet_2d", CHANNEL)] {
+    for (name, sets) in [
+        ("dam_break_2d", DAM),
+        ("channel_inlet_outlet_2d", CHANNEL),
+        ("dam_break_building_3d", BUILDING),
+    ] {
         let sc = scene(name, sets);
         let runs: Vec<(Vec<u64>, Summary)> = (1..=3)
             .map(|k| {

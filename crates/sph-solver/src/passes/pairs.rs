@@ -144,25 +144,103 @@ pub(crate) fn pair_gradient<T: Real, const D: usize>(
     }
 }
 
-/// Per-block buffers of the symmetric pair loop: contributions to particles after the block
-/// (a window of them, and the rare ones beyond it) and the block's largest |μ_ij|.
+/// Particles per spill chunk of the symmetric pair loop ([`BlockScratch`]): the granularity at
+/// which a block keeps the rates it owes to later particles. Small enough that a block's chunks
+/// hold few particles it never touches, large enough that the chunk table stays small (one `u32`
+/// per chunk per block: n / 16 bytes over 64 blocks).
+const SPILL_CHUNK: usize = 64;
+
+/// No spill chunk ([`BlockScratch::chunk_of`]).
+const NO_CHUNK: u32 = u32::MAX;
+
+/// Per-block buffers of the symmetric pair loop: the rates a block owes to particles after it,
+/// kept in dense chunks of [`SPILL_CHUNK`] particles allocated on first touch, and the block's
+/// largest |μ_ij|.
+///
+/// A block's later neighbours lie in the cells after its own: in 2D the next rows of cells, in
+/// 3D also the next plane of cells, a plane's worth of particles away in index. Chunks follow
+/// the particles a block touches wherever they are, so the buffers hold about what the block
+/// owes (in 3D a fixed window behind the block missed most of them, and the per-pair overflow
+/// list that caught them was 1.3 kB per particle and merged on one thread).
 #[derive(Clone, Debug)]
 pub(crate) struct BlockScratch<T: Real, const D: usize> {
+    /// The slot in the chunk buffers of each chunk of the owned particles, or [`NO_CHUNK`].
+    chunk_of: Vec<u32>,
+    /// The chunks this block touched, in order of first touch (slot k is `touched[k]`).
+    touched: Vec<u32>,
     acc: Vec<Vector<T, D>>,
     drho: Vec<T>,
     dmass: Vec<T>,
-    overflow: Vec<(u32, Vector<T, D>, T, T)>,
     mu: T,
 }
 
 impl<T: Real, const D: usize> Default for BlockScratch<T, D> {
     fn default() -> Self {
         Self {
+            chunk_of: Vec::new(),
+            touched: Vec::new(),
             acc: Vec::new(),
             drho: Vec::new(),
             dmass: Vec::new(),
-            overflow: Vec::new(),
             mu: T::zero(),
+        }
+    }
+}
+
+impl<T: Real, const D: usize> BlockScratch<T, D> {
+    /// Forget the last evaluation's chunks, for `nchunks` chunks of owned particles.
+    fn reset(&mut self, nchunks: usize) {
+        if self.chunk_of.len() == nchunks {
+            for &c in &self.touched {
+                self.chunk_of[c as usize] = NO_CHUNK;
+            }
+        } else {
+            self.chunk_of.clear();
+            self.chunk_of.resize(nchunks, NO_CHUNK);
+        }
+        self.touched.clear();
+        self.acc.clear();
+        self.drho.clear();
+        self.dmass.clear();
+        self.mu = T::zero();
+    }
+
+    /// The index in the chunk buffers of particle `j`, its chunk allocated (zeroed) on first
+    /// touch; `forces` and `mass` say which rate buffers are in use.
+    #[inline(always)]
+    fn slot(&mut self, j: usize, forces: bool, mass: bool) -> usize {
+        let c = j / SPILL_CHUNK;
+        let mut k = self.chunk_of[c];
+        if k == NO_CHUNK {
+            k = self.new_chunk(c, forces, mass);
+        }
+        k as usize * SPILL_CHUNK + j % SPILL_CHUNK
+    }
+
+    /// Allocate (zeroed) the buffers of chunk `c`; returns its slot.
+    #[cold]
+    #[inline(never)]
+    fn new_chunk(&mut self, c: usize, forces: bool, mass: bool) -> u32 {
+        let k = self.touched.len() as u32;
+        self.touched.push(c as u32);
+        self.chunk_of[c] = k;
+        let len = (k as usize + 1) * SPILL_CHUNK;
+        if forces {
+            self.acc.resize(len, Vector::zeros());
+        }
+        self.drho.resize(len, T::zero());
+        if mass {
+            self.dmass.resize(len, T::zero());
+        }
+        k
+    }
+
+    /// The chunk buffers' entries for chunk `c`, if this block touched it.
+    #[inline]
+    fn chunk(&self, c: usize) -> Option<usize> {
+        match self.chunk_of.get(c) {
+            Some(&k) if k != NO_CHUNK => Some(k as usize * SPILL_CHUNK),
+            _ => None,
         }
     }
 }
@@ -200,15 +278,16 @@ const PAIR_BLOCK: usize = 128;
 /// Most blocks of the symmetric pair loop ([`pair_blocks`]).
 const MAX_PAIR_BLOCKS: usize = 64;
 
-/// The number of blocks the symmetric pair loop splits `n` particles into: a function of the
-/// particle count alone, never of the thread count. A particle's rates are summed in an order
-/// fixed by the partition (its own block's pairs in particle order, then the spill windows of
-/// the blocks before it, in block order), so a fixed partition makes the rates, and the whole
-/// run, bit-identical for any number of threads. About one block per [`PAIR_BLOCK`]
-/// particles, at most [`MAX_PAIR_BLOCKS`] (enough tasks for rayon to balance 16 threads; the
-/// spill windows together always hold about 2n entries).
-pub(crate) fn pair_blocks(n: usize) -> usize {
-    (n / PAIR_BLOCK).clamp(1, MAX_PAIR_BLOCKS)
+/// The length of the blocks the symmetric pair loop splits `n` particles into: a function of
+/// the particle count alone, never of the thread count. A particle's rates are summed in an
+/// order fixed by the partition (its own block's pairs in particle order, then the spill chunks
+/// of the blocks before it, in block order), so a fixed partition makes the rates, and the
+/// whole run, bit-identical for any number of threads. About one block per [`PAIR_BLOCK`]
+/// particles, at most [`MAX_PAIR_BLOCKS`] (enough tasks for rayon to balance 16 threads), and a
+/// whole number of [`SPILL_CHUNK`]s, so that no chunk straddles two blocks.
+pub(crate) fn pair_block_len(n: usize) -> usize {
+    let nblocks = (n / PAIR_BLOCK).clamp(1, MAX_PAIR_BLOCKS);
+    n.div_ceil(nblocks).max(1).next_multiple_of(SPILL_CHUNK)
 }
 
 /// `FORCES = true`: the rates of a force evaluation into `s.acc`, `s.drho`, `s.dmass` (gravity
@@ -218,9 +297,9 @@ pub(crate) fn pair_blocks(n: usize) -> usize {
 /// Every pair is evaluated once, from its lower index, and both particles receive their share
 /// (Newton's third law by construction). Particles are split into contiguous blocks; a block
 /// owns its slice of the rate arrays and spills contributions to later particles into its own
-/// window buffer, merged afterwards in block order, so threads never write to the same memory.
-/// The partition depends on `n` alone ([`pair_blocks`]), so the result does not depend on the
-/// thread count.
+/// chunk buffers ([`BlockScratch`]), which a second parallel pass adds to each block's slice in
+/// block order, so threads never write to the same memory. The partition depends on `n` alone
+/// ([`pair_block_len`]), so the result does not depend on the thread count.
 ///
 /// The kinds: fluid–fluid pairs take the scheme's fluid term both ways; a buffer particle acts
 /// on the fluid as a fluid neighbour (its own state is imposed by its open boundary); a
@@ -257,9 +336,9 @@ where
     let n = s.len();
     let (view, (acc_out, drho_out, dmass_out)) = split(s, scheme.transport(), drift_scale);
     let (pos, kind) = (&view.p.pos, &view.p.kind);
-    let nblocks = pair_blocks(n);
-    let block_len = n.div_ceil(nblocks).max(1);
-    let window = 2 * block_len;
+    let block_len = pair_block_len(n);
+    let nblocks = n.div_ceil(block_len);
+    let nchunks = owned.div_ceil(SPILL_CHUNK);
     if blocks.len() < nblocks {
         blocks.resize_with(nblocks, BlockScratch::default);
     }
@@ -272,24 +351,12 @@ where
     each_block(items, |b, (((acc, drho), dmass), scratch)| {
         let start = b * block_len;
         let end = start + acc.len();
-        let spill_len = window.min(n - end);
         if FORCES {
             acc.fill(zero);
         }
         drho.fill(T::zero());
         dmass.fill(T::zero());
-        scratch.acc.clear();
-        if FORCES {
-            scratch.acc.resize(spill_len, zero);
-        }
-        scratch.drho.clear();
-        scratch.drho.resize(spill_len, T::zero());
-        scratch.dmass.clear();
-        if S::EVOLVES_MASS {
-            scratch.dmass.resize(spill_len, T::zero());
-        }
-        scratch.overflow.clear();
-        scratch.mu = T::zero();
+        scratch.reset(nchunks);
         // a pair of two halo particles is its owners' (j > i, and the halo comes last)
         for i in start..end.min(owned) {
             let fluid_i = kind[i] == ParticleKind::Fluid;
@@ -366,16 +433,15 @@ where
                     if S::EVOLVES_MASS {
                         dmass[j - start] += rj.dmass;
                     }
-                } else if j - end < spill_len {
-                    if FORCES {
-                        scratch.acc[j - end] += rj.acc;
-                    }
-                    scratch.drho[j - end] += rj.drho;
-                    if S::EVOLVES_MASS {
-                        scratch.dmass[j - end] += rj.dmass;
-                    }
                 } else {
-                    scratch.overflow.push((j as u32, rj.acc, rj.drho, rj.dmass));
+                    let k = scratch.slot(j, FORCES, S::EVOLVES_MASS);
+                    if FORCES {
+                        scratch.acc[k] += rj.acc;
+                    }
+                    scratch.drho[k] += rj.drho;
+                    if S::EVOLVES_MASS {
+                        scratch.dmass[k] += rj.dmass;
+                    }
                 }
             });
             if FORCES {
@@ -386,28 +452,46 @@ where
             scratch.mu = mu;
         }
     });
-    let mut mu_max = T::zero();
-    for (b, scratch) in blocks.iter().take(nblocks).enumerate() {
-        let end = ((b + 1) * block_len).min(n);
-        for (k, a) in scratch.acc.iter().enumerate() {
-            acc_out[end + k] += *a;
-        }
-        for (k, d) in scratch.drho.iter().enumerate() {
-            drho_out[end + k] += *d;
-        }
-        for (k, m) in scratch.dmass.iter().enumerate() {
-            dmass_out[end + k] += *m;
-        }
-        for &(j, a, d, m) in &scratch.overflow {
-            if FORCES {
-                acc_out[j as usize] += a;
+    // Each block adds what the blocks before it owe its particles, chunk by chunk, in block
+    // order (the fixed summation order that makes the rates thread-count independent).
+    let sources = &blocks[..nblocks];
+    let items = acc_out
+        .par_chunks_mut(block_len)
+        .zip(drho_out.par_chunks_mut(block_len))
+        .zip(dmass_out.par_chunks_mut(block_len));
+    each_block(items, |t, ((acc, drho), dmass)| {
+        let start = t * block_len;
+        let len = acc.len().min(owned.saturating_sub(start));
+        for source in &sources[..t] {
+            for (c, first) in (start..start + len).step_by(SPILL_CHUNK).enumerate() {
+                let Some(k) = source.chunk(first / SPILL_CHUNK) else {
+                    continue;
+                };
+                let m = SPILL_CHUNK.min(len - c * SPILL_CHUNK);
+                let local = c * SPILL_CHUNK;
+                if FORCES {
+                    for (a, s) in acc[local..local + m].iter_mut().zip(&source.acc[k..k + m]) {
+                        *a += *s;
+                    }
+                }
+                for (d, s) in drho[local..local + m]
+                    .iter_mut()
+                    .zip(&source.drho[k..k + m])
+                {
+                    *d += *s;
+                }
+                if S::EVOLVES_MASS {
+                    for (d, s) in dmass[local..local + m]
+                        .iter_mut()
+                        .zip(&source.dmass[k..k + m])
+                    {
+                        *d += *s;
+                    }
+                }
             }
-            drho_out[j as usize] += d;
-            dmass_out[j as usize] += m;
         }
-        mu_max = mu_max.max(scratch.mu);
-    }
-    mu_max
+    });
+    sources.iter().fold(T::zero(), |mu, s| mu.max(s.mu))
 }
 
 #[cfg(test)]
