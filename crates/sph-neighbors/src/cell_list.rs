@@ -10,9 +10,91 @@ use sph_core::{Real, SphResult, Vector};
 /// dam break and the MLS tank (one thread, alternating runs: within the host's noise).
 const STENCIL: i64 = 1;
 
-/// Candidate slots per batch of distance tests ([`CellLinkedList::scan`]); at most 256 (hits
-/// are kept as `u8` offsets).
+/// Candidate slots per batch of distance tests ([`CellLinkedList::scan`]): the bits of the
+/// hit mask.
 const SCAN_BATCH: usize = 64;
+
+/// Candidates per vector group of [`hit_mask`]: an AVX2 register of `f64`.
+const LANES: usize = 4;
+
+/// The vector instructions the distance tests may use, detected at run time (the build
+/// targets baseline x86-64, which has SSE2 only). AVX-512 was slower on the 3D building case
+/// (15.1 % of its samples in the distance tests against 13.8 % with AVX2, on an AMD EPYC).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Simd {
+    Baseline,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+}
+
+impl Simd {
+    fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            return Self::Avx2;
+        }
+        Self::Baseline
+    }
+
+    /// [`hit_mask`] compiled for these instructions.
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    fn hit_mask<T: Real, const D: usize>(self, x: &[T; D], coords: &[&[T]; D], r2: T) -> u64 {
+        match self {
+            Self::Baseline => hit_mask(x, coords, r2),
+            // SAFETY: `Avx2` is only chosen where the processor reports AVX2 (`detect`).
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx2 => unsafe { hit_mask_avx2(x, coords, r2) },
+        }
+    }
+}
+
+/// [`hit_mask`] with AVX2 (four `f64` or eight `f32` lanes).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(unsafe_code)]
+unsafe fn hit_mask_avx2<T: Real, const D: usize>(x: &[T; D], coords: &[&[T]; D], r2: T) -> u64 {
+    hit_mask(x, coords, r2)
+}
+
+/// Bit k set when candidate k (coordinates `coords[a][k]`, at most [`SCAN_BATCH`] of them) lies
+/// within R of `x`: |x − x_k|² ≤ R², the squares summed in axis order as
+/// `Vector::norm_squared` sums them (no fused multiply–add), so the hits are exactly those of
+/// [`Periodicity::within`] whatever instructions compute them.
+#[inline(always)]
+fn hit_mask<T: Real, const D: usize>(x: &[T; D], coords: &[&[T]; D], r2: T) -> u64 {
+    let len = coords[0].len().min(SCAN_BATCH);
+    let within = |k: usize| {
+        let mut r = T::zero();
+        for (a, c) in coords.iter().enumerate() {
+            let d = x[a] - c[k];
+            r += d * d;
+        }
+        r <= r2
+    };
+    let coords: [&[T]; D] = std::array::from_fn(|a| &coords[a][..len]);
+    let mut mask = 0u64;
+    let groups = len / LANES;
+    for g in 0..groups {
+        let mut r = [T::zero(); LANES];
+        for (a, c) in coords.iter().enumerate() {
+            let c = &c[g * LANES..(g + 1) * LANES];
+            for (r, &c) in r.iter_mut().zip(c) {
+                let d = x[a] - c;
+                *r += d * d;
+            }
+        }
+        let mut m = 0u64;
+        for (l, &r) in r.iter().enumerate() {
+            m |= u64::from(r <= r2) << l;
+        }
+        mask |= m << (g * LANES);
+    }
+    for k in groups * LANES..len {
+        mask |= u64::from(within(k)) << k;
+    }
+    mask
+}
 
 /// Largest number of cells per axis of the neighbourhood of a cell (offsets −S … S).
 const MAX_AXIS_CELLS: usize = 2 * STENCIL as usize + 1;
@@ -35,8 +117,11 @@ pub struct CellLinkedList<T: Real, const D: usize> {
     grid: Grid<D>,
     /// Particle index of each sorted slot.
     order: Vec<u32>,
-    /// Positions in sorted order.
-    sorted_pos: Vec<Vector<T, D>>,
+    /// Positions in sorted order, one array per axis (the distance tests run over them as
+    /// vectors).
+    sorted: [Vec<T>; D],
+    /// The widest vector instructions [`hit_mask`] may use on this processor.
+    simd: Simd,
     /// Dense: start of every cell's slot range (length ncells + 1).
     cell_start: Vec<u32>,
     /// Sparse: the occupied cell keys, ascending, and their starts (length keys + 1).
@@ -161,7 +246,8 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
             periodicity,
             grid: Grid::empty(),
             order: Vec::new(),
-            sorted_pos: Vec::new(),
+            sorted: std::array::from_fn(|_| Vec::new()),
+            simd: Simd::detect(),
             cell_start: vec![0, 0],
             sparse_keys: Vec::new(),
             sparse_start: vec![0],
@@ -227,13 +313,15 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
         } else {
             self.sparse_sort();
         }
-        self.sorted_pos.resize(n, Vector::zeros());
         let order = &self.order;
-        self.sorted_pos
-            .par_iter_mut()
-            .zip(order.par_iter())
-            .with_min_len(4096)
-            .for_each(|(s, &o)| *s = pos[o as usize]);
+        for (k, sorted) in self.sorted.iter_mut().enumerate() {
+            sorted.resize(n, T::zero());
+            sorted
+                .par_iter_mut()
+                .zip(order.par_iter())
+                .with_min_len(4096)
+                .for_each(|(s, &o)| *s = pos[o as usize][k]);
+        }
         Ok(())
     }
 
@@ -408,14 +496,20 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
         });
     }
 
+    /// The position of slot `s`.
+    #[inline(always)]
+    fn sorted_pos(&self, s: usize) -> Vector<T, D> {
+        Vector::from_fn(|k, _| self.sorted[k][s])
+    }
+
     /// Call `f(s, d, r²)` for the slots s in `lo..hi` whose particles lie within R of `x`, in
     /// slot order, with d = x − x_s (minimum image) and r² = |d|².
     ///
-    /// The distances are tested in batches of [`SCAN_BATCH`] slots into a list of hits, without
-    /// a branch per candidate (about one candidate in six is a neighbour in 3D: a branch on each
-    /// is a branch the processor mostly mispredicts), and without the minimum image where no
-    /// axis is periodic; then `f` runs on the hits. d and r² are those of
-    /// [`Periodicity::within`], bit for bit.
+    /// Without periodic axes the distances are tested [`SCAN_BATCH`] slots at a time as
+    /// vectors into a bit mask ([`hit_mask`]), then `f` runs on the set bits: no branch per
+    /// candidate (about one candidate in six is a neighbour in 3D, a branch the processor
+    /// mostly mispredicts). Along periodic axes each candidate takes the minimum image. d and
+    /// r² are those of [`Periodicity::within`], bit for bit.
     #[inline(always)]
     fn scan<F: FnMut(usize, Vector<T, D>, T)>(
         &self,
@@ -426,34 +520,35 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
     ) {
         let r2 = self.radius * self.radius;
         let periodic = self.periodicity.any();
+        let xa: [T; D] = std::array::from_fn(|k| x[k]);
         let mut first = lo;
         while first < hi {
-            let batch = &self.sorted_pos[first..hi.min(first + SCAN_BATCH)];
-            let mut hits = [0u8; SCAN_BATCH];
-            let mut count = 0usize;
-            if periodic {
-                for (k, xj) in batch.iter().enumerate() {
-                    let d = self.periodicity.displacement(x, xj);
-                    hits[count % SCAN_BATCH] = k as u8;
-                    count += (d.norm_squared() <= r2) as usize;
-                }
+            let len = (hi - first).min(SCAN_BATCH);
+            let mut mask = if periodic {
+                (0..len).fold(0u64, |m, k| {
+                    let d = self
+                        .periodicity
+                        .displacement(x, &self.sorted_pos(first + k));
+                    m | u64::from(d.norm_squared() <= r2) << k
+                })
             } else {
-                for (k, xj) in batch.iter().enumerate() {
-                    let d = x - xj;
-                    hits[count % SCAN_BATCH] = k as u8;
-                    count += (d.norm_squared() <= r2) as usize;
-                }
-            }
-            for &k in &hits[..count] {
-                let xj = &batch[k as usize];
+                let coords: [&[T]; D] =
+                    std::array::from_fn(|k| &self.sorted[k][first..first + len]);
+                self.simd.hit_mask(&xa, &coords, r2)
+            };
+            // one call of `f` (the pair loop inlines it)
+            while mask != 0 {
+                let s = first + mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let xj = self.sorted_pos(s);
                 let d = if periodic {
-                    self.periodicity.displacement(x, xj)
+                    self.periodicity.displacement(x, &xj)
                 } else {
                     x - xj
                 };
-                f(first + k as usize, d, d.norm_squared());
+                f(s, d, d.norm_squared());
             }
-            first += batch.len();
+            first += len;
         }
     }
 
@@ -503,16 +598,17 @@ impl<T: Real, const D: usize> CellLinkedList<T, D> {
         F: FnMut(usize, Vector<T, D>, T),
     {
         self.visit_cells(x, |lo, hi| {
-            if self.identity {
-                self.scan(x, lo.max(i + 1), hi, &mut f);
-            } else {
-                self.scan(x, lo, hi, |s, d, rr| {
-                    let j = self.order[s] as usize;
-                    if j > i {
-                        f(j, d, rr);
-                    }
-                });
-            }
+            let lo = if self.identity { lo.max(i + 1) } else { lo };
+            self.scan(x, lo, hi, |s, d, rr| {
+                let j = if self.identity {
+                    s
+                } else {
+                    self.order[s] as usize
+                };
+                if j > i {
+                    f(j, d, rr);
+                }
+            });
         });
     }
 }
@@ -534,5 +630,50 @@ impl<T: Real, const D: usize> NeighborSearch<T, D> for CellLinkedList<T, D> {
             this.for_each_neighbor(&pos[i], i, |j, _, _| out.push(j as u32));
         });
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{rngs::StdRng, Rng, SeedableRng};
+
+    /// The distance tests give the same hits with every instruction set this processor has,
+    /// for every batch length and for candidates exactly at the radius, and the hits are those
+    /// of the shared predicate.
+    #[test]
+    fn hit_masks_agree_with_the_predicate_for_every_instruction_set() {
+        let mut rng = StdRng::seed_from_u64(7);
+        // binary fractions: x + r is exact and |d|² = r² exactly at the radius
+        let r = 0.25f64;
+        let x = [0.125f64, -0.25, 0.0625];
+        let mut sets = vec![Simd::Baseline];
+        if Simd::detect() != Simd::Baseline {
+            sets.push(Simd::detect());
+        }
+        for len in 0..=SCAN_BATCH {
+            let mut c: [Vec<f64>; 3] = std::array::from_fn(|_| Vec::new());
+            for k in 0..len {
+                let p: [f64; 3] = if k % 5 == 0 {
+                    // exactly at the radius along one axis
+                    [x[0] + r, x[1], x[2]]
+                } else {
+                    std::array::from_fn(|a| x[a] + rng.gen_range(-0.4..0.4))
+                };
+                for a in 0..3 {
+                    c[a].push(p[a]);
+                }
+            }
+            let coords: [&[f64]; 3] = std::array::from_fn(|a| &c[a][..]);
+            let p = Periodicity::<f64, 3>::none();
+            let xv = Vector::<f64, 3>::from(x);
+            let expect = (0..len).fold(0u64, |m, k| {
+                let xk = Vector::<f64, 3>::new(c[0][k], c[1][k], c[2][k]);
+                m | u64::from(p.within(&xv, &xk, r * r).is_some()) << k
+            });
+            for simd in &sets {
+                assert_eq!(simd.hit_mask(&x, &coords, r * r), expect, "{simd:?}, {len}");
+            }
+        }
     }
 }
