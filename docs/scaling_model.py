@@ -7,7 +7,8 @@ def step_time(N, P, D, t_c, cores, w_dp, halo_cost, bytes_halo, coll, lat_a2a, l
     # halo: faces x side^(D-1) x width (capped by the neighbours' size)
     halo = min(faces * side ** (D - 1) * w_dp, faces * n) if P > 1 else 0.0
     compute = (n + halo_cost * halo) * t_c / cores
-    a2a = coll["a2a"] * (lat_a2a * max(P - 1, 0))      # pairwise all-to-all: P-1 latencies each
+    peers = min(3 ** D - 1, P - 1)               # neighbouring subdomains (faces, edges, corners)
+    a2a = coll["a2a"] * (lat_a2a * peers)        # point-to-point: one message per neighbour each
     red = coll["red"] * (lat_red * math.ceil(math.log2(P)) if P > 1 else 0.0)
     data = halo * bytes_halo / bw
     return compute, a2a + red + data, halo / n
@@ -18,7 +19,7 @@ def table(N, D, t_c, cores, w_dp, bytes_halo, Ps, weak=False):
     for P in Ps:
         NN = N * P if weak else N
         c, m, f = step_time(NN, P, D, t_c, cores, w_dp, 0.3, bytes_halo,
-                            {"a2a": 6, "red": 3}, 1.5e-6, 2.0e-6, 12.5e9)
+                            {"a2a": 3, "red": 8}, 1.5e-6, 2.0e-6, 12.5e9)
         t = c + m
         if base is None:
             base = t if weak else t * P
@@ -26,7 +27,7 @@ def table(N, D, t_c, cores, w_dp, bytes_halo, Ps, weak=False):
         rows.append((P, NN, c, m, f, eff))
     return rows
 
-for name, D, t_c, w, b in [("2D", 2, 0.5e-6, 3.5, 190.0), ("3D", 3, 4.2e-6, 4.3, 245.0)]:
+for name, D, t_c, w, b in [("2D", 2, 0.37e-6, 3.5, 190.0), ("3D", 3, 2.1e-6, 4.3, 245.0)]:
     print(f"## {name} strong, N = 1e8, 64 cores per node")
     print("| nodes | particles | compute s/step | communication s/step | halo / owned | efficiency |")
     print("|---|---|---|---|---|---|")

@@ -156,6 +156,42 @@ const DAM: &[&str] = &[
     "observables.decay=true",
 ];
 
+/// A shallow layer along a long tank on 4 MPI ranks: the bisection cuts 4 strips, and each
+/// strip's halo goes point to point to the strips beside it alone (a strip at the end has one
+/// neighbour, one in the middle two); the run is the one-rank run to round-off (the bound of
+/// the two-rank test below).
+#[test]
+fn four_strips_on_four_ranks_exchange_with_their_neighbours_alone() {
+    let _one = one_mpirun_at_a_time();
+    const STRIPS: &[&str] = &[
+        "dp=0.025",
+        "t_end=0.02",
+        "tank.max=[5.0, 1.0]",
+        "fluid=[{ min = [0.0, 0.0], max = [5.0, 0.25] }]",
+        "output.frame_interval=0",
+        "output.observe_interval=0.005",
+        "observables.decay=true",
+    ];
+    let (one, four) = (tmp("strips_one"), tmp("strips_four"));
+    let (code, _, err) = one_rank(&one, STRIPS);
+    assert_eq!(code, 0, "{err}");
+    let Some((code, _, err)) = on_ranks(4, &four, STRIPS) else {
+        return;
+    };
+    assert_eq!(code, 0, "{err}");
+    let (s1, s4) = (summary(&one), summary(&four));
+    assert_eq!(s1["steps"], s4["steps"]);
+    assert_eq!(s4["ranks"], 4.0);
+    assert_eq!(s4["halo_peers_max"], 2.0, "{s4}");
+    for csv in ["front.csv", "decay.csv"] {
+        let d = max_relative(&rows(&one.join(csv)), &rows(&four.join(csv)));
+        assert!(d < 1e-9, "{csv}: relative difference {d:e}");
+    }
+    for d in [&one, &four] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
 #[test]
 fn two_ranks_give_the_one_rank_run_to_round_off() {
     let _one = one_mpirun_at_a_time();

@@ -22,6 +22,9 @@ impl MpiComm {
     }
 }
 
+/// The tag of the halo's point-to-point messages ([`SphCommunicator::exchange`]).
+const HALO_TAG: mpi::Tag = 17;
+
 fn world() -> SimpleCommunicator {
     SimpleCommunicator::world()
 }
@@ -92,6 +95,40 @@ impl SphCommunicator for MpiComm {
             world().all_to_all_varcount_into(&sp, &mut rp);
         }
         split(buf, &recv_counts)
+    }
+
+    /// Point to point: a non-blocking send to each peer, then a blocking receive from each
+    /// (its length from a probe), so a step's halo costs one message per neighbouring
+    /// subdomain instead of one per rank. Messages between two ranks with the same tag arrive
+    /// in the order sent, so successive exchanges never mix.
+    fn exchange(&self, peers: &[usize], send: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
+        let w = world();
+        for &p in peers {
+            count(&w, send[p].len());
+        }
+        let mut recv = vec![Vec::new(); send.len()];
+        mpi::request::scope(|scope| {
+            let sends: Vec<_> = peers
+                .iter()
+                .map(|&p| {
+                    w.process_at_rank(p as i32).immediate_send_with_tag(
+                        scope,
+                        &send[p][..],
+                        HALO_TAG,
+                    )
+                })
+                .collect();
+            for &p in peers {
+                let (m, _) = w
+                    .process_at_rank(p as i32)
+                    .receive_vec_with_tag::<u8>(HALO_TAG);
+                recv[p] = m;
+            }
+            for s in sends {
+                s.wait();
+            }
+        });
+        recv
     }
 
     fn gather(&self, data: Vec<u8>) -> Vec<Vec<u8>> {

@@ -620,3 +620,34 @@ fn a_rank_that_fails_in_the_middle_of_a_step_ends_every_rank_with_its_message() 
         let _ = std::fs::remove_dir_all(out);
     }
 }
+
+/// A shallow layer along a long tank, on 4 ranks: the bisection cuts it into 4 strips, and
+/// each strip's halo goes point to point to the strips beside it alone (`ThreadComm` checks,
+/// in builds with debug assertions, that nothing is sent to or from any other rank), with the
+/// one-rank result to round-off.
+#[test]
+fn four_strips_exchange_their_halos_with_their_neighbours_alone() {
+    let sets = [
+        "dp=0.025",
+        "t_end=0.02",
+        "tank.max=[5.0, 1.0]",
+        "fluid=[{ min = [0.0, 0.0], max = [5.0, 0.25] }]",
+        "output.frame_interval=0",
+        "output.observe_interval=0.01",
+    ];
+    let s = ranks_agree_on("dam_break_2d", &sets, 40, &[4]);
+    assert_eq!(
+        s.extra["halo_peers_max"].as_f64(),
+        Some(2.0),
+        "a strip's neighbours are the strips beside it"
+    );
+    // an all-to-all sends 3 messages per exchange on 4 ranks; the end strips send 1, the
+    // middle ones 2
+    let per_step = s.extra["messages_per_rank_per_step"].as_f64().unwrap();
+    assert!(per_step > 0.0, "{per_step}");
+    let exchanges = per_step / 1.5;
+    assert!(
+        (exchanges - exchanges.round()).abs() < 1e-9,
+        "{per_step} messages per rank and step: not 1.5 per exchange"
+    );
+}

@@ -39,6 +39,16 @@ pub trait Communicator: Send + Sync {
     /// Send `send[r]` to rank r (one message per rank, this one included); returns the message
     /// from each rank, by rank.
     fn all_to_all(&self, send: Vec<Vec<u8>>) -> Vec<Vec<u8>>;
+    /// Send `send[r]` to each rank r of `peers` and receive one message from each of them: the
+    /// halo's exchange between neighbouring subdomains, a message per neighbour rather than
+    /// per rank. `peers` is symmetric (rank r lists this rank exactly when this rank lists r)
+    /// and ascending, without this rank; `send` holds one entry per rank, empty for every rank
+    /// outside `peers`. Returns the message from each rank, by rank (empty from the others).
+    /// By default an [`all_to_all`](Self::all_to_all), which gives the same result.
+    fn exchange(&self, peers: &[usize], send: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
+        let _ = peers;
+        self.all_to_all(send)
+    }
     /// Rank 0 gets every rank's `data`, by rank; the others get an empty list.
     fn gather(&self, data: Vec<u8>) -> Vec<Vec<u8>>;
     /// Every rank gets rank `root`'s `data`.
@@ -145,6 +155,24 @@ impl Communicator for ThreadComm {
                 .collect()
         };
         self.hub.barrier.wait();
+        recv
+    }
+    /// An [`all_to_all`](Communicator::all_to_all) that checks, in builds with debug
+    /// assertions (the tests), that no message goes to or comes from a rank outside `peers`:
+    /// what a point-to-point exchange would lose.
+    fn exchange(&self, peers: &[usize], send: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
+        let outside = |r: usize| r != self.rank && peers.binary_search(&r).is_err();
+        debug_assert!(
+            (0..send.len()).all(|r| !outside(r) || send[r].is_empty()),
+            "rank {}: a message to a rank outside its peers {peers:?}",
+            self.rank
+        );
+        let recv = self.all_to_all(send);
+        debug_assert!(
+            (0..recv.len()).all(|r| !outside(r) || recv[r].is_empty()),
+            "rank {}: a message from a rank outside its peers {peers:?}",
+            self.rank
+        );
         recv
     }
     fn gather(&self, data: Vec<u8>) -> Vec<Vec<u8>> {

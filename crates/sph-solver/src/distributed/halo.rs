@@ -25,6 +25,12 @@ pub struct HaloStats {
     pub migrated: u64,
     /// Times the subdomains were cut anew for balance.
     pub rebalances: u64,
+    /// Messages this rank sent to other ranks (halo, refreshes and migration; an all-to-all
+    /// counts one per other rank).
+    pub messages: u64,
+    /// The most neighbouring subdomains this rank had at the start of a step: the ranks its
+    /// halo messages went to ([`Subdomains::neighbors`]).
+    pub peers_max: u64,
     /// Wall time in the exchange (encoding, messages, waiting for the other ranks, decoding;
     /// not the re-sort).
     pub comm_time: Duration,
@@ -93,6 +99,9 @@ pub struct Halo<const D: usize> {
     imbalance: f64,
     owned: usize,
     send: Vec<Vec<u32>>,
+    /// The ranks whose subdomains lie within the halo width of this one's, ascending: the
+    /// halo's messages go to and come from them alone ([`Subdomains::neighbors`]).
+    peers: Vec<usize>,
     /// Halo particles from each rank, in rank order after the owned ones.
     recv: Vec<usize>,
     steps: u64,
@@ -125,6 +134,7 @@ impl<const D: usize> Halo<D> {
         }
         Ok(Self {
             send: vec![Vec::new(); comm.size()],
+            peers: Vec::new(),
             recv: vec![0; comm.size()],
             comm,
             domains: None,
@@ -200,7 +210,22 @@ impl<const D: usize> Halo<D> {
                 }
             }
         }
-        let recv = self.comm.all_to_all(msgs);
+        // A particle moves less than the halo's skin in a step, so its new owner is a peer; one
+        // that jumped farther, or a step whose subdomains were cut anew, takes the
+        // all-to-all (decided by every rank together: the ranks must call the same exchange).
+        let far = out
+            .iter()
+            .enumerate()
+            .any(|(r, idx)| r != me && !idx.is_empty() && self.peers.binary_search(&r).is_err());
+        let mut any_far = [f64::from(u8::from(far))];
+        self.reduce(&mut any_far, Reduce::Max);
+        let recv = if any_far[0] > 0.0 {
+            self.stats.messages += self.comm.size() as u64 - 1;
+            self.comm.all_to_all(msgs)
+        } else {
+            self.stats.messages += self.peers.len() as u64;
+            self.comm.exchange(&self.peers, msgs)
+        };
         if keep.iter().any(|k| !k) {
             state.retain(&keep)?;
         }
@@ -360,6 +385,8 @@ impl<const D: usize> DomainExchange<f64, D> for Halo<D> {
             }
         }
         let d = self.domains.as_ref().expect("checked above");
+        self.peers = d.neighbors(me, self.width);
+        self.stats.peers_max = self.stats.peers_max.max(self.peers.len() as u64);
         // the particles that left, by their new owner (buffers kept from step to step)
         let mut out = std::mem::take(&mut self.leaving);
         out.resize_with(size, Vec::new);
@@ -385,7 +412,9 @@ impl<const D: usize> DomainExchange<f64, D> for Halo<D> {
         let d = self.domains.as_ref().expect("subdomains set above");
         for (r, list) in self.send.iter_mut().enumerate() {
             list.clear();
-            if r == me {
+            // an owned particle lies in this rank's box, so none is within the width of a
+            // box farther away than that
+            if self.peers.binary_search(&r).is_err() {
                 continue;
             }
             list.extend(
@@ -412,7 +441,8 @@ impl<const D: usize> DomainExchange<f64, D> for Halo<D> {
             })
             .collect();
         self.stats.bytes_sent += msgs.iter().map(|m| m.len() as u64).sum::<u64>();
-        let recv = self.comm.all_to_all(msgs);
+        self.stats.messages += self.peers.len() as u64;
+        let recv = self.comm.exchange(&self.peers, msgs);
         for (r, m) in recv.into_iter().enumerate() {
             let before = state.len();
             if !m.is_empty() {
@@ -455,7 +485,8 @@ impl<const D: usize> DomainExchange<f64, D> for Halo<D> {
             })
             .collect();
         self.stats.bytes_sent += msgs.iter().map(|m| m.len() as u64).sum::<u64>();
-        let recv = self.comm.all_to_all(msgs);
+        self.stats.messages += self.peers.len() as u64;
+        let recv = self.comm.exchange(&self.peers, msgs);
         let mut at = self.owned;
         for (r, m) in recv.iter().enumerate() {
             state

@@ -172,6 +172,37 @@ impl<const D: usize> Subdomains<D> {
         })
     }
 
+    /// Distance between the boxes of ranks `a` and `b` (the nearest periodic images along
+    /// periodic axes): no point of one lies nearer than this to the other.
+    pub fn box_distance(&self, a: usize, b: usize) -> f64 {
+        let ((lo_a, hi_a), (lo_b, hi_b)) = (&self.boxes[a], &self.boxes[b]);
+        let mut d2 = 0.0;
+        for k in 0..D {
+            // the outer faces are ±∞, which the gaps take without a NaN (lo < ∞, hi > −∞)
+            let gap = |shift: f64| {
+                (lo_b[k] + shift - hi_a[k])
+                    .max(lo_a[k] - hi_b[k] - shift)
+                    .max(0.0)
+            };
+            let mut d = gap(0.0);
+            if self.periodicity.periodic[k] {
+                let l = self.periodicity.length(k);
+                d = d.min(gap(l)).min(gap(-l));
+            }
+            d2 += d * d;
+        }
+        d2.sqrt()
+    }
+
+    /// The ranks whose boxes lie nearer than `width` to the box of `rank`, ascending: the
+    /// only ranks a halo of that width exchanges particles with. Symmetric, as
+    /// [`box_distance`](Self::box_distance) is.
+    pub fn neighbors(&self, rank: usize, width: f64) -> Vec<usize> {
+        (0..self.boxes.len())
+            .filter(|&r| r != rank && self.box_distance(rank, r) < width)
+            .collect()
+    }
+
     /// Distance from `x` to the box of `rank` (the nearest periodic image along periodic axes).
     pub fn distance(&self, x: &Vector<f64, D>, rank: usize) -> f64 {
         let (lo, hi) = &self.boxes[rank];
@@ -251,6 +282,42 @@ mod tests {
                 assert_eq!(n, 1);
             }
         }
+    }
+
+    /// Four strips side by side: each strip's neighbours are the strips next to it (and,
+    /// periodic, the strips across the periodic face), never one two strips away.
+    #[test]
+    fn neighbours_are_the_boxes_within_the_width() {
+        let inf = f64::INFINITY;
+        let strips: Vec<(V2, V2)> = (0..4)
+            .map(|k| {
+                let lo = if k == 0 { -inf } else { k as f64 };
+                let hi = if k == 3 { inf } else { k as f64 + 1.0 };
+                (V2::new(lo, -inf), V2::new(hi, inf))
+            })
+            .collect();
+        let s = Subdomains::from_boxes(strips.clone(), Periodicity::none());
+        assert_eq!(s.box_distance(0, 2), 1.0);
+        assert_eq!(s.box_distance(2, 0), 1.0);
+        assert_eq!(s.box_distance(1, 2), 0.0);
+        assert_eq!(s.neighbors(0, 0.5), vec![1]);
+        assert_eq!(s.neighbors(1, 0.5), vec![0, 2]);
+        assert_eq!(s.neighbors(3, 0.5), vec![2]);
+        assert_eq!(
+            s.neighbors(0, 1.5),
+            vec![1, 2],
+            "a wide halo reaches two strips"
+        );
+        // periodic along x over [0, 4): strip 0 and strip 3 touch through the face
+        let per = Periodicity::new([true, false], V2::new(0.0, 0.0), V2::new(4.0, 1.0)).unwrap();
+        let mut boxes = strips;
+        boxes[0].0.x = 0.0;
+        boxes[3].1.x = 4.0;
+        let s = Subdomains::from_boxes(boxes, per);
+        assert_eq!(s.box_distance(0, 3), 0.0);
+        assert_eq!(s.neighbors(0, 0.5), vec![1, 3]);
+        assert_eq!(s.neighbors(3, 0.5), vec![0, 2]);
+        assert_eq!(s.neighbors(1, 0.5), vec![0, 2]);
     }
 
     #[test]

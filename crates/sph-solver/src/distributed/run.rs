@@ -181,7 +181,8 @@ impl<const D: usize> Ranks<'_, D> {
     }
 
     /// The rank count, each rank's particle count, and the exchange's cost (the largest
-    /// communication time over the ranks, the mean halo, bytes sent), into `summary`'s extra
+    /// communication time over the ranks, the mean halo, bytes and messages sent, the most
+    /// neighbouring subdomains of a rank), into `summary`'s extra
     /// fields on every rank.
     fn add_statistics(&mut self, summary: &mut Summary) {
         let (me, size) = (self.comm.rank(), self.comm.size());
@@ -194,9 +195,14 @@ impl<const D: usize> Ranks<'_, D> {
             st.halo_particles as f64 / self.sim.steps().max(1) as f64,
             st.bytes_sent as f64,
             st.migrated as f64,
+            st.messages as f64,
         ];
         self.comm.all_reduce(&mut sums, Reduce::Sum);
-        let mut comm_time = [st.comm_time.as_secs_f64(), st.rebalances as f64];
+        let mut comm_time = [
+            st.comm_time.as_secs_f64(),
+            st.rebalances as f64,
+            st.peers_max as f64,
+        ];
         self.comm.all_reduce(&mut comm_time, Reduce::Max);
         let mut comm_min = [st.comm_time.as_secs_f64()];
         self.comm.all_reduce(&mut comm_min, Reduce::Min);
@@ -209,6 +215,8 @@ impl<const D: usize> Ranks<'_, D> {
             sums[1] / size as f64 / steps,
         );
         summary.set_extra("migrated_particles", sums[2]);
+        summary.set_extra("messages_per_rank_per_step", sums[3] / size as f64 / steps);
+        summary.set_extra("halo_peers_max", comm_time[2]);
         // the largest and the smallest over the ranks: waiting for a slower rank counts here,
         // so the spread shows the load imbalance
         summary.set_extra("communication_seconds", comm_time[0]);
