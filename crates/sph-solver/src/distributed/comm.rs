@@ -82,7 +82,7 @@ impl Communicator for SingleRank {
 struct Hub {
     size: usize,
     barrier: Barrier,
-    /// slots[from][to]
+    /// `slots[from][to]`
     slots: Mutex<Vec<Vec<Vec<u8>>>>,
     values: Mutex<Vec<Vec<f64>>>,
 }

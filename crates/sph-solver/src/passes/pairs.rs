@@ -147,7 +147,7 @@ pub(crate) fn pair_gradient<T: Real, const D: usize>(
 /// Particles per spill chunk of the symmetric pair loop ([`BlockScratch`]): the granularity at
 /// which a block keeps the rates it owes to later particles. Small enough that a block's chunks
 /// hold few particles it never touches, large enough that the chunk table stays small (one `u32`
-/// per chunk per block: n / 16 bytes over 64 blocks).
+/// per chunk per block: 4 bytes per particle over 64 blocks).
 const SPILL_CHUNK: usize = 64;
 
 /// No spill chunk ([`BlockScratch::chunk_of`]).
@@ -160,8 +160,7 @@ const NO_CHUNK: u32 = u32::MAX;
 /// A block's later neighbours lie in the cells after its own: in 2D the next rows of cells, in
 /// 3D also the next plane of cells, a plane's worth of particles away in index. Chunks follow
 /// the particles a block touches wherever they are, so the buffers hold about what the block
-/// owes (in 3D a fixed window behind the block missed most of them, and the per-pair overflow
-/// list that caught them was 1.3 kB per particle and merged on one thread).
+/// owes (a fixed window behind the block misses most of them in 3D).
 #[derive(Clone, Debug)]
 pub(crate) struct BlockScratch<T: Real, const D: usize> {
     /// The slot in the chunk buffers of each chunk of the owned particles, or [`NO_CHUNK`].
@@ -269,13 +268,13 @@ pub(crate) struct PairInputs<'a, T: Real, const D: usize, K: Kernel, S, N> {
     pub owned: usize,
 }
 
-/// Particles per block of the symmetric pair loop, for small runs ([`pair_blocks`]): small
+/// Particles per block of the symmetric pair loop, for small runs ([`pair_block_len`]): small
 /// enough that a run of a thousand particles still has a block per thread and some to balance
 /// (at 1024 such runs had one block, a serial pair loop, and took 1.6× the wall time on 2
 /// threads); a block of 128 particles is still some 4,000 pair evaluations per task.
 const PAIR_BLOCK: usize = 128;
 
-/// Most blocks of the symmetric pair loop ([`pair_blocks`]).
+/// Most blocks of the symmetric pair loop ([`pair_block_len`]).
 const MAX_PAIR_BLOCKS: usize = 64;
 
 /// The length of the blocks the symmetric pair loop splits `n` particles into: a function of
