@@ -53,6 +53,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         shifting: 0.0,
         kernel_correction: KernelCorrection::None,
         background_pressure: None,
+        pressure_offset: sph::solver::PressureOffset::None,
     };
     let mut solver = Solver::<f64, 2, WendlandC2, _>::new(p, params, scheme, Dbc)?;
     while solver.time() < 3.0 {

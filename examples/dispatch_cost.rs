@@ -55,6 +55,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         shifting: 0.0,
         kernel_correction: KernelCorrection::None,
         background_pressure: None,
+        pressure_offset: sph::solver::PressureOffset::None,
     };
     let typed = Wcsph::<f64, 2, _, Q2, _, _>::new(
         eos,

@@ -67,6 +67,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         shifting: 10.0,
         kernel_correction: KernelCorrection::None,
         background_pressure: None,
+        pressure_offset: sph::solver::PressureOffset::None,
     };
     let mut solver = Solver::<f64, 2, WendlandC2, _>::new(p, params, scheme, sph::boundary::Dbc)?;
     let decay = -8.0 * PI * PI / re;

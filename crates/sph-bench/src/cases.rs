@@ -181,11 +181,13 @@ impl Case {
             Case::DamBreak => {}
             Case::TaylorGreen => v.extend(
                 // the documented sweep's vortex: R-ALE-SPH with the shifted transport and the
-                // plain Morris term (the scene ships the Eulerian transport with the Morris
-                // term normalised by its lattice moment)
+                // plain Morris term, the other schemes with the scene's shifting and without
+                // its per-scheme set-ups (the scene ships the Eulerian transport with the
+                // Morris term normalised by its lattice moment, and [per_scheme] tables)
                 [
                     "physics.transport=shifted",
                     "physics.morris_normalisation=none",
+                    "per_scheme={}",
                 ]
                 .map(String::from),
             ),
@@ -269,7 +271,10 @@ impl RunSpec {
             v.push(format!("t_end={t}"));
         }
         if self.setup == Setup::Shipped {
-            // the scene's own models
+            // the scene's own models, for its scheme or the one it has settings for
+            if self.scheme != base.scheme {
+                v.push(format!("scheme={}", self.scheme));
+            }
             return v;
         }
         v.push(format!("kernel={}", self.kernel));
@@ -326,20 +331,32 @@ impl RunSpec {
     }
 
     /// The shipped scene of `case` at `dp` ([`Setup::Shipped`]), with its own scheme, kernel,
-    /// h/dx and boundary model; `None` if the scene does not load.
-    pub fn shipped(case: Case, dp: f64, t_end: Option<f64>) -> Option<Self> {
-        let s = Scene::load(case.scene(), &case.run_overrides()).ok()?;
-        Some(Self {
-            case,
-            scheme: s.scheme,
-            diffusion: s.physics.diffusion,
-            kernel: s.kernel,
-            h_over_dp: s.physics.h_over_dp,
-            dp,
-            boundary: s.boundary,
-            t_end,
-            setup: Setup::Shipped,
-        })
+    /// h/dx and boundary model, then the same scene with each scheme it has settings for
+    /// (`[per_scheme.<scheme>]`, what `--set scheme=X` runs); empty if the scene does not load.
+    pub fn shipped(case: Case, dp: f64, t_end: Option<f64>) -> Vec<Self> {
+        let Ok(own) = Scene::load(case.scene(), &case.run_overrides()) else {
+            return Vec::new();
+        };
+        let mut scenes = vec![own.clone()];
+        for scheme in &own.per_scheme {
+            let mut sets = case.run_overrides();
+            sets.push(format!("scheme={scheme}"));
+            scenes.extend(Scene::load(case.scene(), &sets).ok());
+        }
+        scenes
+            .into_iter()
+            .map(|s| Self {
+                case,
+                scheme: s.scheme,
+                diffusion: s.physics.diffusion,
+                kernel: s.kernel,
+                h_over_dp: s.physics.h_over_dp,
+                dp,
+                boundary: s.boundary,
+                t_end,
+                setup: Setup::Shipped,
+            })
+            .collect()
     }
 
     /// A short label of the model choice (everything but dp).

@@ -504,19 +504,33 @@ mod tests {
     }
 
     /// The standard grid measures each shipped scene at the case's resolutions with the
-    /// scene's own models (none of the documented sweep's pins); the quick grid (CI) does not.
+    /// scene's own models (none of the documented sweep's pins), for the scene's scheme and
+    /// for each scheme it has `[per_scheme]` settings for (as `--set scheme=X` runs it); the
+    /// quick grid (CI) does not.
     #[test]
     fn the_standard_grid_runs_each_shipped_scene_at_its_resolutions() {
         let grid = Grid::standard();
         let specs = grid.standard_specs();
+        let mut with_tables = 0;
         for case in Case::ALL {
             let shipped: Vec<&RunSpec> = specs
                 .iter()
                 .filter(|s| s.case == case && s.setup == Setup::Shipped)
                 .collect();
-            assert_eq!(shipped.len(), grid.dps(case).len(), "{case:?}");
-            let scene = sph_solver::Scene::load(case.scene(), &[]).unwrap();
+            let own = sph_solver::Scene::load(case.scene(), &[]).unwrap();
+            with_tables += own.per_scheme.len();
+            assert_eq!(
+                shipped.len(),
+                grid.dps(case).len() * (1 + own.per_scheme.len()),
+                "{case:?}"
+            );
             for s in shipped {
+                let sets = if s.scheme == own.scheme {
+                    vec![]
+                } else {
+                    vec![format!("scheme={}", s.scheme)]
+                };
+                let scene = sph_solver::Scene::load(case.scene(), &sets).unwrap();
                 assert_eq!(
                     (s.scheme, s.kernel),
                     (scene.scheme, scene.kernel),
@@ -538,6 +552,8 @@ mod tests {
                 );
             }
         }
+        // the Taylor–Green scene's three Lagrangian schemes
+        assert_eq!(with_tables, 3);
         let quick = Grid::quick().standard_specs();
         assert!(quick.iter().all(|s| s.setup == Setup::Documented));
     }

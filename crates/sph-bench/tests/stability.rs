@@ -46,13 +46,16 @@ fn out_dir(name: &str) -> PathBuf {
 /// The scene `name` for `scheme` with `sets`, or `None` (and a SKIPPED line) if this build
 /// rejects the scheme before running. Any other rejection is a test failure.
 fn scene_for(test: &str, name: &str, scheme: (&str, &str), sets: &[String]) -> Option<Scene> {
-    // the documented suite's vortex: shifted transport and the plain Morris term (the scene
-    // ships Eulerian R-ALE-SPH with the normalised term)
+    // the documented suite's vortex: shifted transport and the plain Morris term, the
+    // Lagrangian schemes with the scene's shifting (the scene ships Eulerian R-ALE-SPH with the
+    // normalised term, and per-scheme set-ups with the pressure offset, whose energy is not
+    // bounded in this suite's range: docs/stability.md, "The pressure offset")
     let mut documented = sets.to_vec();
     if name == "taylor_green_2d" {
         documented.extend([
             "physics.transport=shifted".to_string(),
             "physics.morris_normalisation=none".to_string(),
+            "per_scheme={}".to_string(),
         ]);
     }
     let sets = &documented[..];
@@ -315,6 +318,7 @@ fn params<T: Real>(
         shifting: T::lit(shifting),
         kernel_correction: sph_solver::KernelCorrection::None,
         background_pressure: None,
+        pressure_offset: sph_solver::PressureOffset::None,
     }
 }
 

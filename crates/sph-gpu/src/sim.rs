@@ -10,7 +10,7 @@ use crate::{GpuContext, Precision};
 use sph_core::{ParticleKind, Particles, SphError, SphResult, Vector};
 use sph_solver::{
     BoundaryName, DensityMode, DiffusionName, EosName, HostState, Integrator, KernelCorrection,
-    Scene, SchemeName, Simulation, TransportVelocity, ViscosityName, WallVelocity,
+    PressureOffset, Scene, SchemeName, Simulation, TransportVelocity, ViscosityName, WallVelocity,
 };
 use std::sync::Arc;
 
@@ -106,6 +106,15 @@ pub(crate) fn check_scene(scene: &Scene) -> SphResult<()> {
             return unsupported(
                 "physics.kernel_correction",
                 &format!("`{c}` (none is; kernel corrections run on the CPU solver)"),
+            )
+        }
+    }
+    match scene.physics.pressure_offset {
+        PressureOffset::None => {}
+        o @ PressureOffset::LocalMean => {
+            return unsupported(
+                "physics.pressure_offset",
+                &format!("`{o}` (none is; the pressure offset runs on the CPU solver)"),
             )
         }
     }
@@ -679,20 +688,27 @@ impl<const D: usize> Simulation<D> for GpuWcsph<D> {
 mod tests {
     use super::*;
 
-    /// Kernel corrections are a CPU-solver option: the device path refuses them before it
-    /// starts, naming the key (no device needed for the check).
+    /// Kernel corrections and the pressure offset are CPU-solver options: the device path
+    /// refuses them before it starts, naming the key (no device needed for the check).
     #[test]
     fn kernel_corrections_are_refused_naming_the_key() {
-        let scene = |c: &str| {
+        let scene = |set: &str| {
             let sets = ["boundary=dbc", "tank.layers=1"].map(String::from);
             let mut sets = sets.to_vec();
-            sets.push(format!("physics.kernel_correction={c}"));
+            sets.push(set.to_string());
             Scene::load("dam_break_2d", &sets).unwrap()
         };
-        check_scene(&scene("none")).unwrap();
-        for c in ["shepard", "mls"] {
-            let e = check_scene(&scene(c)).unwrap_err().to_string();
-            assert!(e.contains("physics.kernel_correction"), "{e}");
+        check_scene(&scene("physics.kernel_correction=none")).unwrap();
+        check_scene(&scene("physics.pressure_offset=none")).unwrap();
+        for (key, word) in [
+            ("physics.kernel_correction", "shepard"),
+            ("physics.kernel_correction", "mls"),
+            ("physics.pressure_offset", "local-mean"),
+        ] {
+            let e = check_scene(&scene(&format!("{key}={word}")))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(key), "{e}");
         }
     }
 }

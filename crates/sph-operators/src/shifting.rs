@@ -61,6 +61,7 @@ pub const SHIFT_REQUEST: SupportRequest = SupportRequest {
     density_gradient: true,
     velocity_gradient: true,
     background_pressure: false,
+    mean_pressure: false,
 };
 
 impl<K: Kernel, T: Real, const D: usize, N: NeighborVisitor<T, D>> Operators<'_, K, T, D, N> {

@@ -31,6 +31,10 @@ pub struct SupportRequest {
     /// acceleration of the transport-velocity formulation
     /// ([`SupportSums::background_pressure_acceleration`]).
     pub background_pressure: bool,
+    /// p̄_i, the mean pressure over the support (self included): the pressure offset of Basa,
+    /// Quinlan & Lastiwka 2009 ([`SupportSums::pressure_offset_acceleration`]). Needs
+    /// `background_pressure`'s sums.
+    pub mean_pressure: bool,
 }
 
 impl SupportRequest {
@@ -41,6 +45,7 @@ impl SupportRequest {
             || self.density_gradient
             || self.velocity_gradient
             || self.background_pressure
+            || self.mean_pressure
     }
 
     fn fluid_gradients(&self) -> bool {
@@ -101,6 +106,10 @@ pub struct SupportSums<T: Real, const D: usize> {
     pub grad_w: Vector<T, D>,
     /// Σ_j V_j² ∇_iW_ij (all neighbours).
     pub grad_vol2: Vector<T, D>,
+    /// Σ_j p_j over the support, self included ([`add_pressure`](Self::add_pressure)).
+    pub pressure_sum: T,
+    /// The number of particles in the support, self included.
+    pub count: T,
 }
 
 impl<T: Real, const D: usize> SupportSums<T, D> {
@@ -118,6 +127,28 @@ impl<T: Real, const D: usize> SupportSums<T, D> {
             grad_vel: Matrix::zeros(),
             grad_w: Vector::zeros(),
             grad_vol2: Vector::zeros(),
+            pressure_sum: T::zero(),
+            count: T::zero(),
+        }
+    }
+
+    /// Add one pressure p_j of the support to the mean p̄_i (the self term p_i too).
+    #[inline(always)]
+    pub fn add_pressure(&mut self, p_j: T) {
+        if self.request.mean_pressure {
+            self.pressure_sum += p_j;
+            self.count += T::one();
+        }
+    }
+
+    /// p̄_i = (1/N_i) Σ_j p_j, the unweighted mean over the N_i particles of the support, self
+    /// included (as PySPH's `ComputeAveragePressure`).
+    #[inline(always)]
+    pub fn mean_pressure(&self) -> T {
+        if self.count > T::zero() {
+            self.pressure_sum / self.count
+        } else {
+            T::zero()
         }
     }
 
@@ -218,6 +249,24 @@ impl<T: Real, const D: usize> SupportSums<T, D> {
             .then(|| (self.grad_w * (vol_i * vol_i) + self.grad_vol2) * (-p_b / mass_i))
     }
 
+    /// The acceleration that subtracts the local mean pressure p̄_i from every pressure that
+    /// particle i's pressure gradient sees (Basa, Quinlan & Lastiwka 2009, Int. J. Numer.
+    /// Meth. Fluids 60:1127, eq. 22; PySPH's EDAC momentum equation for internal flows):
+    ///
+    /// −(1/m_i) Σ_j (V_i² + V_j²) (p̃_ij − p̄_i) ∇_iW_ij = a_i^p + (p̄_i/m_i) Σ_j (V_i² + V_j²) ∇_iW_ij,
+    ///
+    /// so the correction is the [`background_pressure_acceleration`](Self::background_pressure_acceleration)
+    /// of p_b = −p̄_i. A constant pressure then exerts no force on a disordered particle
+    /// distribution (the pressure gradient becomes zeroth-order consistent), which a symmetric
+    /// SPH gradient does not give: Σ_j (V_i² + V_j²) ∇W_ij ≠ 0 off the lattice. The pair term
+    /// stays symmetric and the correction is per particle, so momentum is conserved only to the
+    /// size of Σ_i p̄_i Σ_j (V_i² + V_j²) ∇W_ij (zero on a lattice). `None` for a truncated
+    /// support, where the pressure's mean is not that of a full neighbourhood.
+    #[inline(always)]
+    pub fn pressure_offset_acceleration(&self, mass_i: T, vol_i: T) -> Option<Vector<T, D>> {
+        self.background_pressure_acceleration(-self.mean_pressure(), mass_i, vol_i)
+    }
+
     /// The Fickian shift δx = −`scale` ∇C_i ([`fickian_shift`](Self::fickian_shift)) with the
     /// first-order Taylor correction of the fields to the new position, φ(x + δx) ≈ φ + δx·∇φ
     /// with the [`renormalized_gradients`](Self::renormalized_gradients) (Xu et al. 2009; Lind
@@ -286,6 +335,7 @@ mod tests {
             density_gradient: true,
             velocity_gradient: true,
             background_pressure: true,
+            mean_pressure: true,
         };
         let s = lattice_sums(
             all,
@@ -351,6 +401,76 @@ mod tests {
         let a = s.background_pressure_acceleration(p_b, m_i, v_i).unwrap();
         assert!((a - want).norm() <= 1e-12 * want.norm(), "{a} vs {want}");
         assert!(a.x < 0.0 && a.x.abs() > 10.0 * a.y.abs(), "{a}");
+    }
+
+    /// The pressure offset (Basa, Quinlan & Lastiwka 2009) on a disordered support: Adami's
+    /// pressure gradient −(1/m_i) Σ_j (V_i² + V_j²) p̃_ij ∇_iW_ij, written out term by term,
+    /// plus [`SupportSums::pressure_offset_acceleration`] does not change when every pressure
+    /// rises by the same constant C (p̃_ij and p̄_i both rise by C, and the two C terms cancel:
+    /// round-off of terms of size C, 1e-9 relative to the C term), where the plain gradient moves
+    /// by C Σ_j (V_i² + V_j²) ∇W_ij / m_i, which off the lattice is not zero (at least 1 % of
+    /// that scale here). p̄_i is the unweighted mean over the support, self included.
+    #[test]
+    fn pressure_offset_makes_the_gradient_blind_to_a_constant_pressure() {
+        let request = SupportRequest {
+            shepard: true,
+            background_pressure: true,
+            mean_pressure: true,
+            ..Default::default()
+        };
+        let k = ScaledKernel::<WendlandC2, f64, 2>::new(1.3);
+        let (m, rho_i) = (1.0, 1.01);
+        let pressure = |x: &V2, c: f64| c + 3.0 * x.x - 2.0 * x.y;
+        // a lattice with each neighbour moved by up to 0.1 dp (a fixed pseudo-random pattern)
+        let jitter = |a: i32, b: i32| {
+            let h = |s: i32| (s * 7919 + 104_729).rem_euclid(1000) as f64 / 1000.0 - 0.5;
+            V2::new(0.2 * h(a * 31 + b), 0.2 * h(a * 17 - b * 13))
+        };
+        let accel = |c: f64| {
+            let mut s = SupportSums::new(request, m / rho_i * k.w(0.0));
+            let p_i = pressure(&V2::zeros(), c);
+            s.add_pressure(p_i);
+            let (mut plain, mut ref_sum, mut count) = (V2::zeros(), p_i, 1.0);
+            for a in -3..=3 {
+                for b in -3..=3 {
+                    if (a, b) == (0, 0) {
+                        continue;
+                    }
+                    let xj = V2::new(a as f64, b as f64) + jitter(a, b);
+                    let x_ij = -xj;
+                    let r = x_ij.norm();
+                    if r > k.radius() {
+                        continue;
+                    }
+                    let rho_j = 1.0 + 0.02 * ((a + 2 * b) as f64).sin();
+                    let (v_i, v_j) = (m / rho_i, m / rho_j);
+                    let grad = x_ij * (-k.f(r));
+                    let p_j = pressure(&xj, c);
+                    s.add(v_j, k.w(r), &grad, &x_ij, false, 0.0, &V2::zeros());
+                    s.add_pressure(p_j);
+                    ref_sum += p_j;
+                    count += 1.0;
+                    let p_ij = (rho_j * p_i + rho_i * p_j) / (rho_i + rho_j);
+                    plain -= grad * ((v_i * v_i + v_j * v_j) / m * p_ij);
+                }
+            }
+            assert!((s.mean_pressure() - ref_sum / count).abs() <= 1e-12 * (1.0 + c.abs()));
+            assert!(!s.truncated(), "γ = {}", s.shepard);
+            let offset = s.pressure_offset_acceleration(m, m / rho_i).unwrap();
+            (plain, plain + offset, s)
+        };
+        let c = 1.0e4;
+        let (plain0, corrected0, s) = accel(0.0);
+        let (plain_c, corrected_c, _) = accel(c);
+        let scale = c / m * (s.grad_w * (m / rho_i).powi(2) + s.grad_vol2).norm();
+        assert!(
+            (plain_c - plain0).norm() > 0.99 * scale && scale > 0.01 * c * s.grad_c.norm().max(1.0),
+            "the plain gradient sees the constant: {plain0} vs {plain_c}, scale {scale}"
+        );
+        assert!(
+            (corrected_c - corrected0).norm() <= 1e-9 * scale,
+            "with the offset: {corrected0} vs {corrected_c}"
+        );
     }
 
     #[test]

@@ -57,7 +57,8 @@ display_as_word!(
     WallVelocity,
     KernelCorrection,
     TransportVelocity,
-    MorrisNormalisation
+    MorrisNormalisation,
+    PressureOffset
 );
 
 /// The fluid scheme (scene key `scheme`).
@@ -278,6 +279,22 @@ pub enum KernelCorrection {
     /// the free surface), where M_i⁻¹ amplifies the gradient in the direction of the missing
     /// neighbours.
     Mls,
+}
+
+/// Which pressure a particle's pressure gradient sees (scene key `physics.pressure_offset`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PressureOffset {
+    /// The pressures themselves (the default).
+    #[default]
+    None,
+    /// p − p̄_i, p̄_i the mean pressure over particle i's support: the correction of Basa,
+    /// Quinlan & Lastiwka (2009, Int. J. Numer. Meth. Fluids 60:1127) that PySPH's EDAC scheme
+    /// applies to internal flows. A constant pressure then exerts no force on disordered
+    /// particles; momentum is conserved only where Σ_j (V_i² + V_j²) ∇W_ij vanishes (on a
+    /// lattice; [`SupportSums::pressure_offset_acceleration`](sph_operators::SupportSums::pressure_offset_acceleration)).
+    /// For flows without a free surface: at a truncated support it does nothing.
+    LocalMean,
 }
 
 /// How the Lagrangian schemes (`wcsph`, `delta-sph`, `rsph`) move their particles, and how

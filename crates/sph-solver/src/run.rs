@@ -435,6 +435,7 @@ pub fn run_simulation<const D: usize>(
     summary.set_extra("diffusion", word(&scene.physics.diffusion));
     summary.set_extra("viscosity", word(&scene.physics.viscosity));
     summary.set_extra("kernel_correction", word(&scene.physics.kernel_correction));
+    summary.set_extra("pressure_offset", word(&scene.physics.pressure_offset));
     if scene.observables.front {
         if let Some((lo, hi)) = scene.fluid_extents().first() {
             summary.set_extra("column_width", hi[0] - lo[0]);

@@ -1,7 +1,7 @@
 //! What a scene gives a solver before it runs: the particles (fluid blocks and shapes, tank
 //! walls, open-boundary buffers), the open zones, the periodic axes and the parameters.
 
-use crate::models::{BoundaryName, EosName};
+use crate::models::{BoundaryName, DensityMode, EosName};
 use crate::observe::TaylorGreen;
 use crate::scene::{
     OpenPressureRule, OpenPressureSpec, OpenSpec, OpenVelocityRule, OpenVelocitySpec, Scene,
@@ -73,8 +73,12 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
         });
     }
     let mut p = Particles::<f64, D>::new();
+    // whether each fluid particle's density comes from an initial field (a formula of the
+    // scene, or the Taylor–Green vortex below)
+    let mut from_field = Vec::with_capacity(geom.fluid.len());
     for (n, x) in &geom.fluid {
         let f = &fields[*n];
+        from_field.push(f.pressure.is_some() || f.density.is_some());
         let v = f
             .velocity
             .as_ref()
@@ -115,6 +119,19 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
             p.vel[i][0] = v[0];
             p.vel[i][1] = v[1];
             p.rho[i] = eos.density(pr + scene.physics.p0);
+            from_field[i] = true;
+        }
+    }
+    if scene.physics.density == DensityMode::Summation {
+        // a summed density ρ_i = κ Σ_j m_j W_ij keeps an initial density (pressure) field only
+        // in the masses: m_i = ρ_i V with the lattice volume V = dp^D. The hydrostatic
+        // initialisation keeps m = ρ0 dp^D (DualSPHysics' convention: the fluid's mass is ρ0
+        // times its volume)
+        let volume = mass / rho0;
+        for (i, field) in from_field.iter().enumerate() {
+            if *field {
+                p.mass[i] = p.rho[i] * volume;
+            }
         }
     }
     if let Some(t) = &scene.tank {
@@ -309,6 +326,7 @@ pub(crate) fn solver_inputs<const D: usize>(scene: &Scene) -> SphResult<SolverIn
             shifting: scene.physics.shifting,
             kernel_correction: scene.physics.kernel_correction,
             background_pressure: scene.background_pressure(),
+            pressure_offset: scene.physics.pressure_offset,
         },
         boundary: match scene.boundary {
             BoundaryName::Dbc => AnyBoundary::Dbc(Dbc),

@@ -15,7 +15,7 @@
 
 use crate::checkpoint::{io_err, put_state, take_state};
 use crate::distributed::{Decomposition, DomainExchange};
-use crate::models::{DensityMode, Integrator, KernelCorrection, WallVelocity};
+use crate::models::{DensityMode, Integrator, KernelCorrection, PressureOffset, WallVelocity};
 use crate::passes::checks::{check_state, At};
 use crate::passes::density::{lattice_kappa, summation_density, update_pressure};
 use crate::passes::integrate::{self, StepStart, Update};
@@ -80,6 +80,10 @@ pub struct SolverParams<T: Real, const D: usize> {
     /// δv = −A h U ∇C. The ½Δt is that of their kick–drift–kick update: the particle drifts
     /// by ½Δt² ã, what ã would move it from rest in one step, whatever the integrator.
     pub background_pressure: Option<T>,
+    /// Whether the pressure gradient sees p − p̄_i ([`PressureOffset`]; Basa, Quinlan &
+    /// Lastiwka 2009): the support pass adds (p̄_i/m_i) Σ_j (V_i² + V_j²) ∇_iW_ij to each fluid
+    /// particle's acceleration after the pair loop.
+    pub pressure_offset: PressureOffset,
 }
 
 /// Time, step counts and the integrator's bookkeeping.
@@ -108,6 +112,8 @@ struct Scratch<T: Real, const D: usize> {
     blocks: Vec<BlockScratch<T, D>>,
     densities: Vec<T>,
     shifts: Vec<Shift<T, D>>,
+    /// The pressure offset's accelerations of this evaluation ([`PressureOffset::LocalMean`]).
+    pressure_offset: Vec<Vector<T, D>>,
     start: StepStart<T, D>,
 }
 
@@ -175,14 +181,16 @@ trait Discretisation<T: Real, const D: usize, N>: Sync {
         zone: &[u8],
         gravity: T,
     );
+    /// The support pass ([`support_pass`]) with the models of `params`; the largest fluid
+    /// speed `u_max` scales the Fickian shift. `offset_acc` receives the pressure offset's
+    /// accelerations when `params.pressure_offset` asks for them.
     fn support_pass(
         &self,
         nb: &N,
         s: &mut ParticleState<T, D>,
-        correction: KernelCorrection,
-        shifting: T,
-        background_pressure: Option<T>,
+        params: &SolverParams<T, D>,
         u_max: T,
+        offset_acc: &mut Vec<Vector<T, D>>,
     );
     fn dbc_wall_velocities(
         &self,
@@ -296,20 +304,20 @@ where
         &self,
         nb: &N,
         s: &mut ParticleState<T, D>,
-        correction: KernelCorrection,
-        shifting: T,
-        background_pressure: Option<T>,
+        params: &SolverParams<T, D>,
         u_max: T,
+        offset_acc: &mut Vec<Vector<T, D>>,
     ) {
         let shifted = self.scheme.transport() == Transport::Shifted;
-        let background_pressure = background_pressure.filter(|_| shifted);
-        let shift_scale =
-            (shifted && background_pressure.is_none()).then(|| shifting * self.kernel.h() * u_max);
+        let background_pressure = params.background_pressure.filter(|_| shifted);
+        let shift_scale = (shifted && background_pressure.is_none())
+            .then(|| params.shifting * self.kernel.h() * u_max);
         let models = SupportModels {
-            correction,
+            correction: params.kernel_correction,
             gradients: self.scheme.gradients(),
             shift_scale,
             background_pressure,
+            pressure_offset: params.pressure_offset == PressureOffset::LocalMean,
         };
         support_pass(
             nb,
@@ -319,6 +327,7 @@ where
             &mut s.corr,
             &mut s.grads,
             &mut s.shift_dv,
+            offset_acc,
         );
     }
     fn dbc_wall_velocities(
@@ -1140,6 +1149,11 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         let gravity = gravity_at(self.params.gravity, self.params.gravity_ramp, t);
         let n = self.owned();
         let s = &mut self.state;
+        if !self.scratch.pressure_offset.is_empty() {
+            for (a, da) in s.acc[..n].iter_mut().zip(&self.scratch.pressure_offset) {
+                *a += *da;
+            }
+        }
         // the halo's rates are those of truncated supports: the maxima of the owned particles,
         // then the largest over the ranks
         let (acc_max, c_max) = add_gravity(
@@ -1192,10 +1206,9 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         m.support_pass(
             &self.neighbors,
             &mut self.state,
-            self.params.kernel_correction,
-            self.params.shifting,
-            self.params.background_pressure,
+            &self.params,
             u_max,
+            &mut self.scratch.pressure_offset,
         );
         let mode = self.params.wall_velocity;
         if mode != WallVelocity::Prescribed && self.boundary.ghost_nodes().is_none() {

@@ -274,6 +274,7 @@ fn blob(correction: KernelCorrection) -> Solver<f64, 2, WendlandC2, Scheme> {
         shifting: 0.0,
         kernel_correction: correction,
         background_pressure: None,
+        pressure_offset: sph_solver::PressureOffset::None,
     };
     let scheme = Wcsph::new(
         eos,

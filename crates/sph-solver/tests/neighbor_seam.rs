@@ -29,6 +29,7 @@ pub(crate) fn params(scene: &Scene) -> SolverParams<f64, 2> {
         shifting: 0.0,
         kernel_correction: sph_solver::KernelCorrection::None,
         background_pressure: None,
+        pressure_offset: sph_solver::PressureOffset::None,
     }
 }
 

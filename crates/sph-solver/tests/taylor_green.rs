@@ -96,6 +96,8 @@ struct Decay {
     err_vs_exact: f64,
     /// E_kin(t_end) / E_kin,exact(t_end).
     ke_ratio: f64,
+    /// `decay.csv`'s `l1` at t_end.
+    l1_end: f64,
 }
 
 fn run(scheme: &str, extra: &[&str], t_end: f64) -> Decay {
@@ -128,6 +130,7 @@ fn run_nx(scheme: &str, extra: &[&str], t_end: f64, nx: usize) -> Decay {
         err_vs_lattice: 0.0,
         err_vs_exact: 0.0,
         ke_ratio: 0.0,
+        l1_end: *csv.column("l1").unwrap().last().unwrap(),
     };
     for k in 0..t.len() {
         d.err_vs_lattice = d
@@ -140,8 +143,8 @@ fn run_nx(scheme: &str, extra: &[&str], t_end: f64, nx: usize) -> Decay {
     d.ke_ratio = ke[last] / (0.25 * (2.0 * b * t[last]).exp());
     eprintln!(
         "TGV {scheme} {extra:?}: max |u/u_lattice − 1| = {:.4}, max |u/u_exact − 1| = {:.4}, \
-         E/E_exact(t_end) = {:.4}",
-        d.err_vs_lattice, d.err_vs_exact, d.ke_ratio
+         E/E_exact(t_end) = {:.4}, L1(t_end) = {:.4}",
+        d.err_vs_lattice, d.err_vs_exact, d.ke_ratio, d.l1_end
     );
     d
 }
@@ -181,55 +184,70 @@ fn eulerian_rale_sph_follows_the_lattice_decay_and_converges() {
 /// Lagrangian particles (WCSPH, δ-SPH, R-SPH, and R-ALE-SPH with v0 = v + δv) bunch along the
 /// outflow lines of the stagnation points; without a remedy the vortex breaks up within
 /// t ≈ 0.3 (max-speed error above 60 % at nx = 25 and E_kin ≈ 0.1 of the exact value by t = 1).
-/// With particle shifting (the scene default, A = 10) every scheme must keep the vortex:
-/// this is a breakdown detector, not an accuracy bound (a quarter of the speed, far from the
-/// broken-up state). The accuracy each scheme reaches is reported by the sweep
-/// (docs/accuracy.md); at nx = 25 R-ALE-SPH stays within 5 % of the lattice decay and the
-/// others within 15 %.
+/// `--set scheme=X` runs each Lagrangian scheme with the scene's `[per_scheme.X]` set-up (the
+/// transport-velocity formulation with the pressure offset), and R-ALE-SPH's shifted transport
+/// keeps shifting: each must keep the vortex, at nx = 25 (R-SPH at nx = 50: at 25 its set-up is
+/// under-resolved, L1 0.20, converging to 0.062 and 0.022 at nx = 50 and 100). This is a
+/// breakdown detector, not an accuracy bound (L1 at t = 1 below a quarter of the mean speed,
+/// and half the kinetic energy kept, far from the broken-up state); the accuracy is [`lagrangian_wcsph_meets_pysph_edac`]'s and the sweep's
+/// (docs/accuracy.md).
 #[test]
-fn every_scheme_keeps_the_vortex_with_shifting_and_loses_it_without() {
+fn every_scheme_keeps_the_vortex_with_its_set_up_and_loses_it_without() {
     const BREAKDOWN: f64 = 0.25;
-    // Lagrangian particles (the scene's rale-sph is Eulerian) and the plain Morris term, whose
-    // lattice decay λ the bound uses
-    let lagrangian = "physics.transport=lagrangian";
-    for (scheme, extra) in [
-        ("wcsph", vec![lagrangian]),
-        ("delta-sph", vec![lagrangian, "physics.diffusion=molteni"]),
-        ("rsph", vec![lagrangian, "physics.reconstruction=van-leer"]),
+    for (scheme, extra, nx) in [
+        ("wcsph", vec![], 25),
+        ("delta-sph", vec![], 25),
+        ("rsph", vec![], 50),
         (
             "rale-sph",
             vec![
                 "physics.transport=shifted",
-                "physics.reconstruction=van-leer",
+                "physics.morris_normalisation=none",
             ],
+            25,
         ),
     ] {
         let mut sets = extra.clone();
-        sets.extend(["dp=0.04", "physics.morris_normalisation=none"]);
-        let d = run_nx(scheme, &sets, 1.0, 25);
+        let dp = format!("dp={}", 1.0 / nx as f64);
+        sets.push(&dp);
+        let d = run_nx(scheme, &sets, 1.0, nx);
         assert!(
-            d.err_vs_lattice < BREAKDOWN && d.ke_ratio > 0.5,
-            "{scheme}: max |u/u_lattice − 1| = {}, E/E_exact = {}",
-            d.err_vs_lattice,
+            d.l1_end < BREAKDOWN && d.ke_ratio > 0.5,
+            "{scheme}: L1 = {}, E/E_exact = {}",
+            d.l1_end,
             d.ke_ratio
         );
     }
+    // the plain Lagrangian WCSPH of the scene's base keys: no transport velocity, no shifting
     let broken = run_nx(
         "wcsph",
         &[
             "dp=0.04",
+            "per_scheme={}",
+            "physics.transport=lagrangian",
             "physics.shifting=0",
-            lagrangian,
-            "physics.morris_normalisation=none",
         ],
         1.0,
         25,
     );
     assert!(
-        broken.err_vs_lattice > BREAKDOWN,
-        "without shifting the vortex should break up (max error {})",
-        broken.err_vs_lattice
+        broken.l1_end > BREAKDOWN,
+        "without the transport velocity (and no shifting) the vortex should break up (L1 {})",
+        broken.l1_end
     );
+}
+
+/// `--set scheme=wcsph` (the scene's `[per_scheme.wcsph]`: Lagrangian particles with the
+/// transport-velocity formulation, the pressure offset of Basa, Quinlan & Lastiwka 2009 and
+/// summed densities at h = 2 dp) at nx = 50, t = 1: L1 of the speed at most 0.036, PySPH's best
+/// at this resolution (EDAC with the transport velocity and the same offset, Ramachandran & Puri
+/// 2019; 0.0356 measured with PySPH 1.0b2, docs/accuracy.md) and the issue's bound for every
+/// scheme; measured 0.035. Without the offset the same set-up gives 0.24 (0.43 at h = 1.3 dp,
+/// where PySPH's own TVF scheme gives 0.44), so the bound fails if the offset is lost.
+#[test]
+fn lagrangian_wcsph_meets_pysph_edac() {
+    let d = run("wcsph", &[], 1.0);
+    assert!(d.l1_end <= 0.036, "L1 = {}", d.l1_end);
 }
 
 /// `initial.reynolds` sets ν = U L / Re; it needs the laminar viscosity.
@@ -365,4 +383,38 @@ fn shipped_scene_beats_pysph_and_decays_within_the_lattice_bound() {
         rate_error.abs() <= bound.min(0.01),
         "decay-rate error {rate_error}"
     );
+}
+
+/// With summed densities an initial pressure field lives in the masses: the vortex's
+/// m_i = ρ_i dp² with ρ_i = ρ0 + p(x_i)/c0² (linear equation of state, p0 = 0) and the exact
+/// p = −(ρ0 U²/4)(cos 4πx + cos 4πy), to round-off; with the continuity equation, and for the
+/// hydrostatic initialisation of a summed dam break, every mass stays ρ0 dp^D.
+#[test]
+fn summed_densities_keep_the_vortex_pressure_in_the_masses() {
+    let load = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        sph_solver::build_particles::<2>(&Scene::load("taylor_green_2d", &sets).unwrap()).unwrap()
+    };
+    let dp = 0.02;
+    let summed = load(&["scheme=wcsph"]);
+    let mut spread: f64 = 0.0;
+    for (x, m) in summed.pos.iter().zip(&summed.mass) {
+        let p = -0.25 * ((4.0 * PI * x[0]).cos() + (4.0 * PI * x[1]).cos());
+        let want = (1.0 + p / 100.0) * dp * dp;
+        assert!(
+            (m - want).abs() <= 1e-12 * want,
+            "m = {m} at {x:?}, want {want}"
+        );
+        spread = spread.max((m / (dp * dp) - 1.0).abs());
+    }
+    assert!(
+        spread > 0.004,
+        "the masses carry the ±0.5 % pressure field: {spread}"
+    );
+    let continuity = load(&["scheme=wcsph", "physics.density=continuity"]);
+    assert!(continuity.mass.iter().all(|m| (m - dp * dp).abs() <= 1e-15));
+    let dam = Scene::load("dam_break_2d", &["physics.density=summation".to_string()]).unwrap();
+    let p = sph_solver::build_particles::<2>(&dam).unwrap();
+    let m0 = dam.physics.rho0 * dam.dp * dam.dp;
+    assert!(p.mass.iter().all(|m| (m - m0).abs() <= 1e-12 * m0));
 }

@@ -255,6 +255,7 @@ fn background_pressure_restores_a_perturbed_lattice_and_is_off_by_default() {
             shifting: 0.0,
             kernel_correction: KernelCorrection::None,
             background_pressure: tvf.then_some(rho0 * c0 * c0),
+            pressure_offset: sph_solver::PressureOffset::None,
         };
         let scheme = Wcsph::<f64, 2, _, Q2, _, _>::new(
             Tait::new(rho0, c0, 1, 0.0),

@@ -27,6 +27,9 @@ pub(crate) struct SupportModels<T> {
     /// ([`SupportSums::background_pressure_acceleration`](sph_operators::SupportSums::background_pressure_acceleration))
     /// instead of the Fickian velocity.
     pub background_pressure: Option<T>,
+    /// The pressure offset of Basa, Quinlan & Lastiwka 2009
+    /// ([`SupportSums::pressure_offset_acceleration`]).
+    pub pressure_offset: bool,
 }
 
 impl<T> SupportModels<T> {
@@ -35,11 +38,13 @@ impl<T> SupportModels<T> {
             // MLS needs γ_i too, to skip truncated supports (`kernel_correction`)
             shepard: self.correction != KernelCorrection::None
                 || self.shift_scale.is_some()
-                || self.background_pressure.is_some(),
+                || self.background_pressure.is_some()
+                || self.pressure_offset,
             moment: self.correction == KernelCorrection::Mls,
             density_gradient: self.gradients.density,
             velocity_gradient: self.gradients.velocity,
-            background_pressure: self.background_pressure.is_some(),
+            background_pressure: self.background_pressure.is_some() || self.pressure_offset,
+            mean_pressure: self.pressure_offset,
         }
     }
 }
@@ -56,7 +61,9 @@ pub(crate) fn support_sums<T: Real, const D: usize, K: Kernel, N: NeighborVisito
 ) -> SupportSums<T, D> {
     let (pos, vel, rho, mass, kind) = (&p.pos, &p.vel, &p.rho, &p.mass, &p.kind);
     let mut sums = SupportSums::new(request, mass[i] / rho[i] * k.w(T::zero()));
+    sums.add_pressure(p.pressure[i]);
     nb.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
+        sums.add_pressure(p.pressure[j]);
         let r = r2.sqrt();
         let grad = x_ij * (-k.f(r));
         sums.add(
@@ -82,9 +89,10 @@ fn optional<X: Send>(v: &mut [X], n: usize) -> impl IndexedParallelIterator<Item
 }
 
 /// Fill the per-particle fields `models` ask for: `corr` (L_i; the identity for non-fluid
-/// particles), `grads` (⟨∇ρ⟩^L, ⟨∇v⟩^L; zero for non-fluid) and `shift_dv` (−A h U ∇C_i, or
-/// the background-pressure acceleration of the transport-velocity formulation; zero at a
-/// truncated support and for non-fluid). Arrays of fields nobody asks for stay as they
+/// particles), `grads` (⟨∇ρ⟩^L, ⟨∇v⟩^L; zero for non-fluid), `shift_dv` (−A h U ∇C_i, or
+/// the background-pressure acceleration of the transport-velocity formulation) and
+/// `offset_acc` (the pressure offset's acceleration); the last two zero at a truncated
+/// support and for non-fluid. Arrays of fields nobody asks for stay as they
 /// are (empty); nothing runs when no field is asked for.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn support_pass<T: Real, const D: usize, K: Kernel, N: NeighborVisitor<T, D>>(
@@ -95,6 +103,7 @@ pub(crate) fn support_pass<T: Real, const D: usize, K: Kernel, N: NeighborVisito
     corr: &mut Vec<Matrix<T, D>>,
     grads: &mut Vec<(Vector<T, D>, Matrix<T, D>)>,
     shift_dv: &mut Vec<Vector<T, D>>,
+    offset_acc: &mut Vec<Vector<T, D>>,
 ) {
     let request = models.request();
     if !request.any() {
@@ -112,13 +121,17 @@ pub(crate) fn support_pass<T: Real, const D: usize, K: Kernel, N: NeighborVisito
     if models.shift_scale.is_some() || models.background_pressure.is_some() {
         shift_dv.resize(n, Vector::zeros());
     }
+    if models.pressure_offset {
+        offset_acc.resize(n, Vector::zeros());
+    }
     let scale = models.shift_scale.unwrap_or_else(T::zero);
     let cfg = RenormalizationConfig::default();
     let kind = &p.kind;
     let outs = optional(corr, n)
         .zip(optional(grads, n))
-        .zip(optional(shift_dv, n));
-    each_particle(outs, |i, ((corr, grads), dv)| {
+        .zip(optional(shift_dv, n))
+        .zip(optional(offset_acc, n));
+    each_particle(outs, |i, (((corr, grads), dv), offset)| {
         let fluid = kind[i] == ParticleKind::Fluid;
         let sums = fluid.then(|| support_sums(nb, k, p, i, request));
         if let Some(c) = corr {
@@ -142,6 +155,15 @@ pub(crate) fn support_pass<T: Real, const D: usize, K: Kernel, N: NeighborVisito
                         s.background_pressure_acceleration(p_b, m, m / p.rho[i])
                     }
                     None => s.fickian_shift(scale),
+                })
+                .unwrap_or_else(Vector::zeros);
+        }
+        if let Some(a) = offset {
+            *a = sums
+                .as_ref()
+                .and_then(|s| {
+                    let m = p.mass[i];
+                    s.pressure_offset_acceleration(m, m / p.rho[i])
                 })
                 .unwrap_or_else(Vector::zeros);
         }

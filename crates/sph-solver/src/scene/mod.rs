@@ -9,8 +9,8 @@
 
 use crate::models::{
     BoundaryName, DensityMode, Device, DiffusionName, EosName, InitialField, Integrator,
-    KernelCorrection, MorrisNormalisation, RiemannName, SchemeName, TransportVelocity,
-    ViscosityName, WallVelocity,
+    KernelCorrection, MorrisNormalisation, PressureOffset, RiemannName, SchemeName,
+    TransportVelocity, ViscosityName, WallVelocity,
 };
 use serde::{Deserialize, Serialize};
 use sph_core::SphError;
@@ -119,6 +119,10 @@ pub struct Scene {
     /// [`Scene::load`]; the current directory otherwise).
     #[serde(skip)]
     pub base_dir: Option<std::path::PathBuf>,
+    /// The schemes the scene file gives settings of their own (`[per_scheme.<scheme>]`,
+    /// applied by [`Scene::parse`] when `scheme` is one of them), one entry per table.
+    #[serde(skip)]
+    pub per_scheme: Vec<SchemeName>,
     /// The tank (inner faces; open at the top).
     pub tank: Option<TankSpec>,
     /// The computational box and its periodic axes (for scenes without a tank, or to make
@@ -252,6 +256,10 @@ pub struct Physics {
     /// (L_i = I/Σ_j W_ij V_j) or `mls` (renormalisation, L_i = [Σ_j ∇_iW_ij ⊗ (x_j − x_i) V_j]⁻¹);
     /// see `sph_solver::KernelCorrection`.
     pub kernel_correction: KernelCorrection,
+    /// `none` (the default) | `local-mean`: the pressure gradient sees p − p̄_i, p̄_i the mean
+    /// pressure over the support (Basa, Quinlan & Lastiwka 2009; [`PressureOffset`]), for
+    /// flows without a free surface.
+    pub pressure_offset: PressureOffset,
     /// Initialise the fluid density from the hydrostatic pressure (default true unless a
     /// gravity ramp is set).
     pub hydrostatic_init: Option<bool>,
@@ -288,6 +296,7 @@ impl Default for Physics {
             transport_velocity: TransportVelocity::None,
             background_pressure: None,
             kernel_correction: KernelCorrection::None,
+            pressure_offset: PressureOffset::None,
             hydrostatic_init: None,
         }
     }

@@ -2,6 +2,7 @@
 //! the TOML tree, and errors that name the file, line and column or the key.
 
 use super::*;
+use crate::models::from_word;
 
 impl Scene {
     /// Parse a scene from TOML text, applying `--set KEY=VALUE` overrides, and validate it.
@@ -32,18 +33,13 @@ impl Scene {
             let msg = e.message().trim_end().replace('\n', "; ");
             SphError::Other(format!("{source}{at}: TOML syntax error: {msg}"))
         })?;
+        let mut set_keys = Vec::new();
         for o in overrides {
-            apply_override(&mut value, o)?;
+            set_keys.push(apply_override(&mut value, o)?);
         }
-        let mut scene: Scene = serde_path_to_error::deserialize(value).map_err(|e| {
-            let path = e.path().to_string();
-            let inner = e.into_inner();
-            if path.is_empty() || path == "." {
-                SphError::Other(format!("scene: {}", inner.message()))
-            } else {
-                SphError::invalid(path, inner.message().to_string())
-            }
-        })?;
+        let per_scheme = apply_per_scheme(&mut value, &set_keys)?;
+        let mut scene = deserialize(value)?;
+        scene.per_scheme = per_scheme;
         if let Some(re) = scene.initial.as_ref().and_then(|i| i.reynolds) {
             if !(re > 0.0 && re.is_finite()) {
                 return Err(bad(
@@ -103,8 +99,102 @@ pub(super) fn line_column(text: &str, at: usize) -> (usize, usize) {
     (line, col)
 }
 
-/// Apply one `KEY=VALUE` override (dotted path for nested keys) to the TOML tree.
-fn apply_override(root: &mut toml::Value, spec: &str) -> Result<(), SphError> {
+/// The scene from its TOML tree, an error naming the key that does not fit.
+fn deserialize(value: toml::Value) -> Result<Scene, SphError> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        if path.is_empty() || path == "." {
+            SphError::Other(format!("scene: {}", inner.message()))
+        } else {
+            SphError::invalid(path, inner.message().to_string())
+        }
+    })
+}
+
+/// The table of a scene's settings per scheme: `[per_scheme.<scheme word>]` holds scene keys
+/// (nested tables, as at the top level) that apply when `scheme` is that word, over the
+/// scene's own values. A key given with `--set` wins over both. Every scheme's table must name
+/// a scheme and give a scene that reads (a typo in a table that the run does not use is an
+/// error too); the table itself is not part of the [`Scene`].
+const PER_SCHEME: &str = "per_scheme";
+
+/// Merge the `[per_scheme.<scheme>]` table of the scene's scheme into `root` and remove the
+/// `per_scheme` table; `set_keys` are the dotted keys given with `--set`, which it leaves alone.
+/// Returns the schemes that have a table.
+fn apply_per_scheme(
+    root: &mut toml::Value,
+    set_keys: &[String],
+) -> Result<Vec<SchemeName>, SphError> {
+    let Some(table) = root.as_table_mut() else {
+        return Ok(Vec::new());
+    };
+    let Some(per) = table.remove(PER_SCHEME) else {
+        return Ok(Vec::new());
+    };
+    let per = match per {
+        toml::Value::Table(t) => t,
+        _ => return Err(bad(PER_SCHEME, "must be a table of scheme words")),
+    };
+    let scheme = table
+        .get("scheme")
+        .and_then(|s| s.as_str())
+        .map(str::to_string);
+    let mut chosen = None;
+    let mut schemes = Vec::new();
+    for (word, settings) in &per {
+        let key = format!("{PER_SCHEME}.{word}");
+        schemes.push(from_word::<SchemeName>(&key, word)?);
+        if !settings.is_table() {
+            return Err(bad(&key, "must be a table of scene keys"));
+        }
+        let mut merged = root.clone();
+        merge_settings(&mut merged, settings, "", set_keys);
+        deserialize(merged).map_err(|e| SphError::Other(format!("{key}: {e}")))?;
+        if scheme.as_deref() == Some(word.as_str()) {
+            chosen = Some(settings);
+        }
+    }
+    if let Some(settings) = chosen {
+        merge_settings(root, settings, "", set_keys);
+    }
+    Ok(schemes)
+}
+
+/// Copy the leaves of `settings` into `root` at the same paths, except the dotted keys of
+/// `set_keys` (and whatever lies below them).
+fn merge_settings(
+    root: &mut toml::Value,
+    settings: &toml::Value,
+    prefix: &str,
+    set_keys: &[String],
+) {
+    let (Some(dst), Some(src)) = (root.as_table_mut(), settings.as_table()) else {
+        return;
+    };
+    for (k, v) in src {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        if set_keys.contains(&path) {
+            continue;
+        }
+        match (dst.get_mut(k), v) {
+            (Some(d @ toml::Value::Table(_)), toml::Value::Table(_)) => {
+                merge_settings(d, v, &path, set_keys)
+            }
+            _ => {
+                dst.insert(k.clone(), v.clone());
+            }
+        }
+    }
+}
+
+/// Apply one `KEY=VALUE` override (dotted path for nested keys) to the TOML tree; returns the
+/// key.
+fn apply_override(root: &mut toml::Value, spec: &str) -> Result<String, SphError> {
     let (key, raw) = spec
         .split_once('=')
         .ok_or_else(|| bad("--set", format!("`{spec}` is not KEY=VALUE")))?;
@@ -125,11 +215,11 @@ fn apply_override(root: &mut toml::Value, spec: &str) -> Result<(), SphError> {
             .ok_or_else(|| bad(key, format!("`{}` is not a table", parts[..n].join("."))))?;
         if n + 1 == parts.len() {
             table.insert(part.to_string(), value);
-            return Ok(());
+            return Ok(key.to_string());
         }
         cur = table
             .entry(part.to_string())
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
     }
-    Ok(())
+    Ok(key.to_string())
 }

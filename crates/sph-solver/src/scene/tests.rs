@@ -90,8 +90,10 @@ fn transport_velocity_is_a_word_and_its_conflicts_name_the_key() {
     assert!(tgv(&[on, no_shift, "scheme=rsph", "physics.transport=lagrangian"]).is_ok());
 }
 
-/// The vortex ships Eulerian R-ALE-SPH: another scheme on it is refused with the key to
-/// set and its value, and runs with that key set; the normalisation is a word.
+/// The vortex ships Eulerian R-ALE-SPH, and `--set scheme=X` alone runs each Lagrangian scheme
+/// with the scene's `[per_scheme.X]` set-up. Without those tables another scheme on it is
+/// refused with the key to set and its value, and runs with that key set; the normalisation
+/// is a word.
 #[test]
 fn another_scheme_on_the_eulerian_vortex_names_the_transport_to_set() {
     let shipped = tgv(&[]).unwrap();
@@ -101,7 +103,12 @@ fn another_scheme_on_the_eulerian_vortex_names_the_transport_to_set() {
         MorrisNormalisation::Lattice
     );
     for scheme in ["wcsph", "delta-sph", "rsph"] {
-        let e = tgv(&[&format!("scheme={scheme}")]).unwrap_err().to_string();
+        let own = tgv(&[&format!("scheme={scheme}")]).unwrap();
+        assert_eq!(own.physics.transport, Some(Transport::Lagrangian));
+        assert_eq!(own.physics.pressure_offset, PressureOffset::LocalMean);
+        let e = tgv(&[&format!("scheme={scheme}"), "per_scheme={}"])
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("physics.transport") && e.contains("\"lagrangian\""),
             "{e}"
@@ -112,6 +119,7 @@ fn another_scheme_on_the_eulerian_vortex_names_the_transport_to_set() {
         };
         let sets = [
             &format!("scheme={scheme}"),
+            "per_scheme={}",
             "physics.transport=lagrangian",
             diffusion,
         ];
@@ -492,4 +500,62 @@ fn overrides_apply() {
     assert_eq!(s.dp, 0.05);
     assert_eq!(s.physics.alpha, 0.1);
     assert_eq!(s.scheme, SchemeName::DeltaSph);
+}
+
+/// `[per_scheme.<scheme>]` settings apply when the scene runs that scheme (and only then), over
+/// the scene's own values; a `--set` of the same key wins; a table that names no scheme, or
+/// whose keys do not read, is an error naming it even when the run uses another scheme.
+#[test]
+fn per_scheme_settings_apply_to_their_scheme_and_yield_to_set() {
+    let text = r#"
+name = "t"
+dimension = 2
+dp = 0.1
+t_end = 0.1
+scheme = "delta-sph"
+kernel = "wendland-c2"
+boundary = "dbc"
+[physics]
+gravity = [0.0, 0.0]
+h_over_dp = 1.3
+c0 = 10.0
+diffusion = "molteni"
+[domain]
+min = [0.0, 0.0]
+max = [1.0, 1.0]
+periodic = [true, true]
+[[fluid]]
+min = [0.0, 0.0]
+max = [1.0, 1.0]
+[per_scheme.wcsph.physics]
+h_over_dp = 2.0
+pressure_offset = "local-mean"
+diffusion = "none"
+"#;
+    let parse = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        Scene::parse(text, &sets)
+    };
+    let own = parse(&[]).unwrap();
+    assert_eq!(own.physics.h_over_dp, 1.3);
+    assert_eq!(own.physics.pressure_offset, PressureOffset::None);
+    let wcsph = parse(&["scheme=wcsph"]).unwrap();
+    assert_eq!(wcsph.physics.h_over_dp, 2.0);
+    assert_eq!(wcsph.physics.pressure_offset, PressureOffset::LocalMean);
+    let set = parse(&["scheme=wcsph", "physics.h_over_dp=1.5"]).unwrap();
+    assert_eq!(set.physics.h_over_dp, 1.5);
+    assert_eq!(set.physics.pressure_offset, PressureOffset::LocalMean);
+    let bad_scheme = text.replace("[per_scheme.wcsph.physics]", "[per_scheme.wcsp.physics]");
+    let e = Scene::parse(&bad_scheme, &[]).unwrap_err().to_string();
+    assert!(e.contains("per_scheme.wcsp"), "{e}");
+    let bad_key = text.replace("h_over_dp = 2.0", "h_over_dq = 2.0");
+    let e = Scene::parse(&bad_key, &[]).unwrap_err().to_string();
+    assert!(
+        e.contains("per_scheme.wcsph") && e.contains("h_over_dq"),
+        "{e}"
+    );
+    let e = Scene::parse(&bad_key, &["scheme=wcsph".to_string()])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("h_over_dq"), "{e}");
 }
