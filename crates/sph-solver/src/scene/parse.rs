@@ -150,7 +150,12 @@ fn apply_per_scheme(
         }
         let mut merged = root.clone();
         merge_settings(&mut merged, settings, "", set_keys);
-        deserialize(merged).map_err(|e| SphError::Other(format!("{key}: {e}")))?;
+        if let Err(e) = deserialize(merged) {
+            // a bad key of the scene itself (or of a --set) is reported as such, not as the
+            // table's
+            deserialize(root.clone())?;
+            return Err(SphError::Other(format!("{key}: {e}")));
+        }
         if scheme.as_deref() == Some(word.as_str()) {
             chosen = Some(settings);
         }

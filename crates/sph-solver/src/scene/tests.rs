@@ -504,7 +504,8 @@ fn overrides_apply() {
 
 /// `[per_scheme.<scheme>]` settings apply when the scene runs that scheme (and only then), over
 /// the scene's own values; a `--set` of the same key wins; a table that names no scheme, or
-/// whose keys do not read, is an error naming it even when the run uses another scheme.
+/// whose keys do not read, is an error naming it even when the run uses another scheme; a bad
+/// value of the scene's own keys names that key alone.
 #[test]
 fn per_scheme_settings_apply_to_their_scheme_and_yield_to_set() {
     let text = r#"
@@ -558,4 +559,12 @@ diffusion = "none"
         .unwrap_err()
         .to_string();
     assert!(e.contains("h_over_dq"), "{e}");
+    // a bad value of the scene's own keys is the key's error, not a table's
+    let e = parse(&["physics.pressure_offset=mean"])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("physics.pressure_offset") && !e.contains("per_scheme"),
+        "{e}"
+    );
 }
