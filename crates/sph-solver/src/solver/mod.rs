@@ -13,26 +13,25 @@
 //! Each pass lives in its own module under `passes`; only the pair loops are generic over the
 //! scheme.
 
+mod discretisation;
+
 use crate::checkpoint::{io_err, put_state, take_state};
 use crate::distributed::{Decomposition, DomainExchange};
 use crate::models::{DensityMode, Integrator, KernelCorrection, PressureOffset, WallVelocity};
 use crate::passes::checks::{check_state, At};
-use crate::passes::density::{lattice_kappa, summation_density, update_pressure};
 use crate::passes::integrate::{self, StepStart, Update};
 use crate::passes::open::OpenFlow;
-use crate::passes::pairs::{self, BlockScratch, PairInputs, PairRatesOf};
-use crate::passes::shifting::shift_particles;
-use crate::passes::support::{support_pass, SupportModels};
+use crate::passes::pairs::{BlockScratch, PairRatesOf};
 use crate::passes::timestep::{add_gravity, cfl_time_step, gravity_at};
-use crate::passes::walls::{dbc_wall_velocities, ghost_nodes};
 use crate::state::{ParticleState, StateFields, StateScratch, NO_ZONE};
+use discretisation::{Discretisation, KernelScheme};
 use sph_boundary::{AnyBoundary, BoundaryModel, OpenBoundary};
 use sph_core::{Matrix, ParticleKind, Particles, Real, SphError, SphResult, Vector};
 use sph_io::{CheckpointReader, CheckpointWriter};
 use sph_kernels::{Kernel, ScaledKernel};
 use sph_neighbors::{CellLinkedList, NeighborVisitor, Periodicity};
 use sph_operators::{max_fluid_speed, Shift};
-use sph_schemes::{EquationOfState, FluidScheme, Transport};
+use sph_schemes::{FluidScheme, Transport};
 
 /// Solver parameters (plain data, documented defaults in the scene module).
 #[derive(Clone, Copy, Debug)]
@@ -135,247 +134,6 @@ pub struct Solver<
 > {
     core: SolverCore<T, D, N>,
     physics: KernelScheme<T, D, K, S>,
-}
-
-/// The kernel at h and the scheme's pair terms: what of a run is a type parameter.
-struct KernelScheme<T: Real, const D: usize, K: Kernel, S> {
-    kernel: ScaledKernel<K, T, D>,
-    scheme: S,
-}
-
-/// The passes that evaluate a kernel or a pair term, as the step calls them: implemented once,
-/// generically, by [`KernelScheme`], and called through `&dyn` from [`SolverCore`].
-trait Discretisation<T: Real, const D: usize, N>: Sync {
-    fn h(&self) -> T;
-    fn rho0(&self) -> T;
-    fn c0(&self) -> T;
-    fn transport(&self) -> Transport;
-    fn evolves_mass(&self) -> bool;
-    fn dt_limit(&self) -> T;
-    fn update_pressure(&self, p: &mut Particles<T, D>, sound: &mut [T]);
-    fn lattice_kappa(&self, p: &Particles<T, D>) -> T;
-    fn summation_density(
-        &self,
-        nb: &N,
-        p: &Particles<T, D>,
-        kappa: T,
-        surface_shepard: T,
-        out: &mut Vec<T>,
-    );
-    #[allow(clippy::too_many_arguments)]
-    fn ghost_nodes(
-        &self,
-        nb: &N,
-        p: &Particles<T, D>,
-        boundary: &AnyBoundary,
-        threshold: T,
-        mode: WallVelocity,
-        rho_out: &mut Vec<T>,
-        vel_out: &mut [Vector<T, D>],
-    );
-    fn buffer_values(
-        &self,
-        open: &mut OpenFlow<T, D>,
-        nb: &N,
-        p: &mut Particles<T, D>,
-        zone: &[u8],
-        gravity: T,
-    );
-    /// The support pass ([`support_pass`]) with the models of `params`; the largest fluid
-    /// speed `u_max` scales the Fickian shift. `offset_acc` receives the pressure offset's
-    /// accelerations when `params.pressure_offset` asks for them.
-    fn support_pass(
-        &self,
-        nb: &N,
-        s: &mut ParticleState<T, D>,
-        params: &SolverParams<T, D>,
-        u_max: T,
-        offset_acc: &mut Vec<Vector<T, D>>,
-    );
-    fn dbc_wall_velocities(
-        &self,
-        nb: &N,
-        p: &Particles<T, D>,
-        mode: WallVelocity,
-        out: &mut [Vector<T, D>],
-    );
-    /// The symmetric pair loop ([`pairs::pair_rates`]): the rates of a force evaluation and the
-    /// largest |μ_ij|, or the density and mass rates alone (and zero).
-    #[allow(clippy::too_many_arguments)]
-    fn pair_rates(
-        &self,
-        nb: &N,
-        s: &mut ParticleState<T, D>,
-        rates: PairRatesOf,
-        up: Vector<T, D>,
-        walls_evolve: bool,
-        drift_scale: T,
-        owned: usize,
-        blocks: &mut Vec<BlockScratch<T, D>>,
-    ) -> T;
-    #[allow(clippy::too_many_arguments)]
-    fn shift_particles(
-        &self,
-        nb: &N,
-        p: &mut Particles<T, D>,
-        a: T,
-        dt: T,
-        u_max: T,
-        periodicity: &Periodicity<T, D>,
-        shifts: &mut Vec<Shift<T, D>>,
-    ) -> SphResult<()>;
-}
-
-impl<T, const D: usize, K, S, N> Discretisation<T, D, N> for KernelScheme<T, D, K, S>
-where
-    T: Real,
-    K: Kernel,
-    S: FluidScheme<T, D>,
-    N: NeighborVisitor<T, D>,
-{
-    fn h(&self) -> T {
-        self.kernel.h()
-    }
-    fn rho0(&self) -> T {
-        self.scheme.eos().rho0()
-    }
-    fn c0(&self) -> T {
-        self.scheme.eos().c0()
-    }
-    fn transport(&self) -> Transport {
-        self.scheme.transport()
-    }
-    fn evolves_mass(&self) -> bool {
-        S::EVOLVES_MASS
-    }
-    fn dt_limit(&self) -> T {
-        self.scheme.dt_limit()
-    }
-    fn update_pressure(&self, p: &mut Particles<T, D>, sound: &mut [T]) {
-        update_pressure(p, sound, self.scheme.eos());
-    }
-    fn lattice_kappa(&self, p: &Particles<T, D>) -> T {
-        lattice_kappa(&self.kernel, p, self.scheme.eos().rho0())
-    }
-    fn summation_density(
-        &self,
-        nb: &N,
-        p: &Particles<T, D>,
-        kappa: T,
-        surface_shepard: T,
-        out: &mut Vec<T>,
-    ) {
-        let rho0 = self.scheme.eos().rho0();
-        summation_density(nb, &self.kernel, p, kappa, surface_shepard, rho0, out);
-    }
-    fn ghost_nodes(
-        &self,
-        nb: &N,
-        p: &Particles<T, D>,
-        boundary: &AnyBoundary,
-        threshold: T,
-        mode: WallVelocity,
-        rho_out: &mut Vec<T>,
-        vel_out: &mut [Vector<T, D>],
-    ) {
-        ghost_nodes(
-            nb,
-            &self.kernel,
-            p,
-            boundary,
-            threshold,
-            self.scheme.eos().rho0(),
-            mode,
-            rho_out,
-            vel_out,
-        );
-    }
-    fn buffer_values(
-        &self,
-        open: &mut OpenFlow<T, D>,
-        nb: &N,
-        p: &mut Particles<T, D>,
-        zone: &[u8],
-        gravity: T,
-    ) {
-        open.buffer_values(nb, &self.kernel, p, zone, self.scheme.eos(), gravity);
-    }
-    fn support_pass(
-        &self,
-        nb: &N,
-        s: &mut ParticleState<T, D>,
-        params: &SolverParams<T, D>,
-        u_max: T,
-        offset_acc: &mut Vec<Vector<T, D>>,
-    ) {
-        let shifted = self.scheme.transport() == Transport::Shifted;
-        let background_pressure = params.background_pressure.filter(|_| shifted);
-        let shift_scale = (shifted && background_pressure.is_none())
-            .then(|| params.shifting * self.kernel.h() * u_max);
-        let models = SupportModels {
-            correction: params.kernel_correction,
-            gradients: self.scheme.gradients(),
-            shift_scale,
-            background_pressure,
-            pressure_offset: params.pressure_offset == PressureOffset::LocalMean,
-        };
-        support_pass(
-            nb,
-            &self.kernel,
-            &s.particles,
-            &models,
-            &mut s.corr,
-            &mut s.grads,
-            &mut s.shift_dv,
-            offset_acc,
-        );
-    }
-    fn dbc_wall_velocities(
-        &self,
-        nb: &N,
-        p: &Particles<T, D>,
-        mode: WallVelocity,
-        out: &mut [Vector<T, D>],
-    ) {
-        dbc_wall_velocities(nb, &self.kernel, p, mode, out);
-    }
-    fn pair_rates(
-        &self,
-        nb: &N,
-        s: &mut ParticleState<T, D>,
-        rates: PairRatesOf,
-        up: Vector<T, D>,
-        walls_evolve: bool,
-        drift_scale: T,
-        owned: usize,
-        blocks: &mut Vec<BlockScratch<T, D>>,
-    ) -> T {
-        let inputs = PairInputs {
-            nb,
-            kernel: &self.kernel,
-            scheme: &self.scheme,
-            up,
-            walls_evolve,
-            drift_scale,
-            owned,
-        };
-        match rates {
-            PairRatesOf::Forces => pairs::pair_rates::<T, D, K, S, N, true>(&inputs, s, blocks),
-            PairRatesOf::Density => pairs::pair_rates::<T, D, K, S, N, false>(&inputs, s, blocks),
-        }
-    }
-    fn shift_particles(
-        &self,
-        nb: &N,
-        p: &mut Particles<T, D>,
-        a: T,
-        dt: T,
-        u_max: T,
-        periodicity: &Periodicity<T, D>,
-        shifts: &mut Vec<Shift<T, D>>,
-    ) -> SphResult<()> {
-        shift_particles(nb, &self.kernel, p, a, dt, u_max, periodicity, shifts)
-    }
 }
 
 /// Everything of a run but the kernel and the scheme: the particle state, the run-time models,
@@ -612,7 +370,7 @@ where
     ///
     /// One rank of several ([`with_exchange`](Self::with_exchange)): every rank calls it, and
     /// rank 0's writer receives every rank's owned particles with the
-    /// [`Decomposition`](crate::distributed::Decomposition) (the other ranks' writers get the
+    /// [`Decomposition`] (the other ranks' writers get the
     /// clock alone and are meant to be dropped). Such a checkpoint continues bit for bit on
     /// as many ranks, and to round-off on any other count (one included).
     pub fn save_checkpoint(&self, w: &mut CheckpointWriter) -> SphResult<()> {
@@ -1130,7 +888,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
             self.sync_halo(StateFields::STATE)?;
         }
         self.update_pressure(m);
-        self.pair_fields(m)?;
+        self.pair_fields(m, PairRatesOf::Forces)?;
         let walls_evolve = self.boundary.evolves_wall_density();
         // the TVF stress sees v0 − v = ½Δt ã with the last step's Δt (this one's comes from
         // the rates below)
@@ -1176,7 +934,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
     /// Density rates alone at the current positions and velocities (the neighbour structure
     /// must be current): the density drift of kick–drift–kick.
     fn density_pass(&mut self, m: &dyn Discretisation<T, D, N>) -> SphResult<()> {
-        self.pair_fields(m)?;
+        self.pair_fields(m, PairRatesOf::Density)?;
         let drift_scale = self.drift_scale(self.clock.last_dt);
         let owned = self.owned();
         m.pair_rates(
@@ -1195,8 +953,13 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
     /// The per-particle fields the pair terms read besides the state: the support pass
     /// (kernel corrections, renormalised gradients, shifted-transport velocity or the
     /// background-pressure acceleration of the transport-velocity formulation) and the
-    /// no-slip/free-slip velocities of DBC walls (mDBC sets them at its ghost nodes).
-    fn pair_fields(&mut self, m: &dyn Discretisation<T, D, N>) -> SphResult<()> {
+    /// no-slip/free-slip velocities of DBC walls (mDBC sets them at its ghost nodes), for the
+    /// pair rates `rates` (the pressure offset only for forces).
+    fn pair_fields(
+        &mut self,
+        m: &dyn Discretisation<T, D, N>,
+        rates: PairRatesOf,
+    ) -> SphResult<()> {
         let shifted = m.transport() == Transport::Shifted;
         let u_max = if shifted && self.params.background_pressure.is_none() {
             self.fluid_speed()?
@@ -1208,7 +971,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
             &mut self.state,
             &self.params,
             u_max,
-            &mut self.scratch.pressure_offset,
+            (rates == PairRatesOf::Forces).then_some(&mut self.scratch.pressure_offset),
         );
         let mode = self.params.wall_velocity;
         if mode != WallVelocity::Prescribed && self.boundary.ghost_nodes().is_none() {
@@ -1220,7 +983,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
     }
 
     /// mDBC ([`BoundaryModel::ghost_nodes`]): wall densities and, for no- or free-slip, wall
-    /// velocities from the fluid at the ghost nodes ([`ghost_nodes`]).
+    /// velocities from the fluid at the ghost nodes ([`ghost_nodes`](crate::passes::walls::ghost_nodes)).
     fn ghost_node_pass(&mut self, m: &dyn Discretisation<T, D, N>) {
         let Some(threshold) = self.boundary.ghost_nodes() else {
             return;
