@@ -172,7 +172,8 @@ impl Case {
     /// then the model sets of the documented sweep. The Taylor–Green vortex runs with the
     /// shifted transport and the plain Morris term, the hydrostatic tank without kernel
     /// correction, Poiseuille with Wendland C2 at h = 1.5 dp and Morris' ε = 0.01, and the
-    /// cavity as δ-SPH (Molteni, shifting A = 2, Wendland C2 at h = 1.3 dp). The shipped scenes
+    /// cavity as δ-SPH (Molteni, shifting A = 2, Wendland C2 at h = 1.3 dp; R-ALE-SPH with the
+    /// shifted transport). The shipped scenes
     /// are the [`Setup::Shipped`] runs, and tests/taylor_green.rs, tests/hydrostatic.rs,
     /// tests/channels.rs and tests/cavity.rs in sph-solver check them.
     pub fn base_overrides(self) -> Vec<String> {
@@ -203,10 +204,15 @@ impl Case {
                 .map(String::from),
             ),
             Case::Cavity => {
-                // the δ-SPH cavity the sweep was documented with (the scene ships the
-                // transport-velocity formulation with summation density at h = dp instead)
+                // the δ-SPH cavity the sweep was documented with, the plain Morris term (the
+                // scene ships R-ALE-SPH on a fixed lattice with MUSCL states and the normalised
+                // Morris term, and [per_scheme] tables for the Lagrangian schemes); R-ALE-SPH
+                // runs take the shifted transport ([`RunSpec::overrides`])
                 v.extend(
                     [
+                        "per_scheme={}",
+                        "physics.transport=lagrangian",
+                        "physics.morris_normalisation=none",
                         "scheme=delta-sph",
                         "physics.diffusion=molteni",
                         "physics.density=continuity",
@@ -281,6 +287,11 @@ impl RunSpec {
         v.push(format!("physics.h_over_dp={}", self.h_over_dp));
         v.push(format!("boundary={}", self.boundary));
         v.extend(scheme_overrides(self.scheme, self.diffusion, base));
+        if self.case == Case::Cavity && self.scheme == SchemeName::RaleSph {
+            // the documented R-ALE-SPH cavity: shifted by the base's shifting (the scene ships
+            // the Eulerian transport)
+            v.push("physics.transport=shifted".into());
+        }
         if let Some(t) = &base.tank {
             // walls across this run's kernel support, for every scheme alike
             let need = support_layers(self.kernel.support(), self.h_over_dp);
@@ -675,7 +686,11 @@ mod tests {
         assert_eq!(s.physics.diffusion, DiffusionName::None);
         assert_eq!(
             scheme_overrides(SchemeName::Wcsph, DiffusionName::None, &s),
-            ["scheme=wcsph", "physics.diffusion=none"]
+            [
+                "scheme=wcsph",
+                "physics.transport=lagrangian", // the documented base names a transport
+                "physics.diffusion=none"
+            ]
         );
     }
 }

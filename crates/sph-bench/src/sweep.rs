@@ -552,8 +552,8 @@ mod tests {
                 );
             }
         }
-        // the Taylor–Green scene's three Lagrangian schemes
-        assert_eq!(with_tables, 3);
+        // the Lagrangian schemes of the Taylor–Green and cavity scenes, three each
+        assert_eq!(with_tables, 6);
         let quick = Grid::quick().standard_specs();
         assert!(quick.iter().all(|s| s.setup == Setup::Documented));
     }

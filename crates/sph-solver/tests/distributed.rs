@@ -293,6 +293,7 @@ fn a_cavity_with_summation_density_and_transport_velocity_agrees_on_1_2_and_3_ra
     ranks_agree(
         "lid_driven_cavity_2d",
         &[
+            "scheme=wcsph", // the scene's set-up for it: summation density, transport velocity
             "dp=0.04",
             "t_end=0.05",
             "output.frame_interval=0",

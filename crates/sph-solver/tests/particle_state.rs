@@ -70,10 +70,12 @@ fn trajectory_difference(a: &Frame, b: &Frame) -> (f64, f64) {
 
 /// mDBC walls with no-slip velocities, kick–drift–kick (`lid_driven_cavity_2d` runs the
 /// symplectic integrator), re-sorted every step and never. The lid drives the fluid across
-/// cells, so the cell order changes from step to step.
+/// cells, so the cell order changes from step to step: WCSPH, whose particles move (the scene's
+/// R-ALE-SPH keeps them on a fixed lattice).
 #[test]
 fn resorting_every_step_keeps_the_mdbc_no_slip_trajectory() {
     let base = [
+        "scheme=wcsph",
         "boundary=mdbc",
         "dp=0.05",
         "t_end=0.2",
