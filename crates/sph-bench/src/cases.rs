@@ -265,6 +265,11 @@ pub struct RunSpec {
     /// The model set (documented sweep or shipped scene).
     #[serde(default)]
     pub setup: Setup,
+    /// Model options: scene settings (`key=value`, as `--set` takes them) applied last, on top
+    /// of the set-up's models and the run's axes (`sph-bench accuracy --option`); empty for the
+    /// set-up as it is.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub options: Vec<String>,
 }
 
 impl RunSpec {
@@ -281,6 +286,7 @@ impl RunSpec {
             if self.scheme != base.scheme {
                 v.push(format!("scheme={}", self.scheme));
             }
+            v.extend(self.options.iter().cloned());
             return v;
         }
         v.push(format!("kernel={}", self.kernel));
@@ -297,6 +303,7 @@ impl RunSpec {
             let need = support_layers(self.kernel.support(), self.h_over_dp);
             v.push(format!("tank.layers={}", t.layers.max(need)));
         }
+        v.extend(self.options.iter().cloned());
         v
     }
 
@@ -366,6 +373,7 @@ impl RunSpec {
                 boundary: s.boundary,
                 t_end,
                 setup: Setup::Shipped,
+                options: Vec::new(),
             })
             .collect()
     }
@@ -379,9 +387,14 @@ impl RunSpec {
             self.h_over_dp,
             self.boundary
         );
-        match self.setup {
+        let label = match self.setup {
             Setup::Documented => label,
             Setup::Shipped => format!("shipped: {label}"),
+        };
+        if self.options.is_empty() {
+            label
+        } else {
+            format!("{label} + {}", self.options.join(" "))
         }
     }
 
@@ -402,7 +415,22 @@ impl RunSpec {
                 Setup::Documented => "",
                 Setup::Shipped => "_shipped",
             }
+            + &options_id(&self.options)
     }
+}
+
+/// The part of a run's identifier that names its model options: empty without options, else
+/// `_opt_` and the settings with every character but letters and digits as `_`.
+fn options_id(options: &[String]) -> String {
+    if options.is_empty() {
+        return String::new();
+    }
+    let text: String = options
+        .join("_")
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    format!("_opt_{text}")
 }
 
 /// Wall layers of spacing dp that cover the kernel support κ h: ⌈κ h/dp⌉, at least one.
@@ -645,6 +673,7 @@ mod tests {
             boundary: BoundaryName::Dbc,
             t_end: None,
             setup: Setup::Documented,
+            options: Vec::new(),
         };
         // R-SPH on the dam break: artificial viscosity and Verlet are replaced
         let s = spec.scene().unwrap();
@@ -666,6 +695,7 @@ mod tests {
             boundary: BoundaryName::Dbc,
             t_end: None,
             setup: Setup::Documented,
+            options: Vec::new(),
         };
         // support 2h = 4 dp: four layers; on DBC the lid a support radius clear of the side
         // walls, on mDBC over the whole top

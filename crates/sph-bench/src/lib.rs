@@ -25,6 +25,7 @@
 //!     boundary: BoundaryName::Dbc,
 //!     t_end: Some(0.05),
 //!     setup: Setup::Documented,
+//!     options: Vec::new(),
 //! };
 //! let dir = std::env::temp_dir().join(format!("sph-bench-doc-{}", std::process::id()));
 //! let r = run_one(&spec, &dir);

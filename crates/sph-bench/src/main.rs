@@ -90,6 +90,11 @@ struct AccuracyArgs {
     /// axes) and `shipped` (each built-in scene as it ships, at the grid's resolutions).
     #[arg(long, value_delimiter = ',')]
     setups: Option<Vec<String>>,
+    /// A model option to measure beside every run: scene settings as `--set` takes them,
+    /// separated by spaces (`--option "physics.pressure_offset=local-mean"`); repeat the flag
+    /// for more. Each run of the grid runs once as it is and once with each option.
+    #[arg(long = "option", value_name = "SETTINGS")]
+    options: Vec<String>,
     /// Time limit of one run (s); a run past it is recorded as `timeout`.
     #[arg(long, default_value_t = 600)]
     timeout: u64,
@@ -250,11 +255,17 @@ fn accuracy(a: AccuracyArgs) -> Result<(), String> {
             .map(|s| from_word("--setups", s.trim()).map_err(|e| e.to_string()))
             .collect::<Result<_, _>>()?;
     }
+    grid.options = a
+        .options
+        .iter()
+        .map(|o| option_settings(o))
+        .collect::<Result<_, _>>()?;
     let specs = if a.quick || a.full || custom_schemes || a.kernels.is_some() {
         grid.specs()
     } else {
         grid.standard_specs()
     };
+    grid.check_options(&specs)?;
     let exe = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
     std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
     eprintln!("{} runs into {}", specs.len(), a.out.display());
@@ -438,4 +449,34 @@ fn perf(a: PerfArgs) -> Result<(), String> {
     sph_io::write_atomic(a.out.join("perf.md"), md.as_bytes()).map_err(|e| e.to_string())?;
     println!("{md}");
     Ok(())
+}
+
+/// The settings of one `--option`: `key=value` words separated by spaces.
+fn option_settings(option: &str) -> Result<Vec<String>, String> {
+    let settings: Vec<String> = option.split_whitespace().map(String::from).collect();
+    if settings.is_empty() {
+        return Err("--option: give scene settings, e.g. --option \"physics.shifting=2\"".into());
+    }
+    match settings.iter().find(|s| !s.contains('=')) {
+        Some(bad) => Err(format!(
+            "--option \"{option}\": `{bad}` is not a key=value setting"
+        )),
+        None => Ok(settings),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::option_settings;
+
+    #[test]
+    fn an_option_is_key_value_settings() {
+        assert_eq!(
+            option_settings(" physics.shifting=2  physics.alpha=0.05 ").unwrap(),
+            ["physics.shifting=2", "physics.alpha=0.05"]
+        );
+        assert!(option_settings("  ").unwrap_err().contains("--option"));
+        let e = option_settings("physics.shifting=2 mls").unwrap_err();
+        assert!(e.contains("`mls`"), "{e}");
+    }
 }

@@ -17,6 +17,7 @@ pub const CSV_HEADER: &[&str] = &[
     "dp",
     "boundary",
     "setup",
+    "options",
     "status",
     "error",
     "secondary",
@@ -38,7 +39,7 @@ fn num(x: f64) -> String {
 }
 
 /// `accuracy.csv` text: one row per run; empty cells for values a run does not have, the
-/// message quoted (commas and quotes inside it are replaced).
+/// model options and the message quoted (commas and quotes inside them are replaced).
 pub fn to_csv(records: &[Record]) -> String {
     let mut s = CSV_HEADER.join(",");
     s.push('\n');
@@ -53,6 +54,8 @@ pub fn to_csv(records: &[Record]) -> String {
             format!("{:e}", r.spec.dp),
             r.spec.boundary.to_string(),
             sph_solver::word(&r.spec.setup),
+            // the settings separated by spaces, quoted and without commas, like the message
+            format!("\"{}\"", r.spec.options.join(" ").replace(['"', ','], ";")),
             r.status.as_str().to_string(),
             num(r.error),
             num(r.secondary),
@@ -323,8 +326,25 @@ pub fn markdown(records: &[Record], case: Case) -> String {
     s
 }
 
-/// PNG of log10 error against log10 wall time for one case: one marker series per scheme and
-/// the Pareto front as a line.
+/// The legend entry of a run on the plots: its scheme, and its model options if it has any
+/// (cut at [`LEGEND_CHARS`]; the tables give them whole).
+fn plot_group(r: &Record) -> String {
+    if r.spec.options.is_empty() {
+        return record_scheme(r);
+    }
+    let full = format!("{} + {}", record_scheme(r), r.spec.options.join(" "));
+    if full.chars().count() <= LEGEND_CHARS {
+        full
+    } else {
+        full.chars().take(LEGEND_CHARS - 1).chain(['…']).collect()
+    }
+}
+
+/// The longest legend entry of the plots, in characters (what fits beside the plot's width).
+const LEGEND_CHARS: usize = 72;
+
+/// PNG of log10 error against log10 wall time for one case: one marker series per scheme (and
+/// per scheme with each model option) and the Pareto front as a line.
 pub fn plot_case(records: &[Record], case: Case, out: &Path) -> Result<(), PlotError> {
     let rs: Vec<Record> = records
         .iter()
@@ -332,7 +352,7 @@ pub fn plot_case(records: &[Record], case: Case, out: &Path) -> Result<(), PlotE
         .filter(|r| r.error > 0.0 && r.wall_seconds > 0.0)
         .cloned()
         .collect();
-    let mut names: Vec<String> = rs.iter().map(record_scheme).collect();
+    let mut names: Vec<String> = rs.iter().map(plot_group).collect();
     names.sort();
     names.dedup();
     let pt = |r: &Record| (r.wall_seconds.log10(), r.error.log10());
@@ -341,10 +361,7 @@ pub fn plot_case(records: &[Record], case: Case, out: &Path) -> Result<(), PlotE
         .map(|n| {
             Series::markers(
                 n.clone(),
-                rs.iter()
-                    .filter(|r| &record_scheme(r) == n)
-                    .map(pt)
-                    .collect(),
+                rs.iter().filter(|r| &plot_group(r) == n).map(pt).collect(),
             )
         })
         .collect();
@@ -379,6 +396,7 @@ mod tests {
             boundary: sph_solver::BoundaryName::Dbc,
             t_end: None,
             setup: Setup::Documented,
+            options: Vec::new(),
         };
         let mut r = Record::empty(spec, Status::Completed, "");
         r.wall_seconds = wall;

@@ -248,6 +248,10 @@ pub struct Grid {
     /// Model sets: the documented sweep's models over the axes above, and the shipped scenes
     /// at the grid's resolutions ([`Setup`]).
     pub setups: Vec<Setup>,
+    /// Model options, each a list of scene settings ([`RunSpec::options`]): every run of the
+    /// grid runs once as it is and once with each of them, so an option's gain and cost show
+    /// beside the run without it in the tables and on the Pareto plots. Empty: no variants.
+    pub options: Vec<Vec<String>>,
 }
 
 /// The scene's h/dx of a case.
@@ -284,6 +288,7 @@ impl Grid {
                 (Case::Cavity, 3.0),
             ],
             setups: vec![Setup::Documented],
+            options: Vec::new(),
         }
     }
 
@@ -308,6 +313,7 @@ impl Grid {
             ],
             t_end: vec![(Case::TaylorGreen, 0.5)],
             setups: vec![Setup::Documented, Setup::Shipped],
+            options: Vec::new(),
         }
     }
 
@@ -359,7 +365,47 @@ impl Grid {
             boundary: *b,
             t_end: self.t_end_of(case),
             setup: Setup::Documented,
+            options: Vec::new(),
         }
+    }
+
+    /// An error for the first model option that no run of `runs` accepts (an unknown key, a bad
+    /// value, or a model no run's scheme takes), naming the option and what the scene says:
+    /// before anything runs, instead of a table of skipped runs.
+    pub fn check_options(&self, runs: &[RunSpec]) -> Result<(), String> {
+        for option in &self.options {
+            let mut first = None;
+            for r in runs.iter().filter(|r| &r.options == option) {
+                match r.scene() {
+                    Ok(_) => {
+                        first = None;
+                        break;
+                    }
+                    Err(e) => {
+                        first.get_or_insert(e);
+                    }
+                }
+            }
+            if let Some(e) = first {
+                return Err(format!(
+                    "--option \"{}\": no run of the grid accepts it: {e}",
+                    option.join(" ")
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Each run as it is, then once with each of the grid's model options.
+    fn with_options(&self, runs: Vec<RunSpec>) -> Vec<RunSpec> {
+        let mut out = runs.clone();
+        for option in &self.options {
+            out.extend(runs.iter().map(|r| RunSpec {
+                options: option.clone(),
+                ..r.clone()
+            }));
+        }
+        out
     }
 
     /// [`Setup::Shipped`]: each case's shipped scene at the grid's resolutions.
@@ -397,7 +443,7 @@ impl Grid {
             }
         }
         self.add_shipped(&mut out);
-        out
+        self.with_options(out)
     }
 
     /// The documented sweep, cheaper than the product: (a) every scheme × resolution with the
@@ -446,7 +492,7 @@ impl Grid {
             }
         }
         self.add_shipped(&mut out);
-        out
+        self.with_options(out)
     }
 }
 
@@ -490,6 +536,7 @@ mod tests {
             boundary: BoundaryName::Dbc,
             t_end: None,
             setup: Setup::Documented,
+            options: Vec::new(),
         };
         let r = Record::empty(spec.clone(), Status::Skipped, "not available");
         let back: Record = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
@@ -501,6 +548,65 @@ mod tests {
         old["spec"].as_object_mut().unwrap().remove("setup");
         let back: Record = serde_json::from_value(old).unwrap();
         assert_eq!(back.spec.setup, Setup::Documented);
+    }
+
+    /// `--option`: every run once as it is and once per option, the option's settings applied
+    /// last (over the documented pins and the run's axes, and over a shipped scene's models),
+    /// with its own label and identifier; a record with options round-trips through JSON.
+    #[test]
+    fn each_model_option_runs_beside_every_run_without_it() {
+        let mut grid = Grid::quick();
+        let plain = grid.specs();
+        let offset = vec!["physics.pressure_offset=local-mean".to_string()];
+        let shift = vec!["physics.shifting=1.5".into(), "physics.alpha=0.05".into()];
+        grid.options = vec![offset.clone(), shift.clone()];
+        grid.setups = vec![Setup::Documented, Setup::Shipped];
+        let runs = grid.specs();
+        let without: Vec<&RunSpec> = runs.iter().filter(|r| r.options.is_empty()).collect();
+        assert!(without.len() > plain.len(), "the shipped runs join");
+        assert_eq!(runs.len(), 3 * without.len());
+        for option in [&offset, &shift] {
+            let with: Vec<&RunSpec> = runs.iter().filter(|r| &r.options == option).collect();
+            assert_eq!(with.len(), without.len());
+            for (a, b) in without.iter().zip(&with) {
+                assert_eq!(
+                    RunSpec {
+                        options: Vec::new(),
+                        ..(*b).clone()
+                    },
+                    **a
+                );
+                assert_ne!(a.id(), b.id());
+                assert_ne!(a.model_label(), b.model_label());
+                assert!(b.model_label().ends_with(&option.join(" ")));
+            }
+        }
+        // the settings come last: the shifting of the Taylor–Green run is the option's
+        let tg = runs
+            .iter()
+            .find(|r| r.case == Case::TaylorGreen && r.options == shift)
+            .unwrap();
+        let base = sph_solver::Scene::load(tg.case.scene(), &tg.case.base_overrides()).unwrap();
+        assert!(tg.overrides(&base).ends_with(&shift));
+        let scene = tg.scene().unwrap();
+        assert_eq!(scene.physics.shifting, 1.5);
+        let r = Record::empty(tg.clone(), Status::Skipped, "not run");
+        let back: Record = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
+        assert_eq!(back.spec, *tg);
+        // and in accuracy.csv, its own column
+        let csv = crate::report::to_csv(&[r]);
+        assert!(
+            csv.contains("\"physics.shifting=1.5 physics.alpha=0.05\""),
+            "{csv}"
+        );
+        // an option some runs take passes the check; one that no run takes is an error
+        assert_eq!(grid.check_options(&runs), Ok(()));
+        grid.options.push(vec!["physics.shiftng=2".into()]);
+        let e = grid.check_options(&grid.specs()).unwrap_err();
+        assert!(
+            e.contains("--option \"physics.shiftng=2\"") && e.contains("shiftng"),
+            "{e}"
+        );
     }
 
     /// The standard grid measures each shipped scene at the case's resolutions with the
