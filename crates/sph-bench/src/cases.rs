@@ -420,18 +420,29 @@ impl RunSpec {
 }
 
 /// The part of a run's identifier that names its model options: empty without options, else
-/// `_opt_` and the settings with every character but letters and digits as `_`.
+/// `_opt_` and the settings with every character but letters and digits as `_`; past
+/// [`OPTIONS_ID_CHARS`] characters, their start and the FNV-1a hash of the whole, so that the
+/// run's directory name stays short and distinct.
 fn options_id(options: &[String]) -> String {
     if options.is_empty() {
         return String::new();
     }
-    let text: String = options
-        .join("_")
+    let joined = options.join(" ");
+    let text: String = joined
         .chars()
         .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
         .collect();
-    format!("_opt_{text}")
+    if text.len() <= OPTIONS_ID_CHARS {
+        return format!("_opt_{text}");
+    }
+    let hash = joined.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    format!("_opt_{}_{hash:016x}", &text[..OPTIONS_ID_CHARS - 17])
 }
+
+/// The longest options part of a run identifier ([`options_id`]), in characters.
+const OPTIONS_ID_CHARS: usize = 64;
 
 /// Wall layers of spacing dp that cover the kernel support κ h: ⌈κ h/dp⌉, at least one.
 pub fn support_layers(kappa: f64, h_over_dp: f64) -> usize {

@@ -577,6 +577,7 @@ mod tests {
                     **a
                 );
                 assert_ne!(a.id(), b.id());
+                assert!(b.id().len() < a.id().len() + 80, "{}", b.id());
                 assert_ne!(a.model_label(), b.model_label());
                 assert!(b.model_label().ends_with(&option.join(" ")));
             }
@@ -599,6 +600,17 @@ mod tests {
             csv.contains("\"physics.shifting=1.5 physics.alpha=0.05\""),
             "{csv}"
         );
+        // a long option keeps a short identifier, distinct from another with the same start
+        let long = |last: &str| RunSpec {
+            options: vec![
+                "physics.transport_velocity=adami".into(),
+                "physics.pressure_offset=local-mean".into(),
+                format!("physics.shifting={last}"),
+            ],
+            ..tg.clone()
+        };
+        let (a, b) = (long("0").id(), long("0.5").id());
+        assert!(a.len() < tg.id().len() + 80 && a != b, "{a} {b}");
         // an option some runs take passes the check; one that no run takes is an error
         assert_eq!(grid.check_options(&runs), Ok(()));
         grid.options.push(vec!["physics.shiftng=2".into()]);
