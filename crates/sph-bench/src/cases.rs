@@ -173,7 +173,7 @@ impl Case {
     /// shifted transport and the plain Morris term, the hydrostatic tank without kernel
     /// correction, Poiseuille with Wendland C2 at h = 1.5 dp and Morris' ε = 0.01, and the
     /// cavity as δ-SPH (Molteni, shifting A = 2, Wendland C2 at h = 1.3 dp; R-ALE-SPH with the
-    /// shifted transport). The shipped scenes
+    /// shifted transport) to t = 5. The shipped scenes
     /// are the [`Setup::Shipped`] runs, and tests/taylor_green.rs, tests/hydrostatic.rs,
     /// tests/channels.rs and tests/cavity.rs in sph-solver check them.
     pub fn base_overrides(self) -> Vec<String> {
@@ -204,12 +204,13 @@ impl Case {
                 .map(String::from),
             ),
             Case::Cavity => {
-                // the δ-SPH cavity the sweep was documented with, the plain Morris term (the
-                // scene ships R-ALE-SPH on a fixed lattice with MUSCL states and the normalised
-                // Morris term, and [per_scheme] tables for the Lagrangian schemes); R-ALE-SPH
-                // runs take the shifted transport ([`RunSpec::overrides`])
+                // the δ-SPH cavity the sweep was documented with, the plain Morris term, to
+                // t = 5 (the scene ships R-ALE-SPH on a fixed lattice with MUSCL states and the
+                // normalised Morris term to t = 10, and [per_scheme] tables for the Lagrangian
+                // schemes); R-ALE-SPH runs take the shifted transport ([`RunSpec::overrides`])
                 v.extend(
                     [
+                        "t_end=5",
                         "per_scheme={}",
                         "physics.transport=lagrangian",
                         "physics.morris_normalisation=none",
@@ -721,6 +722,10 @@ mod tests {
         .scene()
         .unwrap();
         assert_eq!(full.wall.len(), 4);
+        // the documented sweep's cavity ends at t = 5, the shipped scene at its own t = 10
+        assert_eq!(full.t_end, 5.0);
+        let shipped = RunSpec::shipped(Case::Cavity, 0.05, None);
+        assert_eq!(shipped[0].scene().unwrap().t_end, 10.0);
         let lid = full.wall.iter().find(|w| w.velocity.is_some()).unwrap();
         assert!((lid.min[0] + 0.2).abs() < 1e-12 && (lid.max[0] - 1.2).abs() < 1e-12);
         assert!((s.domain.as_ref().unwrap().min[1] + 0.2).abs() < 1e-12);
