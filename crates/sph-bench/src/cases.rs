@@ -205,14 +205,17 @@ impl Case {
             ),
             Case::Cavity => {
                 // the δ-SPH cavity the sweep was documented with, the plain Morris term, to
-                // t = 5 (the scene ships R-ALE-SPH on a fixed lattice with MUSCL states and the
-                // normalised Morris term to t = 10, and [per_scheme] tables for the Lagrangian
-                // schemes); R-ALE-SPH runs take the shifted transport ([`RunSpec::overrides`])
+                // t = 5; the transport per scheme, through per-scheme tables (a `--set` would
+                // win over them): δ-SPH moves with the fluid (`scheme_overrides` then moves the
+                // other Lagrangian schemes too), R-ALE-SPH takes the shifted transport (the
+                // scene ships R-ALE-SPH on a fixed lattice with MUSCL states and the normalised
+                // Morris term to t = 10, and [per_scheme] tables for the Lagrangian schemes)
                 v.extend(
                     [
                         "t_end=5",
                         "per_scheme={}",
-                        "physics.transport=lagrangian",
+                        "per_scheme.delta-sph.physics.transport=lagrangian",
+                        "per_scheme.rale-sph.physics.transport=shifted",
                         "physics.morris_normalisation=none",
                         "scheme=delta-sph",
                         "physics.diffusion=molteni",
@@ -294,11 +297,6 @@ impl RunSpec {
         v.push(format!("physics.h_over_dp={}", self.h_over_dp));
         v.push(format!("boundary={}", self.boundary));
         v.extend(scheme_overrides(self.scheme, self.diffusion, base));
-        if self.case == Case::Cavity && self.scheme == SchemeName::RaleSph {
-            // the documented R-ALE-SPH cavity: shifted by the base's shifting (the scene ships
-            // the Eulerian transport)
-            v.push("physics.transport=shifted".into());
-        }
         if let Some(t) = &base.tank {
             // walls across this run's kernel support, for every scheme alike
             let need = support_layers(self.kernel.support(), self.h_over_dp);
@@ -715,15 +713,26 @@ mod tests {
         assert_eq!(s.wall.len(), 6);
         let lid = s.wall.iter().find(|w| w.velocity.is_some()).unwrap();
         assert!((lid.min[0] - 0.2).abs() < 1e-12 && (lid.max[0] - 0.8).abs() < 1e-12);
-        let full = RunSpec {
+        let full_spec = RunSpec {
             boundary: BoundaryName::Mdbc,
-            ..spec
-        }
-        .scene()
-        .unwrap();
+            ..spec.clone()
+        };
+        let full = full_spec.scene().unwrap();
         assert_eq!(full.wall.len(), 4);
         // the documented sweep's cavity ends at t = 5, the shipped scene at its own t = 10
         assert_eq!(full.t_end, 5.0);
+        // its R-ALE-SPH runs take the shifted transport, the other schemes move with the fluid
+        assert_eq!(
+            full.physics.transport,
+            Some(sph_solver::Transport::Lagrangian)
+        );
+        let rale = RunSpec {
+            scheme: SchemeName::RaleSph,
+            ..full_spec.clone()
+        }
+        .scene()
+        .unwrap();
+        assert_eq!(rale.physics.transport, Some(sph_solver::Transport::Shifted));
         let shipped = RunSpec::shipped(Case::Cavity, 0.05, None);
         assert_eq!(shipped[0].scene().unwrap().t_end, 10.0);
         let lid = full.wall.iter().find(|w| w.velocity.is_some()).unwrap();
