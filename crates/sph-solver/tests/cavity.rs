@@ -33,7 +33,7 @@ fn cavity(
         v[0] = lid;
     }
     scene.validate().unwrap();
-    let dir = std::env::temp_dir().join(format!("sph_cavity_{name}_{}", std::process::id()));
+    let dir = crate::fresh_dir(&format!("cavity_{name}"));
     let _ = std::fs::remove_dir_all(&dir);
     let s = run_scene(&scene, RunOptions::new(&dir)).unwrap();
     assert_eq!(s.status, RunStatus::Completed, "{name}: {:?}", s.error);

@@ -73,7 +73,7 @@ fn run_profile(
     dp: Option<f64>,
 ) -> Vec<(f64, f64)> {
     let tag = extra.join("_").replace(['=', '.'], "-");
-    let dir = std::env::temp_dir().join(format!("sph_{name}_{tag}_{}", std::process::id()));
+    let dir = crate::fresh_dir(&format!("{name}_{tag}"));
     let _ = std::fs::remove_dir_all(&dir);
     let mut sets = vec!["output.frame_interval=0".to_string()];
     sets.extend(extra.iter().map(|s| s.to_string()));

@@ -15,7 +15,7 @@ const MM: &str = include_str!("../../../data/reference/martin_moyce_1952_n2_2_fr
 const SHIFT: f64 = MARTIN_MOYCE_SHIFT;
 
 fn out_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("sph_solver_test_{name}_{}", std::process::id()));
+    let d = crate::fresh_dir(&format!("solver_test_{name}"));
     let _ = std::fs::remove_dir_all(&d);
     d
 }

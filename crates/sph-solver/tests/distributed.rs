@@ -7,17 +7,10 @@ use sph_io::{read_frame, read_pvd, RunStatus, Summary};
 use sph_solver::distributed::ThreadComm;
 use sph_solver::{run_scene_inspect, Inspector, RunOptions, Scene};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
-/// A fresh output folder: the tests run in parallel and two of them may run the same scene
-/// on the same rank count, so each call gets its own.
 fn dir(tag: &str) -> PathBuf {
-    static CALLS: AtomicUsize = AtomicUsize::new(0);
-    let call = CALLS.fetch_add(1, Ordering::Relaxed);
-    let d = std::env::temp_dir().join(format!("sph_dist_{tag}_{}_{call}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    crate::fresh_dir(&format!("dist_{tag}"))
 }
 
 /// The scene `name` with `sets`; the cavity's walls rebuilt as three layers of the set dp.

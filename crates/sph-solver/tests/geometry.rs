@@ -248,7 +248,7 @@ fn obstacle_walls_and_their_normals() {
 
 #[test]
 fn stl_meshes_from_scene_files() {
-    let dir = std::env::temp_dir().join(format!("sph_geom_stl_{}", std::process::id()));
+    let dir = crate::fresh_dir("geom_stl");
     std::fs::create_dir_all(&dir).unwrap();
     // the unit cube, outward, scaled to 0.2 m and placed at (0.3, 0.3, 0); and without its
     // last face
@@ -327,7 +327,7 @@ translate = {shift}
 /// diverging, and the fluid stays out of the obstacle.
 #[test]
 fn dam_break_hits_the_cylinder() {
-    let dir = std::env::temp_dir().join(format!("sph_geom_cyl_{}", std::process::id()));
+    let dir = crate::fresh_dir("geom_cyl");
     let s = Scene::load(
         "dam_break_cylinder_2d",
         &[
@@ -395,7 +395,7 @@ fn write_unit_cube(path: &std::path::Path, faces: usize) {
 /// are printed, not asserted, as no theory bounds their difference.
 #[test]
 fn an_stl_obstacle_gives_the_signals_of_the_same_box() {
-    let dir = std::env::temp_dir().join(format!("sph_geom_stl_run_{}", std::process::id()));
+    let dir = crate::fresh_dir("geom_stl_run");
     std::fs::create_dir_all(&dir).unwrap();
     write_unit_cube(&dir.join("cube.stl"), 12);
     let scene_text = |obstacle: &str| {

@@ -10,7 +10,7 @@ const REF: &str = include_str!("../../../data/reference/hydrostatic_tank_adami20
 /// Run the tank on DBC walls at dp = 0.05, h = 1.3 dp, to t = 3 s, with `extra` settings and
 /// apply the checks below (the shipped scene, mDBC with MLS, is the long test further down).
 fn check_tank(name: &str, extra: &[&str]) {
-    let dir = std::env::temp_dir().join(format!("sph_hydro_{name}_{}", std::process::id()));
+    let dir = crate::fresh_dir(&format!("hydro_{name}"));
     let _ = std::fs::remove_dir_all(&dir);
     let mut sets: Vec<String> = [
         "dp=0.05",
@@ -100,7 +100,7 @@ fn riemann_schemes_hold_the_tank_like_wcsph() {
 /// level change relative to t = 5 s). Settling: the gravity ramp ends at t = 1 s and the
 /// column rings at 4H/c0 = 0.38 s; by 5 s that ringing has decayed.
 fn long_tank(name: &str, dp: f64, extra: &[&str]) -> (f64, f64) {
-    let dir = std::env::temp_dir().join(format!("sph_hydro_long_{name}_{}", std::process::id()));
+    let dir = crate::fresh_dir(&format!("hydro_long_{name}"));
     let _ = std::fs::remove_dir_all(&dir);
     let t_end = 20.0 * (0.9f64 / 1.0).sqrt();
     let mut sets: Vec<String> = vec![

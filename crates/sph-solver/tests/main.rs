@@ -20,6 +20,19 @@ mod taylor_green;
 mod tvf;
 mod validation_probes;
 
+/// A fresh, empty output folder for one run, `sph_TAG_PID_K` in the temporary folder, with `K`
+/// counting the calls: the tests of this binary run at once in one process, and two of them
+/// may run the same scene with the same settings (two once shared a folder named after their
+/// scene, and one's run rewrote the other's `front.csv` while it was being read).
+pub fn fresh_dir(tag: &str) -> std::path::PathBuf {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, Ordering::Relaxed);
+    let d = std::env::temp_dir().join(format!("sph_{tag}_{}_{call}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
 /// Every `.rs` file beside this one is a module above (with `autotests = false` an unlisted
 /// file would be compiled by nobody and its tests would silently never run).
 #[test]

@@ -12,7 +12,7 @@ const RHO0: f64 = 1000.0;
 
 fn run(extra: &[&str]) -> (std::path::PathBuf, sph_io::Summary, Scene) {
     let tag = extra.join("_").replace(['=', '.', '"', '[', ']', ','], "-");
-    let dir = std::env::temp_dir().join(format!("sph_open_{tag}_{}", std::process::id()));
+    let dir = crate::fresh_dir(&format!("open_{tag}"));
     let _ = std::fs::remove_dir_all(&dir);
     let mut sets = vec!["output.frame_interval=0".to_string()];
     sets.extend(extra.iter().map(|s| s.to_string()));
@@ -123,7 +123,7 @@ fn a_water_level_caps_the_inflow() {
         "pressure = \"extrapolated\"\nwater_level = 0.5",
     );
     assert_ne!(text, SCENE);
-    let dir = std::env::temp_dir().join(format!("sph_open_level_{}", std::process::id()));
+    let dir = crate::fresh_dir("open_level");
     let _ = std::fs::remove_dir_all(&dir);
     let scene = Scene::parse(
         &text,
@@ -179,7 +179,7 @@ fn bad_open_boundaries_name_the_field() {
         &["t_end=0.01".into(), "output.frame_interval=0".into()],
     )
     .unwrap();
-    let dir = std::env::temp_dir().join(format!("sph_open_bad_{}", std::process::id()));
+    let dir = crate::fresh_dir("open_bad");
     let e = run_scene(&scene, RunOptions::new(&dir))
         .unwrap_err()
         .to_string();

@@ -79,7 +79,7 @@ hydrostatic = true
 "#;
 
 fn run(name: &str, text: &str) -> (std::path::PathBuf, Scene) {
-    let dir = std::env::temp_dir().join(format!("sph_probes_{name}_{}", std::process::id()));
+    let dir = crate::fresh_dir(&format!("probes_{name}"));
     let _ = std::fs::remove_dir_all(&dir);
     let scene = Scene::parse(text, &[]).unwrap();
     let s = run_scene(&scene, RunOptions::new(&dir)).unwrap();
@@ -227,7 +227,7 @@ fn a_missing_reference_file_is_an_error_before_the_run() {
         "name = \"air\"\npoint = [0.4, 1.1]\nreference = \"no/such/file.csv\"\nreference_column = \"p\"\n",
     );
     let scene = Scene::parse(&text, &[]).unwrap();
-    let dir = std::env::temp_dir().join(format!("sph_probes_noref_{}", std::process::id()));
+    let dir = crate::fresh_dir("probes_noref");
     let e = run_scene(&scene, RunOptions::new(&dir))
         .unwrap_err()
         .to_string();

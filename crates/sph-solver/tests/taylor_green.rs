@@ -109,9 +109,8 @@ fn run_nx(scheme: &str, extra: &[&str], t_end: f64, nx: usize) -> Decay {
     let mut sets = vec![format!("scheme={scheme}"), format!("t_end={t_end}")];
     sets.extend(extra.iter().map(|s| s.to_string()));
     let scene = Scene::load("taylor_green_2d", &sets).unwrap();
-    let dir = std::env::temp_dir().join(format!(
-        "sph_tgv_{scheme}_{}_{}",
-        std::process::id(),
+    let dir = crate::fresh_dir(&format!(
+        "tgv_{scheme}_{}",
         extra.join("_").replace(['=', '.', '"'], "")
     ));
     let mut opts = RunOptions::new(&dir);
@@ -283,7 +282,7 @@ fn reynolds_number_sets_the_viscosity() {
 /// is not exact (decay errors of a few per cent, docs/accuracy.md), so l1 must be positive.
 #[test]
 fn decay_csv_l1_is_the_speed_error_against_the_exact_vortex() {
-    let dir = std::env::temp_dir().join(format!("sph_tgv_l1_{}", std::process::id()));
+    let dir = crate::fresh_dir("tgv_l1");
     let sets: Vec<String> = [
         "dp=0.04",
         "t_end=0.2",
@@ -352,7 +351,7 @@ fn decay_csv_l1_is_the_speed_error_against_the_exact_vortex() {
 fn shipped_scene_beats_pysph_and_decays_within_the_lattice_bound() {
     let scene = Scene::load("taylor_green_2d", &["output.frame_interval=0".into()]).unwrap();
     assert_eq!(scene.dp, 0.02, "the scene runs nx = 50");
-    let dir = std::env::temp_dir().join(format!("sph_tgv_shipped_{}", std::process::id()));
+    let dir = crate::fresh_dir("tgv_shipped");
     let s = run_scene(&scene, RunOptions::new(&dir)).unwrap();
     assert_eq!(s.status, RunStatus::Completed, "{:?}", s.error);
     let csv = read_csv(dir.join("decay.csv")).unwrap();

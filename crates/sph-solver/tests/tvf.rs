@@ -69,9 +69,8 @@ fn l1(p: &Particles<f64, 2>, t: f64) -> f64 {
 fn run(sets: &[&str]) -> Tgv {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     let scene = Scene::load("taylor_green_2d", &sets).unwrap();
-    let dir = std::env::temp_dir().join(format!(
-        "sph_tvf_{}_{}",
-        std::process::id(),
+    let dir = crate::fresh_dir(&format!(
+        "tvf_{}",
         sets.join("_").replace(['=', '.', '"'], "")
     ));
     let mut opts = RunOptions::new(&dir);
