@@ -184,8 +184,10 @@ impl Case {
                 // the documented sweep's vortex: R-ALE-SPH with the shifted transport and the
                 // plain Morris term, the other schemes with the scene's shifting and without
                 // its per-scheme set-ups (the scene ships the Eulerian transport with the
-                // Morris term normalised by its lattice moment, and [per_scheme] tables)
+                // Morris term normalised by its lattice moment, c0 = 20 U and [per_scheme]
+                // tables; the documented runs have c0 = 10 U)
                 [
+                    "physics.c0=10",
                     "physics.transport=shifted",
                     "physics.morris_normalisation=none",
                     "per_scheme={}",

@@ -46,11 +46,17 @@ fn out_dir(name: &str) -> PathBuf {
 /// The scene `name` for `scheme` with `sets`, or `None` (and a SKIPPED line) if this build
 /// rejects the scheme before running. Any other rejection is a test failure.
 fn scene_for(test: &str, name: &str, scheme: (&str, &str), sets: &[String]) -> Option<Scene> {
-    // the documented suite's vortex: shifted transport and the plain Morris term, the
+    // the documented suite's vortex: c0 = 10 U, shifted transport and the plain Morris term, the
     // Lagrangian schemes with the scene's shifting (the scene ships Eulerian R-ALE-SPH with the
     // normalised term, and per-scheme set-ups with the pressure offset, whose energy is not
     // bounded in this suite's range: docs/stability.md, "The pressure offset")
-    let mut documented = sets.to_vec();
+    let mut documented = Vec::new();
+    if name == "taylor_green_2d" {
+        // c0 = 10 U (the scene's 20 U is its Eulerian set-up's), before the test's own sets,
+        // so that the Mach-number test's c0 wins
+        documented.push("physics.c0=10".to_string());
+    }
+    documented.extend(sets.iter().cloned());
     if name == "taylor_green_2d" {
         documented.extend([
             "physics.transport=shifted".to_string(),

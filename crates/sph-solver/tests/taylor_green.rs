@@ -11,7 +11,7 @@
 //! speed of a scheme that keeps the particles regular therefore follows U e^{λbt}, and its
 //! ratio to the exact e^{bt} grows to e^{(λ−1)bt} ≈ 1.033 by t = 1. The tests compare with that
 //! prediction. What remains is the error of the scheme itself: weak compressibility
-//! (O(Ma²) = 1 % at c0 = 10 U), numerical dissipation (Riemann solvers, shifting) and the
+//! (O(Ma²), Ma = U/c0: 1 % at c0 = 10 U, 0.25 % at the scene's 20 U), numerical dissipation (Riemann solvers, shifting) and the
 //! particle disorder that Lagrangian particles develop near the stagnation points.
 
 use sph_io::{read_csv, read_csv_str, RunStatus};
@@ -149,14 +149,15 @@ fn run_nx(scheme: &str, extra: &[&str], t_end: f64, nx: usize) -> Decay {
 }
 
 /// R-ALE-SPH with Eulerian transport keeps the particles on their lattice, so the lattice
-/// prediction U e^{λbt} holds up to the weak compressibility error O(Ma²) = (U/c0)² = 1 %:
-/// that is the bound. With MUSCL states (van Leer) the Riemann dissipation is of higher order;
+/// prediction U e^{λbt} holds up to the weak compressibility error O(Ma²) = (U/c0)² = 1 % at
+/// c0 = 10 U (set here: half the steps of the scene's 20 U): that is the bound. With MUSCL states (van Leer) the Riemann dissipation is of higher order;
 /// from nx = 25 to 50 the error must fall at least as fast as first order (MUSCL is second
 /// order in smooth flow).
 #[test]
 fn eulerian_rale_sph_follows_the_lattice_decay_and_converges() {
     // the plain Morris term, whose lattice decay λ this test predicts
     let common = [
+        "physics.c0=10",
         "physics.transport=eulerian",
         "physics.reconstruction=van-leer",
         "physics.morris_normalisation=none",
@@ -337,24 +338,30 @@ fn decay_csv_l1_is_the_speed_error_against_the_exact_vortex() {
 }
 
 /// The shipped scene (Eulerian R-ALE-SPH, van Leer states, the Morris term divided by its
-/// lattice moment m; nx = 50, t = 1) against the targets of issue 16:
+/// lattice moment m, c0 = 20 U; nx = 50, t = 1) against the targets of issue 16:
 /// - L1 of the speed at t = 1 (`decay.csv` `l1`) at most 0.01, the issue's target, under
 ///   PySPH's best at this resolution and at nx = 100 (0.036 and 0.015, EDAC with the
-///   transport-velocity formulation, Ramachandran & Puri 2019); measured 0.0019. Without the
-///   normalisation it is 0.032, so the bound fails if the normalisation is lost;
+///   transport-velocity formulation, Ramachandran & Puri 2019); measured 0.0012. Without the
+///   normalisation it is 0.031, so the bound fails if the normalisation is lost;
 /// - the decay rate, the least-squares slope of ln u_max(t) over 0 ≤ t ≤ 1, within 1 % of
-///   b = −8π²/Re (the issue's target; measured −0.15 %), and within the error theory leaves
+///   b = −8π²/Re (the issue's target; measured −0.11 %), and within the error theory leaves
 ///   an Eulerian scheme with the normalised operator: the smoothing deficit |λ/m − 1| of the
 ///   vortex mode (λ, m from the kernel formula above) plus the weak compressibility
-///   O(Ma²) = 1 %.
+///   O(Ma²) = (U/c0)²;
+/// - convergence: from nx = 25 to 50 the L1 falls at least at first order (the issue's order
+///   ≥ 1; measured 0.0039 → 0.0012, order 1.7; and 0.00072 at nx = 100, docs/accuracy.md).
+///   With the plain Morris term the error is the viscosity's 4 % at any nx and does not fall.
 #[test]
 fn shipped_scene_beats_pysph_and_decays_within_the_lattice_bound() {
     let scene = Scene::load("taylor_green_2d", &["output.frame_interval=0".into()]).unwrap();
     assert_eq!(scene.dp, 0.02, "the scene runs nx = 50");
-    let dir = crate::fresh_dir("tgv_shipped");
-    let s = run_scene(&scene, RunOptions::new(&dir)).unwrap();
-    assert_eq!(s.status, RunStatus::Completed, "{:?}", s.error);
-    let csv = read_csv(dir.join("decay.csv")).unwrap();
+    let run = |scene: &Scene, tag: &str| {
+        let dir = crate::fresh_dir(tag);
+        let s = run_scene(scene, RunOptions::new(&dir)).unwrap();
+        assert_eq!(s.status, RunStatus::Completed, "{tag}: {:?}", s.error);
+        (read_csv(dir.join("decay.csv")).unwrap(), s.wall_seconds)
+    };
+    let (csv, wall) = run(&scene, "tgv_shipped");
     let (t, um, l1) = (
         csv.column("t").unwrap(),
         csv.column("max_speed").unwrap(),
@@ -374,18 +381,28 @@ fn shipped_scene_beats_pysph_and_decays_within_the_lattice_bound() {
     let b = -8.0 * PI * PI / RE;
     let rate_error = slope / b - 1.0;
     let m = lattice_moment(1.3);
-    let bound = (lattice_viscosity_ratio(50, 1.3) / m - 1.0).abs() + 0.01;
+    let mach = 1.0 / scene.physics.c0.expect("the scene sets c0");
+    let bound = (lattice_viscosity_ratio(50, 1.3) / m - 1.0).abs() + mach * mach;
     let l1_end = *l1.last().unwrap();
+    let coarse = Scene::load(
+        "taylor_green_2d",
+        &["output.frame_interval=0".into(), "dp=0.04".into()],
+    )
+    .unwrap();
+    let (coarse_csv, _) = run(&coarse, "tgv_shipped_nx25");
+    let l1_coarse = *coarse_csv.column("l1").unwrap().last().unwrap();
+    let order = (l1_coarse / l1_end).log2();
     eprintln!(
-        "TGV shipped: L1(t = {:.3}) = {l1_end:.4}, decay-rate error {rate_error:+.4} (bound {bound:.4}), {:.1} s",
+        "TGV shipped: L1(t = {:.3}) = {l1_end:.4} (nx 25: {l1_coarse:.4}, order {order:.2}), \
+         decay-rate error {rate_error:+.4} (bound {bound:.4}), {wall:.1} s",
         t.last().unwrap(),
-        s.wall_seconds
     );
     assert!(l1_end <= 0.01, "L1 = {l1_end}");
     assert!(
         rate_error.abs() <= bound.min(0.01),
         "decay-rate error {rate_error}"
     );
+    assert!(order >= 1.0, "L1 {l1_coarse} → {l1_end}: order {order}");
 }
 
 /// With summed densities an initial pressure field lives in the masses: the vortex's

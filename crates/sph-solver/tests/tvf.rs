@@ -66,9 +66,14 @@ fn l1(p: &Particles<f64, 2>, t: f64) -> f64 {
     num / den
 }
 
+/// Run the scene with `sets` after c0 = 10 U, the speed of sound these measurements were made
+/// with (the scene's 20 U is its Eulerian set-up's).
 fn run(sets: &[&str]) -> Tgv {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    let scene = Scene::load("taylor_green_2d", &sets).unwrap();
+    let c0_first: Vec<String> = std::iter::once("physics.c0=10")
+        .chain(sets.iter().copied())
+        .map(String::from)
+        .collect();
+    let scene = Scene::load("taylor_green_2d", &c0_first).unwrap();
     let dir = crate::fresh_dir(&format!(
         "tvf_{}",
         sets.join("_").replace(['=', '.', '"'], "")

@@ -59,10 +59,10 @@ fn transport_velocity_is_a_word_and_its_conflicts_name_the_key() {
     let (on, no_shift) = ("physics.transport_velocity=adami", "physics.shifting=0");
     // the scene's rale-sph is Eulerian: the transport velocity shifts it
     let shifted = "physics.transport=shifted";
-    // ρ0 = 1, c0 = 10 in the scene: p_b = ρ0 c0² = 100 exactly
+    // ρ0 = 1, c0 = 20 in the scene: p_b = ρ0 c0² = 400 exactly
     assert_eq!(
         tgv(&[on, no_shift, shifted]).unwrap().background_pressure(),
-        Some(100.0)
+        Some(400.0)
     );
     let set = tgv(&[on, no_shift, shifted, "physics.background_pressure=25"]).unwrap();
     assert_eq!(set.background_pressure(), Some(25.0));
