@@ -138,16 +138,12 @@ fn a_run_started_outside_the_pool_runs_on_one_of_its_workers() {
 /// `t_ckpt`; then restart the second from its checkpoint (its CSV rows and frames after the
 /// checkpoint are there, as if it had been killed just before the end) and require the same
 /// final particles, CSV files and frame series as the straight run.
-///
-/// `tag` names the test's directories: tests of one binary run at once in one process, so two
-/// tests of the same scene must not share them (they once did, and one test's straight run
-/// rewrote the other's `front.csv` while it was being read).
-fn restart_matches_straight_run(tag: &str, name: &str, sets: &[&str], t_ckpt: f64, csvs: &[&str]) {
-    let straight = dir(&format!("straight_{tag}"));
+fn restart_matches_straight_run(name: &str, sets: &[&str], t_ckpt: f64, csvs: &[&str]) {
+    let straight = dir(&format!("straight_{name}"));
     let (want, s_want) = run(&scene(name, sets), RunOptions::new(&straight));
     assert!(s_want.steps > 20, "{name}: {} steps", s_want.steps);
 
-    let split = dir(&format!("split_{tag}"));
+    let split = dir(&format!("split_{name}"));
     let ck = format!("output.checkpoint_interval={t_ckpt}");
     let mut with_ck = sets.to_vec();
     with_ck.push(&ck);
@@ -193,7 +189,7 @@ fn restart_matches_straight_run(tag: &str, name: &str, sets: &[&str], t_ckpt: f6
 #[test]
 fn a_restarted_dam_break_continues_bit_for_bit() {
     let sets = [DAM, &["output.frame_interval=0.0005"]].concat();
-    restart_matches_straight_run("dam", "dam_break_2d", &sets, 0.0025, &["front.csv"]);
+    restart_matches_straight_run("dam_break_2d", &sets, 0.0025, &["front.csv"]);
 }
 
 #[test]
@@ -207,7 +203,6 @@ fn a_restarted_open_channel_continues_bit_for_bit() {
         "observables.profile_times=[0.04, 0.1]",
     ];
     restart_matches_straight_run(
-        "channel",
         "channel_inlet_outlet_2d",
         &sets,
         0.07,
@@ -228,7 +223,7 @@ fn a_restarted_riemann_dam_break_continues_bit_for_bit() {
         ],
     ]
     .concat();
-    restart_matches_straight_run("riemann_dam", "dam_break_2d", &sets, 0.002, &["front.csv"]);
+    restart_matches_straight_run("dam_break_2d", &sets, 0.002, &["front.csv"]);
 }
 
 #[test]
@@ -241,7 +236,6 @@ fn restarted_probes_and_gauges_continue_their_rows() {
         "output.observe_interval=0.005",
     ];
     restart_matches_straight_run(
-        "probes",
         "dam_break_lobovsky_2d",
         &sets,
         0.013,

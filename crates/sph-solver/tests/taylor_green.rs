@@ -10,9 +10,10 @@
 //! λ ≈ 0.959, i.e. 4 % too little viscosity, the smoothing error of fixed h/dp). The maximum
 //! speed of a scheme that keeps the particles regular therefore follows U e^{λbt}, and its
 //! ratio to the exact e^{bt} grows to e^{(λ−1)bt} ≈ 1.033 by t = 1. The tests compare with that
-//! prediction. What remains is the error of the scheme itself: weak compressibility
-//! (O(Ma²), Ma = U/c0: 1 % at c0 = 10 U, 0.25 % at the scene's 20 U), numerical dissipation (Riemann solvers, shifting) and the
-//! particle disorder that Lagrangian particles develop near the stagnation points.
+//! prediction. What remains is the error of the scheme itself: weak compressibility (O(Ma²),
+//! Ma = U/c0: 1 % at c0 = 10 U, 0.25 % at the scene's 20 U), numerical dissipation (Riemann
+//! solvers, shifting) and the particle disorder that Lagrangian particles develop near the
+//! stagnation points.
 
 use sph_io::{read_csv, read_csv_str, RunStatus};
 use sph_solver::{run_scene, RunOptions, Scene};
@@ -150,9 +151,9 @@ fn run_nx(scheme: &str, extra: &[&str], t_end: f64, nx: usize) -> Decay {
 
 /// R-ALE-SPH with Eulerian transport keeps the particles on their lattice, so the lattice
 /// prediction U e^{λbt} holds up to the weak compressibility error O(Ma²) = (U/c0)² = 1 % at
-/// c0 = 10 U (set here: half the steps of the scene's 20 U): that is the bound. With MUSCL states (van Leer) the Riemann dissipation is of higher order;
-/// from nx = 25 to 50 the error must fall at least as fast as first order (MUSCL is second
-/// order in smooth flow).
+/// c0 = 10 U (set here: half the steps of the scene's 20 U): that is the bound. With MUSCL
+/// states (van Leer) the Riemann dissipation is of higher order; from nx = 25 to 50 the error
+/// must fall at least as fast as first order (MUSCL is second order in smooth flow).
 #[test]
 fn eulerian_rale_sph_follows_the_lattice_decay_and_converges() {
     // the plain Morris term, whose lattice decay λ this test predicts
@@ -381,6 +382,7 @@ fn shipped_scene_beats_pysph_and_decays_within_the_lattice_bound() {
     let b = -8.0 * PI * PI / RE;
     let rate_error = slope / b - 1.0;
     let m = lattice_moment(1.3);
+    // Ma = U/c0 with U = 1
     let mach = 1.0 / scene.physics.c0.expect("the scene sets c0");
     let bound = (lattice_viscosity_ratio(50, 1.3) / m - 1.0).abs() + mach * mach;
     let l1_end = *l1.last().unwrap();
