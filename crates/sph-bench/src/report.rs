@@ -1,9 +1,9 @@
 //! Reports of a sweep: `accuracy.csv`, the Pareto front of error against wall time, measured
 //! convergence orders, markdown tables and PNG plots.
 
-use crate::cases::Case;
+use crate::cases::{Case, Setup};
 use crate::sweep::{record_scheme, Record, Status};
-use sph_plot::{plot_series, PlotError, Series, SeriesStyle};
+use sph_plot::{plot_series_sized, PlotError, Series, SeriesStyle};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -326,13 +326,16 @@ pub fn markdown(records: &[Record], case: Case) -> String {
     s
 }
 
-/// The legend entry of a run on the plots: its scheme, and its model options if it has any
-/// (cut at [`LEGEND_CHARS`]; the tables give them whole).
+/// The legend entry of a run on the plots: its scheme for the documented sweep's runs, the
+/// whole model ([`RunSpec::model_label`](crate::cases::RunSpec::model_label), `shipped: …`)
+/// for a shipped scene's, so that the shipped set-ups are series of their own; and the model
+/// options if it has any (cut at [`LEGEND_CHARS`]; the tables give them whole).
 fn plot_group(r: &Record) -> String {
-    if r.spec.options.is_empty() {
-        return record_scheme(r);
-    }
-    let full = format!("{} + {}", record_scheme(r), r.spec.options.join(" "));
+    let full = match r.spec.setup {
+        Setup::Shipped => r.spec.model_label(),
+        Setup::Documented if r.spec.options.is_empty() => return record_scheme(r),
+        Setup::Documented => format!("{} + {}", record_scheme(r), r.spec.options.join(" ")),
+    };
     if full.chars().count() <= LEGEND_CHARS {
         full
     } else {
@@ -342,6 +345,10 @@ fn plot_group(r: &Record) -> String {
 
 /// The longest legend entry of the plots, in characters (what fits beside the plot's width).
 const LEGEND_CHARS: usize = 72;
+
+/// The Pareto plots' size (pixels): a sweep has a dozen series and more, so the legend goes
+/// beside the chart ([`plot_series_sized`]), which keeps about 1,000 pixels of width.
+const PARETO_PLOT_SIZE: (u32, u32) = (1500, 700);
 
 /// PNG of log10 error against log10 wall time for one case: one marker series per scheme (and
 /// per scheme with each model option) and the Pareto front as a line.
@@ -371,8 +378,9 @@ pub fn plot_case(records: &[Record], case: Case, out: &Path) -> Result<(), PlotE
         points: front,
         style: SeriesStyle::Line,
     });
-    plot_series(
+    plot_series_sized(
         out,
+        PARETO_PLOT_SIZE,
         &format!("{}: error against wall time", case.name()),
         "log10 wall time (s)",
         "log10 error",
@@ -383,7 +391,7 @@ pub fn plot_case(records: &[Record], case: Case, out: &Path) -> Result<(), PlotE
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cases::{RunSpec, Setup};
+    use crate::cases::RunSpec;
 
     fn rec(dp: f64, wall: f64, err: f64) -> Record {
         let spec = RunSpec {
@@ -402,6 +410,20 @@ mod tests {
         r.wall_seconds = wall;
         r.error = err;
         r
+    }
+
+    /// A shipped scene's runs are a series of their own on the plots, named by their whole
+    /// model; the documented sweep's runs are grouped by scheme.
+    #[test]
+    fn shipped_runs_are_series_of_their_own() {
+        let documented = rec(0.1, 1.0, 0.5);
+        let mut shipped = documented.clone();
+        shipped.spec.setup = Setup::Shipped;
+        assert_eq!(plot_group(&documented), "wcsph");
+        assert_eq!(
+            plot_group(&shipped),
+            "shipped: wcsph wendland-c2 h/dx=1.3 dbc"
+        );
     }
 
     #[test]

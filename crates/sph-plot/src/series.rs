@@ -51,7 +51,8 @@ impl Series {
 pub const SERIES_SIZE: (u32, u32) = (1000, 650);
 
 /// Plot `series` against common axes into the PNG `out` ([`SERIES_SIZE`]), with a title, axis
-/// labels and a legend placed in the emptiest corner. Non-finite points are skipped.
+/// labels and a legend: in a corner without points if there is one, else in a column right of
+/// the chart, so that it never hides a point. Non-finite points are skipped.
 pub fn plot_series(
     out: &Path,
     title: &str,
@@ -81,13 +82,46 @@ pub fn plot_series_sized(
         finite_range(finite().map(|p| p.1)).unwrap_or((0.0, 1.0)),
         0.05,
     );
-    // Legend in the corner (of the four) holding the fewest points.
+    // The legend's box as a fraction of the plotting area (about 9 pixels a character and 20
+    // a row at its font size, the area the image less the axis labels and the caption).
+    let longest = series
+        .iter()
+        .map(|s| s.name.chars().count())
+        .max()
+        .unwrap_or(0) as f64;
+    let box_w = (longest * 9.0 + 50.0) / (f64::from(size.0) - 130.0).max(1.0);
+    let box_h = (series.len() as f64 * 20.0 + 16.0) / (f64::from(size.1) - 120.0).max(1.0);
+    // What the legend could hide: the markers, and each line sampled ten times a segment.
+    let mut drawn: Vec<(f64, f64)> = Vec::new();
+    for s in series {
+        let pts: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .copied()
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .collect();
+        drawn.extend(&pts);
+        if s.style == SeriesStyle::Line {
+            for w in pts.windows(2) {
+                drawn.extend((1..10).map(|k| {
+                    let a = f64::from(k) / 10.0;
+                    (
+                        w[0].0 + a * (w[1].0 - w[0].0),
+                        w[0].1 + a * (w[1].1 - w[0].1),
+                    )
+                }));
+            }
+        }
+    }
+    // Legend in the corner (of the four) where its box would cover the fewest of them.
     let corner_count = |right: bool, top: bool| {
-        finite()
+        drawn
+            .iter()
             .filter(|p| {
                 let fx = (p.0 - xr.0) / (xr.1 - xr.0);
                 let fy = (p.1 - yr.0) / (yr.1 - yr.0);
-                (if right { fx > 0.6 } else { fx < 0.4 }) && (if top { fy > 0.6 } else { fy < 0.4 })
+                (if right { fx > 1.0 - box_w } else { fx < box_w })
+                    && (if top { fy > 1.0 - box_h } else { fy < box_h })
             })
             .count()
     };
@@ -97,13 +131,22 @@ pub fn plot_series_sized(
         (SeriesLabelPosition::LowerRight, corner_count(true, false)),
         (SeriesLabelPosition::LowerLeft, corner_count(false, false)),
     ];
-    let legend_pos = corners
+    let (legend_pos, emptiest) = corners
         .into_iter()
         .min_by_key(|c| c.1)
-        .map_or(SeriesLabelPosition::UpperRight, |c| c.0);
+        .unwrap_or((SeriesLabelPosition::UpperRight, 0));
+    // the box would cover something in every corner: the legend goes beside the chart, as
+    // wide as its longest entry, at most half the image
+    let beside = !series.is_empty() && emptiest > 0;
+    let legend_width = if beside {
+        ((longest * 9.0 + 60.0) as u32).min(size.0 / 2)
+    } else {
+        0
+    };
 
     render_png(out, size, |root| -> DrawResult {
-        let mut chart = ChartBuilder::on(root)
+        let (chart_area, legend_area) = root.split_horizontally(size.0 - legend_width);
+        let mut chart = ChartBuilder::on(&chart_area)
             .caption(title, text(24))
             .margin(20)
             .x_label_area_size(55)
@@ -155,7 +198,9 @@ pub fn plot_series_sized(
                 }
             }
         }
-        if !series.is_empty() {
+        if beside {
+            draw_legend_column(&legend_area, series)?;
+        } else if !series.is_empty() {
             chart
                 .configure_series_labels()
                 .position(legend_pos)
@@ -166,4 +211,26 @@ pub fn plot_series_sized(
         }
         Ok(())
     })
+}
+
+/// The legend as a column of entries (glyph and name, in series order) from the top of `area`.
+fn draw_legend_column(
+    area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    series: &[Series],
+) -> DrawResult {
+    // from the chart's top, below the caption
+    let (x0, mut y) = (8, 60);
+    for (k, s) in series.iter().enumerate() {
+        let colour = palette(k);
+        match s.style {
+            SeriesStyle::Line => area.draw(&PathElement::new(
+                vec![(x0, y), (x0 + 24, y)],
+                colour.stroke_width(2),
+            ))?,
+            SeriesStyle::Markers => area.draw(&Circle::new((x0 + 12, y), 4, colour.filled()))?,
+        }
+        area.draw(&Text::new(s.name.as_str(), (x0 + 34, y - 9), text(16)))?;
+        y += 24;
+    }
+    Ok(())
 }

@@ -192,6 +192,42 @@ fn series_plot_draws_every_series() {
     assert!(img.count((255, 127, 14)) > 100);
 }
 
+/// The legend never hides a point: with a point in each of the four corners (no corner free
+/// for it) it goes beside the chart, so each series' colour shows as fully as a lone series'
+/// does, its marker and its legend glyph (exact colours: a legend over a marker blends it
+/// with the legend's background, and that series then counts about half).
+#[test]
+fn a_legend_never_hides_a_point() {
+    let dir = tempfile::tempdir().unwrap();
+    let draw = |name: &str, series: &[Series]| {
+        let out = dir.path().join(name);
+        plot_series(&out, "Corners", "x", "y", series).unwrap();
+        Image::load(&out)
+    };
+    let lone = draw("lone.png", &[Series::markers("a", vec![(0.5, 0.5)])]);
+    let glyph_and_marker = lone.count((31, 119, 180));
+    assert!(glyph_and_marker > 40, "{glyph_and_marker}");
+    let corners = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)];
+    let series: Vec<Series> = corners
+        .iter()
+        .enumerate()
+        .map(|(k, &p)| Series::markers(format!("series {k}"), vec![p]))
+        .collect();
+    let img = draw("corners.png", &series);
+    let (sw, sh) = sph_plot::SERIES_SIZE;
+    assert_eq!((img.width, img.height), (sw as usize, sh as usize));
+    for (k, rgb) in [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40)]
+        .into_iter()
+        .enumerate()
+    {
+        let n = img.count(rgb);
+        assert_eq!(
+            n, glyph_and_marker,
+            "series {k}: {n} pixels of its colour, a lone series {glyph_and_marker}"
+        );
+    }
+}
+
 /// A small run directory as the solver writes it.
 fn synthetic_run(dir: &Path, dam_break: bool) {
     let mut w = FrameWriter::create(dir).unwrap();
