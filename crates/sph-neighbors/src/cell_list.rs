@@ -164,7 +164,7 @@ impl<const D: usize> Grid<D> {
             // for t < 0, which clamps to cell 0 either way (floor is a libm call on baseline
             // x86-64, which has no SSE4.1 rounding instruction).
             c[k] = if self.periodic[k] {
-                (t.floor() as i64).rem_euclid(self.n[k])
+                floor_to_i64(t).rem_euclid(self.n[k])
             } else {
                 (t as i64).clamp(0, self.n[k] - 1)
             };
@@ -633,10 +633,43 @@ impl<T: Real, const D: usize> NeighborSearch<T, D> for CellLinkedList<T, D> {
     }
 }
 
+/// `t.floor() as i64` without the libm call that `floor` is on baseline x86-64 (no SSE4.1
+/// rounding instruction): truncate (saturating, NaN to 0, as `as` does), then step down where
+/// that rounded up.
+#[inline(always)]
+fn floor_to_i64(t: f64) -> i64 {
+    let i = t as i64;
+    if (i as f64) > t {
+        i.saturating_sub(1)
+    } else {
+        i
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use rand::{rngs::StdRng, Rng, SeedableRng};
+
+    /// [`floor_to_i64`] is `floor` then `as i64`, for negative, positive, integral, huge and
+    /// non-finite values.
+    #[test]
+    fn floor_without_libm_is_floor() {
+        let mut xs: Vec<f64> = (-4000..=4000).map(|k| k as f64 * 0.00137 - 1e-12).collect();
+        xs.extend([
+            -0.0, 0.0, -1.0, 1.0, -0.5, 0.5, 1e300, -1e300, 4.5e18, -9.3e18,
+        ]);
+        xs.extend([
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+        ]);
+        for t in xs {
+            assert_eq!(floor_to_i64(t), t.floor() as i64, "t = {t}");
+        }
+    }
 
     /// The distance tests give the same hits with every instruction set this processor has,
     /// for every batch length and for candidates exactly at the radius, and the hits are those

@@ -82,7 +82,17 @@ impl<T: Real, const D: usize> Periodicity<T, D> {
                 // single instruction rounds half away from zero), which took 15 % of a
                 // periodic Taylor–Green run
                 if !(dk.abs() < l * T::lit(0.5)) {
-                    d[k] = dk - l * (dk / l).round();
+                    // within a period and a quarter (positions wrapped into the box differ by
+                    // less than one) round(dk/l) is ±1, and dk ∓ l is the same subtraction
+                    d[k] = if dk.abs() < l * T::lit(1.25) {
+                        if dk > T::zero() {
+                            dk - l
+                        } else {
+                            dk + l
+                        }
+                    } else {
+                        dk - l * (dk / l).round()
+                    };
                 }
             }
         }
@@ -140,5 +150,25 @@ mod tests {
         assert!(p.check_radius(0.5).is_err());
         assert!(p.check_radius(0.49).is_ok());
         assert!(Periodicity::<f64, 1>::new([true], V1::new(1.0), V1::new(1.0)).is_err());
+    }
+
+    /// The minimum image without `round` is the one with it, bit for bit: dk − L round(dk/L)
+    /// over separations from −3L to 3L (the wrapped ones, within a period, and beyond), for a
+    /// period that is not a power of two.
+    #[test]
+    fn minimum_image_is_the_rounded_one_bit_for_bit() {
+        let l = 0.7;
+        let p = Periodicity::<f64, 1>::new([true], V1::new(0.1), V1::new(0.1 + l)).unwrap();
+        let l = p.length(0);
+        for k in -30_000..=30_000 {
+            let dk = k as f64 * 1e-4 * l + 1e-13 * k as f64;
+            let d = p.displacement(&V1::new(dk), &V1::new(0.0));
+            let want = if dk.abs() < l * 0.5 {
+                dk
+            } else {
+                dk - l * (dk / l).round()
+            };
+            assert_eq!(d.x.to_bits(), want.to_bits(), "dk = {dk}");
+        }
     }
 }
