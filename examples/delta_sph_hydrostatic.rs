@@ -6,9 +6,8 @@
 use sph::boundary::{lattice_box, tank_walls, Dbc};
 use sph::core::{ParticleKind, Particles, Vector};
 use sph::kernels::WendlandC2;
-use sph::neighbors::Periodicity;
 use sph::schemes::{ArtificialViscosity, Fourtakas, Tait, Wcsph, Q2};
-use sph::solver::{DensityMode, Integrator, KernelCorrection, Solver, SolverParams, WallVelocity};
+use sph::solver::{Solver, SolverParams};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (dp, rho0, g, depth): (f64, f64, f64, f64) = (0.04, 1000.0, 1.0, 0.9);
@@ -41,19 +40,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let params = SolverParams {
         gravity: Vector::<f64, 2>::new(0.0, -g),
         gravity_ramp: Some(1.0),
-        cfl: 0.2,
-        integrator: Integrator::Verlet,
-        verlet_interval: 40,
-        dt_fixed: None,
-        density: DensityMode::Continuity,
-        periodicity: Periodicity::none(),
-        resort_interval: 1,
-        surface_shepard: 0.0,
-        wall_velocity: WallVelocity::Prescribed,
-        shifting: 0.0,
-        kernel_correction: KernelCorrection::None,
-        background_pressure: None,
-        pressure_offset: sph::solver::PressureOffset::None,
+        ..SolverParams::default()
     };
     let mut solver = Solver::<f64, 2, WendlandC2, _>::new(p, params, scheme, Dbc)?;
     while solver.time() < 3.0 {

@@ -10,15 +10,11 @@
 use sph::boundary::Dbc;
 use sph::core::Vector;
 use sph::kernels::WendlandC2;
-use sph::neighbors::Periodicity;
 use sph::schemes::{
     AnyDiffusion, AnyViscosity, ArtificialViscosity, FluidScheme, Fourtakas, PressureForm, Tait,
     Wcsph, Q2,
 };
-use sph::solver::{
-    build_particles, DensityMode, Integrator, KernelCorrection, Scene, Solver, SolverParams,
-    WallVelocity,
-};
+use sph::solver::{build_particles, Scene, Solver, SolverParams};
 use std::time::Instant;
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -42,20 +38,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (alpha, delta) = (scene.physics.alpha, 0.1);
     let params = SolverParams {
         gravity: Vector::<f64, 2>::new(0.0, -g),
-        gravity_ramp: None,
         cfl: scene.time.cfl,
-        integrator: Integrator::Verlet,
         verlet_interval: scene.time.verlet_interval,
-        dt_fixed: None,
-        density: DensityMode::Continuity,
-        periodicity: Periodicity::none(),
         resort_interval: scene.time.resort_interval,
-        surface_shepard: 0.0,
-        wall_velocity: WallVelocity::Prescribed,
-        shifting: 0.0,
-        kernel_correction: KernelCorrection::None,
-        background_pressure: None,
-        pressure_offset: sph::solver::PressureOffset::None,
+        ..SolverParams::default()
     };
     let typed = Wcsph::<f64, 2, _, Q2, _, _>::new(
         eos,

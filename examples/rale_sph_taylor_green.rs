@@ -10,7 +10,7 @@ use sph::core::{ParticleKind, Particles, Vector};
 use sph::kernels::WendlandC2;
 use sph::neighbors::Periodicity;
 use sph::schemes::{EquationOfState, Hllc, LaminarViscosity, LinearEos, RaleSph, Transport};
-use sph::solver::{DensityMode, Integrator, KernelCorrection, Solver, SolverParams, WallVelocity};
+use sph::solver::{Integrator, Solver, SolverParams};
 use std::f64::consts::PI;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -48,26 +48,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let visc = LaminarViscosity::new(u0 / re, 0.01);
     let scheme = RaleSph::<f64, 2, _, _, _>::new(eos, Hllc, visc, h, transport);
     let params = SolverParams {
-        gravity: Vector::zeros(),
-        gravity_ramp: None,
-        cfl: 0.2,
         integrator: Integrator::Symplectic,
-        verlet_interval: 40,
-        dt_fixed: None,
-        density: DensityMode::Continuity,
         periodicity: Periodicity::new(
             [true, true],
             Vector::zeros(),
             Vector::<f64, 2>::new(1.0, 1.0),
         )?,
         resort_interval: 10,
-        surface_shepard: 0.0,
-        wall_velocity: WallVelocity::Prescribed,
         // the shifting coefficient A of δv = −A h U ∇C (used by `shifted` only)
         shifting: 10.0,
-        kernel_correction: KernelCorrection::None,
-        background_pressure: None,
-        pressure_offset: sph::solver::PressureOffset::None,
+        ..SolverParams::default()
     };
     let mut solver = Solver::<f64, 2, WendlandC2, _>::new(p, params, scheme, sph::boundary::Dbc)?;
     let decay = -8.0 * PI * PI / re;

@@ -7,9 +7,8 @@
 use sph::boundary::{lattice_box, tank_walls, Dbc};
 use sph::core::{ParticleKind, Particles, Vector};
 use sph::kernels::WendlandC2;
-use sph::neighbors::Periodicity;
 use sph::schemes::{ArtificialViscosity, EquationOfState, NoDiffusion, Tait, Wcsph, Q2};
-use sph::solver::{DensityMode, Integrator, KernelCorrection, Solver, SolverParams, WallVelocity};
+use sph::solver::{Solver, SolverParams};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (dp, rho0, g): (f64, f64, f64) = (0.04, 1000.0, 9.81);
@@ -44,20 +43,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     let params = SolverParams {
         gravity: Vector::<f64, 2>::new(0.0, -g),
-        gravity_ramp: None,
-        cfl: 0.2,
-        integrator: Integrator::Verlet,
-        verlet_interval: 40,
-        dt_fixed: None,
-        density: DensityMode::Continuity,
-        periodicity: Periodicity::none(),
-        resort_interval: 1,
-        surface_shepard: 0.0,
-        wall_velocity: WallVelocity::Prescribed,
-        shifting: 0.0,
-        kernel_correction: KernelCorrection::None,
-        background_pressure: None,
-        pressure_offset: sph::solver::PressureOffset::None,
+        ..SolverParams::default()
     };
     let mut solver = Solver::<f64, 2, WendlandC2, _>::new(p, params, scheme, Dbc)?;
     let mut next = 0.0;

@@ -11,7 +11,7 @@ use sph_boundary::{
     box_wall_normal, lattice_box, tank_wall_normal, tank_walls, AnyBoundary, Dbc, Mdbc,
     OpenBoundary, OpenKind, OpenPressure, OpenVelocity,
 };
-use sph_core::{ParticleKind, Particles, SphError, SphResult, Vector};
+use sph_core::{ParticleKind, Particles, Real, SphError, SphResult, Vector};
 use sph_neighbors::Periodicity;
 use sph_schemes::{EquationOfState, Tait};
 
@@ -294,6 +294,36 @@ pub(crate) fn periodicity_of<const D: usize>(scene: &Scene) -> SphResult<Periodi
             vec_of::<D>(&d.max),
         ),
         _ => Ok(Periodicity::none()),
+    }
+}
+
+/// The scene's defaults, defined once in the scene module ([`TimeParams`](crate::scene::TimeParams)
+/// and [`Physics`](crate::scene::Physics) as a scene without `[time]` and `[physics]` keys gets
+/// them), without gravity and without periodic axes, for a solver built in code:
+/// `SolverParams { gravity, ..Default::default() }`.
+impl<T: Real, const D: usize> Default for SolverParams<T, D> {
+    fn default() -> Self {
+        let (time, physics) = (
+            crate::scene::TimeParams::default(),
+            crate::scene::Physics::default(),
+        );
+        Self {
+            gravity: Vector::zeros(),
+            gravity_ramp: physics.gravity_ramp.map(T::lit),
+            cfl: T::lit(time.cfl),
+            integrator: time.integrator,
+            verlet_interval: time.verlet_interval,
+            dt_fixed: time.dt_fixed.map(T::lit),
+            density: physics.density,
+            periodicity: Periodicity::none(),
+            resort_interval: time.resort_interval,
+            surface_shepard: T::lit(physics.surface_shepard),
+            wall_velocity: physics.wall_velocity,
+            shifting: T::lit(physics.shifting),
+            kernel_correction: physics.kernel_correction,
+            background_pressure: None,
+            pressure_offset: physics.pressure_offset,
+        }
     }
 }
 

@@ -568,3 +568,35 @@ diffusion = "none"
         "{e}"
     );
 }
+
+/// `SolverParams::default()` is what a scene without `[time]` and `[physics]` keys runs with
+/// (gravity and the sound speed aside, which a scene must give): one definition of the
+/// defaults, the scene module's.
+#[test]
+fn solver_params_default_is_the_scene_default() {
+    let text = r#"
+name = "defaults"
+scheme = "wcsph"
+kernel = "wendland-c2"
+boundary = "dbc"
+dimension = 2
+dp = 0.1
+t_end = 0.1
+
+[physics]
+gravity = [0.0, 0.0]
+c0 = 10.0
+
+[[fluid]]
+min = [0.0, 0.0]
+max = [0.5, 0.5]
+
+[tank]
+min = [0.0, 0.0]
+max = [1.0, 1.0]
+"#;
+    let scene = Scene::parse(text, &[]).unwrap();
+    let from_scene = crate::setup::solver_inputs::<2>(&scene).unwrap().params;
+    let default = crate::SolverParams::<f64, 2>::default();
+    assert_eq!(format!("{from_scene:?}"), format!("{default:?}"));
+}
