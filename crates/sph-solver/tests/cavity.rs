@@ -34,7 +34,6 @@ fn cavity(
     }
     scene.validate().unwrap();
     let dir = crate::fresh_dir(&format!("cavity_{name}"));
-    let _ = std::fs::remove_dir_all(&dir);
     let s = run_scene(&scene, RunOptions::new(&dir)).unwrap();
     assert_eq!(s.status, RunStatus::Completed, "{name}: {:?}", s.error);
     assert_eq!(s.fluid_particles, (n * n) as usize);

@@ -74,7 +74,6 @@ fn run_profile(
 ) -> Vec<(f64, f64)> {
     let tag = extra.join("_").replace(['=', '.'], "-");
     let dir = crate::fresh_dir(&format!("{name}_{tag}"));
-    let _ = std::fs::remove_dir_all(&dir);
     let mut sets = vec!["output.frame_interval=0".to_string()];
     sets.extend(extra.iter().map(|s| s.to_string()));
     let mut scene = Scene::load(name, &sets).unwrap();

@@ -15,9 +15,7 @@ const MM: &str = include_str!("../../../data/reference/martin_moyce_1952_n2_2_fr
 const SHIFT: f64 = MARTIN_MOYCE_SHIFT;
 
 fn out_dir(name: &str) -> PathBuf {
-    let d = crate::fresh_dir(&format!("solver_test_{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    crate::fresh_dir(&format!("solver_test_{name}"))
 }
 
 /// Mean and max |Z_sim(T − shift) − Z_exp(T)| over the experimental points after T = 0 (the

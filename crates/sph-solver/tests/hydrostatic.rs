@@ -11,7 +11,6 @@ const REF: &str = include_str!("../../../data/reference/hydrostatic_tank_adami20
 /// apply the checks below (the shipped scene, mDBC with MLS, is the long test further down).
 fn check_tank(name: &str, extra: &[&str]) {
     let dir = crate::fresh_dir(&format!("hydro_{name}"));
-    let _ = std::fs::remove_dir_all(&dir);
     let mut sets: Vec<String> = [
         "dp=0.05",
         "t_end=3",
@@ -101,7 +100,6 @@ fn riemann_schemes_hold_the_tank_like_wcsph() {
 /// column rings at 4H/c0 = 0.38 s; by 5 s that ringing has decayed.
 fn long_tank(name: &str, dp: f64, extra: &[&str]) -> (f64, f64) {
     let dir = crate::fresh_dir(&format!("hydro_long_{name}"));
-    let _ = std::fs::remove_dir_all(&dir);
     let t_end = 20.0 * (0.9f64 / 1.0).sqrt();
     let mut sets: Vec<String> = vec![
         format!("dp={dp}"),

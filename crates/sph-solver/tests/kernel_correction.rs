@@ -19,9 +19,7 @@ const HYDRO_REF: &str = include_str!("../../../data/reference/hydrostatic_tank_a
 const MM: &str = include_str!("../../../data/reference/martin_moyce_1952_n2_2_front.csv");
 
 fn out_dir(name: &str) -> std::path::PathBuf {
-    let d = crate::fresh_dir(&format!("kc_{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    crate::fresh_dir(&format!("kc_{name}"))
 }
 
 /// The DBC tank of tests/hydrostatic.rs (dp = 0.05, h = 1.3 dp, δ-SPH with Fourtakas' term) with the

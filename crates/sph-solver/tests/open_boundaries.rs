@@ -13,7 +13,6 @@ const RHO0: f64 = 1000.0;
 fn run(extra: &[&str]) -> (std::path::PathBuf, sph_io::Summary, Scene) {
     let tag = extra.join("_").replace(['=', '.', '"', '[', ']', ','], "-");
     let dir = crate::fresh_dir(&format!("open_{tag}"));
-    let _ = std::fs::remove_dir_all(&dir);
     let mut sets = vec!["output.frame_interval=0".to_string()];
     sets.extend(extra.iter().map(|s| s.to_string()));
     let scene = Scene::load("channel_inlet_outlet_2d", &sets).unwrap();
@@ -124,7 +123,6 @@ fn a_water_level_caps_the_inflow() {
     );
     assert_ne!(text, SCENE);
     let dir = crate::fresh_dir("open_level");
-    let _ = std::fs::remove_dir_all(&dir);
     let scene = Scene::parse(
         &text,
         &["t_end=0.5".into(), "output.frame_interval=0".into()],

@@ -17,7 +17,6 @@ use std::path::PathBuf;
 /// Run `scene` with `sets` and return the last frame.
 fn last_frame(scene: &str, tag: &str, sets: &[&str]) -> Frame {
     let dir: PathBuf = crate::fresh_dir(&format!("state_{tag}"));
-    let _ = std::fs::remove_dir_all(&dir);
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     let mut scene = Scene::load(scene, &sets).unwrap();
     if scene.name == "lid_driven_cavity_2d" {

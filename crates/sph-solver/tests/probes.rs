@@ -80,7 +80,6 @@ hydrostatic = true
 
 fn run(name: &str, text: &str) -> (std::path::PathBuf, Scene) {
     let dir = crate::fresh_dir(&format!("probes_{name}"));
-    let _ = std::fs::remove_dir_all(&dir);
     let scene = Scene::parse(text, &[]).unwrap();
     let s = run_scene(&scene, RunOptions::new(&dir)).unwrap();
     assert_eq!(s.status, RunStatus::Completed, "{name}: {:?}", s.error);

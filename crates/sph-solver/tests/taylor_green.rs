@@ -356,13 +356,10 @@ fn decay_csv_l1_is_the_speed_error_against_the_exact_vortex() {
 fn shipped_scene_beats_pysph_and_decays_within_the_lattice_bound() {
     let scene = Scene::load("taylor_green_2d", &["output.frame_interval=0".into()]).unwrap();
     assert_eq!(scene.dp, 0.02, "the scene runs nx = 50");
-    let run = |scene: &Scene, tag: &str| {
-        let dir = crate::fresh_dir(tag);
-        let s = run_scene(scene, RunOptions::new(&dir)).unwrap();
-        assert_eq!(s.status, RunStatus::Completed, "{tag}: {:?}", s.error);
-        (read_csv(dir.join("decay.csv")).unwrap(), s.wall_seconds)
-    };
-    let (csv, wall) = run(&scene, "tgv_shipped");
+    let dir = crate::fresh_dir("tgv_shipped");
+    let s = run_scene(&scene, RunOptions::new(&dir)).unwrap();
+    assert_eq!(s.status, RunStatus::Completed, "{:?}", s.error);
+    let csv = read_csv(dir.join("decay.csv")).unwrap();
     let (t, um, l1) = (
         csv.column("t").unwrap(),
         csv.column("max_speed").unwrap(),
@@ -386,18 +383,14 @@ fn shipped_scene_beats_pysph_and_decays_within_the_lattice_bound() {
     let mach = 1.0 / scene.physics.c0.expect("the scene sets c0");
     let bound = (lattice_viscosity_ratio(50, 1.3) / m - 1.0).abs() + mach * mach;
     let l1_end = *l1.last().unwrap();
-    let coarse = Scene::load(
-        "taylor_green_2d",
-        &["output.frame_interval=0".into(), "dp=0.04".into()],
-    )
-    .unwrap();
-    let (coarse_csv, _) = run(&coarse, "tgv_shipped_nx25");
-    let l1_coarse = *coarse_csv.column("l1").unwrap().last().unwrap();
+    // the scene's scheme and end time, at nx = 25
+    let l1_coarse = run_nx("rale-sph", &["dp=0.04"], 1.0, 25).l1_end;
     let order = (l1_coarse / l1_end).log2();
     eprintln!(
         "TGV shipped: L1(t = {:.3}) = {l1_end:.4} (nx 25: {l1_coarse:.4}, order {order:.2}), \
-         decay-rate error {rate_error:+.4} (bound {bound:.4}), {wall:.1} s",
+         decay-rate error {rate_error:+.4} (bound {bound:.4}), {:.1} s",
         t.last().unwrap(),
+        s.wall_seconds
     );
     assert!(l1_end <= 0.01, "L1 = {l1_end}");
     assert!(

@@ -43,7 +43,6 @@ fn dp_set(var: &str, coarse: &str) -> String {
 
 fn run(name: &str, sets: &[&str]) -> std::path::PathBuf {
     let dir = crate::fresh_dir(&format!("validation_{name}"));
-    let _ = std::fs::remove_dir_all(&dir);
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     let scene = Scene::load(name, &sets).unwrap();
     let start = std::time::Instant::now();
