@@ -214,7 +214,9 @@ fn diffusion_of(scene: &Scene) -> AnyDiffusion<f64> {
 fn riemann_of(scene: &Scene) -> (AnyRiemann<f64>, Reconstruction) {
     let p = &scene.physics;
     let riemann = match p.riemann {
-        RiemannName::LowDissipation => AnyRiemann::LowDissipation(LowDissipationRiemann::default()),
+        RiemannName::LowDissipation => {
+            AnyRiemann::LowDissipation(LowDissipationRiemann::new(p.riemann_eta))
+        }
         RiemannName::Linearised => AnyRiemann::Linearised,
         RiemannName::Hllc => AnyRiemann::Hllc,
         RiemannName::Centred => AnyRiemann::Centred,

@@ -187,10 +187,10 @@ fn eulerian_rale_sph_follows_the_lattice_decay_and_converges() {
 /// t ≈ 0.3 (max-speed error above 60 % at nx = 25 and E_kin ≈ 0.1 of the exact value by t = 1).
 /// `--set scheme=X` runs each Lagrangian scheme with the scene's `[per_scheme.X]` set-up (the
 /// transport-velocity formulation with the pressure offset), and R-ALE-SPH's shifted transport
-/// keeps shifting: each must keep the vortex, at nx = 25 (R-SPH at nx = 50: at 25 its set-up is
-/// under-resolved, L1 0.20, converging to 0.062 and 0.022 at nx = 50 and 100). This is a
+/// keeps shifting: each must keep the vortex, at nx = 25 (R-SPH: L1 0.066, converging to 0.027
+/// and 0.015 at nx = 50 and 100). This is a
 /// breakdown detector, not an accuracy bound (L1 at t = 1 below a quarter of the mean speed,
-/// and half the kinetic energy kept, far from the broken-up state); the accuracy is [`wcsph_and_delta_sph_meet_pysph_edac`]'s and the sweep's
+/// and half the kinetic energy kept, far from the broken-up state); the accuracy is [`every_lagrangian_scheme_meets_pysph_edac`]'s and the sweep's
 /// (docs/accuracy.md).
 #[test]
 fn every_scheme_keeps_the_vortex_with_its_set_up_and_loses_it_without() {
@@ -198,7 +198,7 @@ fn every_scheme_keeps_the_vortex_with_its_set_up_and_loses_it_without() {
     for (scheme, extra, nx) in [
         ("wcsph", vec![], 25),
         ("delta-sph", vec![], 25),
-        ("rsph", vec![], 50),
+        ("rsph", vec![], 25),
         (
             "rale-sph",
             vec![
@@ -238,18 +238,19 @@ fn every_scheme_keeps_the_vortex_with_its_set_up_and_loses_it_without() {
     );
 }
 
-/// `--set scheme=wcsph` and `--set scheme=delta-sph` (the scene's `[per_scheme.X]`:
-/// Lagrangian particles with the transport-velocity formulation and the pressure offset of
-/// Basa, Quinlan & Lastiwka 2009; WCSPH with summed densities at h = 2 dp, δ-SPH with the
-/// continuity equation and Antuono's diffusion at h = 2.5 dp) at nx = 50, t = 1: L1 of the
-/// speed at most 0.036, PySPH's best at this resolution (EDAC with the transport velocity and
-/// the same offset, Ramachandran & Puri 2019; 0.0356 measured with PySPH 1.0b2,
-/// docs/accuracy.md) and the bound for every scheme; measured 0.035 and 0.032. Without
-/// the offset WCSPH's set-up gives 0.24 (0.43 at h = 1.3 dp, where PySPH's own TVF scheme gives
-/// 0.44), so the bound fails if the offset is lost. (R-SPH's set-up gives 0.062: docs/accuracy.md.)
+/// `--set scheme=wcsph`, `delta-sph` and `rsph` (the scene's `[per_scheme.X]`: Lagrangian
+/// particles with the transport-velocity formulation and the pressure offset of Basa, Quinlan &
+/// Lastiwka 2009; WCSPH and R-SPH with summed densities at h = 2 dp, R-SPH's low-dissipation
+/// limiter at η = 1; δ-SPH with the continuity equation and Antuono's diffusion at h = 2.5 dp)
+/// at nx = 50, t = 1: L1 of the speed at most 0.036, PySPH's best at this resolution (EDAC with
+/// the transport velocity and the same offset, Ramachandran & Puri 2019; 0.0356 measured with
+/// PySPH 1.0b2, docs/accuracy.md) and the bound for every scheme; measured 0.035, 0.032
+/// and 0.027. Without the offset WCSPH's set-up gives 0.24 (0.43 at h = 1.3 dp, where PySPH's
+/// own TVF scheme gives 0.44), and R-SPH at Zhang, Hu & Adams' η = 3 gives 0.062, so the bound
+/// fails if either is lost.
 #[test]
-fn wcsph_and_delta_sph_meet_pysph_edac() {
-    for scheme in ["wcsph", "delta-sph"] {
+fn every_lagrangian_scheme_meets_pysph_edac() {
+    for scheme in ["wcsph", "delta-sph", "rsph"] {
         let d = run(scheme, &[], 1.0);
         assert!(d.l1_end <= 0.036, "{scheme}: L1 = {}", d.l1_end);
     }

@@ -204,6 +204,9 @@ pub struct Physics {
     /// Riemann solver of `rsph` and `rale-sph`: `low-dissipation` (Zhang, Hu & Adams 2017) |
     /// `linearised` | `hllc` | `centred` (no dissipation; for tests).
     pub riemann: RiemannName,
+    /// The limiter coefficient η of the `low-dissipation` solver, β = min(η max(u_L − u_R, 0),
+    /// c̄) (Zhang, Hu & Adams 2017, who use 3): smaller η, less dissipation for compression.
+    pub riemann_eta: f64,
     /// Left/right states of `rsph` and `rale-sph`: `first-order` (the particle values) or MUSCL
     /// reconstruction with the `minmod` or `van-leer` limiter (renormalised gradients of ρ and
     /// v, one extra neighbour pass).
@@ -279,6 +282,7 @@ impl Default for Physics {
             p0: 0.0,
             viscosity: ViscosityName::Artificial,
             riemann: RiemannName::LowDissipation,
+            riemann_eta: 3.0,
             reconstruction: Reconstruction::FirstOrder,
             transport: None,
             alpha: 0.02,

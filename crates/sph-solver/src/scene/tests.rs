@@ -194,6 +194,8 @@ fn bad_input_names_the_key() {
     };
     assert!(laminar("-0.01").contains("physics.morris_epsilon"));
     assert!(laminar("nan").contains("physics.morris_epsilon"));
+    assert!(dam_err(&["physics.riemann_eta=0"]).contains("physics.riemann_eta"));
+    assert!(dam_err(&["physics.riemann_eta=nan"]).contains("physics.riemann_eta"));
     assert!(dam_err(&["physics.diffusion=molteni"]).contains("delta-sph"));
     assert!(dam_err(&["time.integrator=euler"]).contains("time.integrator"));
     assert!(dam_err(&["physics.gravity=[0.0, 0.0]"]).contains("physics.c0"));

@@ -98,6 +98,7 @@ impl Scene {
         };
         positive("physics.rho0", p.rho0)?;
         positive("physics.h_over_dp", p.h_over_dp)?;
+        positive("physics.riemann_eta", p.riemann_eta)?;
         if let Some(c0) = p.c0 {
             positive("physics.c0", c0)?;
         } else {
