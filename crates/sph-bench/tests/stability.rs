@@ -322,6 +322,7 @@ fn params<T: Real>(
         surface_shepard: T::zero(),
         wall_velocity: sph_solver::WallVelocity::Prescribed,
         shifting: T::lit(shifting),
+        shifting_surface: Default::default(),
         kernel_correction: sph_solver::KernelCorrection::None,
         background_pressure: None,
         pressure_offset: sph_solver::PressureOffset::None,

@@ -2,7 +2,7 @@
 //! −A h U Δt ∇C_i, no shift for a truncated support, and the first-order Taylor correction of
 //! velocity and density to the new position, all from one particle's [`SupportSums`].
 
-use crate::support::{Shift, SupportRequest, SupportSums};
+use crate::support::{Shift, SupportRequest, SupportSums, SurfaceShifting};
 use crate::{check_len, check_scalars, Operators, RenormalizationConfig, Scalars};
 use rayon::prelude::*;
 use sph_core::{ParticleKind, Real, SphResult, Vector};
@@ -23,6 +23,8 @@ pub struct FickianShift<T: Real> {
     /// U given by the caller (a domain-decomposed run: the largest speed over every rank),
     /// or `None` for the largest fluid speed of the particles passed in.
     pub u_max: Option<T>,
+    /// What happens at a truncated support (free surface): no shift, or along the surface.
+    pub surface: SurfaceShifting,
 }
 
 impl<T: Real> FickianShift<T> {
@@ -33,6 +35,7 @@ impl<T: Real> FickianShift<T> {
             dt,
             renormalization: RenormalizationConfig::default(),
             u_max: None,
+            surface: SurfaceShifting::None,
         }
     }
 
@@ -101,7 +104,8 @@ impl<K: Kernel, T: Real, const D: usize, N: NeighborVisitor<T, D>> Operators<'_,
     /// δx_i = −A h U Δt ∇C_i with U the largest fluid speed ([`max_fluid_speed`]) and
     /// ∇C_i = Σ_j V_j ∇_iW_ij over every neighbour (walls fill the support); no shift where the
     /// Shepard sum γ_i = Σ_j V_j W_ij (self term included) is below
-    /// [`TRUNCATED_SUPPORT`](crate::support::TRUNCATED_SUPPORT) (free surface, splash); then
+    /// [`TRUNCATED_SUPPORT`](crate::support::TRUNCATED_SUPPORT) (free surface, splash), or the
+    /// shift along the surface alone ([`FickianShift::surface`]); then
     /// the first-order Taylor correction to the new position, δv_i = ⟨∇v⟩^L_i δx_i and
     /// δρ_i = ⟨∇ρ⟩^L_i·δx_i, with gradients renormalised over the non-wall neighbours
     /// ([`SupportSums::renormalized_gradients`]; Xu et al. 2009, Lind et al. 2012), so that
@@ -128,12 +132,16 @@ impl<K: Kernel, T: Real, const D: usize, N: NeighborVisitor<T, D>> Operators<'_,
         let u_max = params.u_max.unwrap_or_else(|| max_fluid_speed(vel, kind));
         let scale = params.scale(k.h(), u_max);
         let cfg = params.renormalization;
+        let request = SupportRequest {
+            moment: params.surface == SurfaceShifting::Tangential,
+            ..SHIFT_REQUEST
+        };
         self.each("out", out, |i, o| {
             *o = Shift::default();
             if kind[i] != ParticleKind::Fluid {
                 return;
             }
-            let mut sums = SupportSums::new(SHIFT_REQUEST, vol.get(i) * w0);
+            let mut sums = SupportSums::new(request, vol.get(i) * w0);
             let (ri, vi) = (rho[i], vel[i]);
             self.for_each_neighbor(i, |j, x_ij, r2| {
                 let r = r2.sqrt();
@@ -147,7 +155,7 @@ impl<K: Kernel, T: Real, const D: usize, N: NeighborVisitor<T, D>> Operators<'_,
                     &(vel[j] - vi),
                 );
             });
-            if let Some(s) = sums.fickian_shift_corrected(scale, &cfg) {
+            if let Some(s) = sums.fickian_shift_corrected(scale, params.surface, &cfg) {
                 *o = s;
             }
         })

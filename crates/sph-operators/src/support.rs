@@ -54,8 +54,29 @@ impl SupportRequest {
 }
 
 /// Shepard sums below this mark a truncated support (free surface, splash): Fickian shifting
-/// leaves such particles where they are, so that the surface is not pulled apart.
+/// leaves such particles where they are, or moves them along the surface alone
+/// ([`SurfaceShifting`]), so that the surface is not pulled apart.
 pub const TRUNCATED_SUPPORT: f64 = 0.95;
+
+/// What Fickian shifting does where the support is truncated (γ_i < [`TRUNCATED_SUPPORT`]:
+/// the free surface and the particles within about h of it).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
+pub enum SurfaceShifting {
+    /// No shift there (Skillen et al. 2013's cut-off).
+    #[default]
+    None,
+    /// The shift's part along the surface, −scale (I − n⊗n) ∇C_i, with the outward normal
+    /// n = −L_i∇C_i/|L_i∇C_i| of the renormalised concentration gradient, L_i = M_i⁻¹ over
+    /// all neighbours (Marrone et al. 2010's normal; Lind et al. 2012's free-surface
+    /// correction, which Sun et al. 2017 take into δ⁺-SPH): the surface particles are
+    /// regularised too, and none is pushed out of the fluid or into it. Needs M_i.
+    Tangential,
+}
 
 /// One particle's Fickian shift with its Taylor correction ([`SupportSums::fickian_shift_corrected`]):
 /// x_i += δx, v_i += δv, ρ_i += δρ.
@@ -226,6 +247,32 @@ impl<T: Real, const D: usize> SupportSums<T, D> {
         (!self.truncated()).then(|| self.grad_c * (-scale))
     }
 
+    /// [`fickian_shift`](Self::fickian_shift) where the support is full; where it is truncated,
+    /// what `surface` says ([`SurfaceShifting`]): nothing, or −`scale` (I − n⊗n) ∇C_i along
+    /// the surface (`None` where L_i∇C_i vanishes: no normal). `Tangential` needs the moment
+    /// matrix M_i in the request.
+    #[inline(always)]
+    pub fn fickian_shift_at(&self, scale: T, surface: SurfaceShifting) -> Option<Vector<T, D>> {
+        if !self.truncated() {
+            return Some(self.grad_c * (-scale));
+        }
+        match surface {
+            SurfaceShifting::None => None,
+            SurfaceShifting::Tangential => {
+                let nu =
+                    Renormalization::matrix_of(&self.moment, &RenormalizationConfig::default())
+                        * self.grad_c;
+                let len = nu.norm();
+                if !(len > T::zero()) {
+                    return None;
+                }
+                let n = nu / len;
+                let g = self.grad_c - n * n.dot(&self.grad_c);
+                Some(g * (-scale))
+            }
+        }
+    }
+
     /// The background-pressure acceleration of the transport-velocity formulation (Adami, Hu &
     /// Adams 2013, eq. 13; PySPH's `auhat`):
     ///
@@ -270,15 +317,17 @@ impl<T: Real, const D: usize> SupportSums<T, D> {
     /// The Fickian shift δx = −`scale` ∇C_i ([`fickian_shift`](Self::fickian_shift)) with the
     /// first-order Taylor correction of the fields to the new position, φ(x + δx) ≈ φ + δx·∇φ
     /// with the [`renormalized_gradients`](Self::renormalized_gradients) (Xu et al. 2009; Lind
-    /// et al. 2012): δv = ⟨∇v⟩^L δx, δρ = ⟨∇ρ⟩^L·δx. Needs the Shepard and both gradient sums;
-    /// `None` for a truncated support.
+    /// et al. 2012): δv = ⟨∇v⟩^L δx, δρ = ⟨∇ρ⟩^L·δx. Needs the Shepard and both gradient sums
+    /// (and M_i for [`SurfaceShifting::Tangential`]); at a truncated support what `surface`
+    /// says ([`fickian_shift_at`](Self::fickian_shift_at)).
     #[inline(always)]
     pub fn fickian_shift_corrected(
         &self,
         scale: T,
+        surface: SurfaceShifting,
         cfg: &RenormalizationConfig<T>,
     ) -> Option<Shift<T, D>> {
-        let dx = self.fickian_shift(scale)?;
+        let dx = self.fickian_shift_at(scale, surface)?;
         let (grad_rho, grad_vel) = self.renormalized_gradients(cfg);
         Some(Shift {
             dx,
@@ -356,6 +405,78 @@ mod tests {
             (s.mls_correction(&RenormalizationConfig::default()) * s.moment - Matrix::identity())
                 .norm()
                 < 1e-12
+        );
+    }
+
+    /// Sums (γ, ∇C, M) at the origin of a free-surface row: the lattice of `lattice_sums` below
+    /// y = 0 and the row y = 0 itself, with the row's neighbour at x = 1 moved to `x1`.
+    fn surface_row_sums(x1: f64) -> SupportSums<f64, 2> {
+        let request = SupportRequest {
+            shepard: true,
+            moment: true,
+            ..Default::default()
+        };
+        let k = ScaledKernel::<WendlandC2, f64, 2>::new(1.3);
+        let mut s = SupportSums::new(request, k.w(0.0));
+        for a in -3..=3 {
+            for b in -3..=0 {
+                let xj = if (a, b) == (1, 0) {
+                    V2::new(x1, 0.0)
+                } else {
+                    V2::new(a as f64, b as f64)
+                };
+                let x_ij = -xj;
+                let r = x_ij.norm();
+                if r == 0.0 || r > k.radius() {
+                    continue;
+                }
+                s.add(
+                    1.0,
+                    k.w(r),
+                    &(x_ij * (-k.f(r))),
+                    &x_ij,
+                    false,
+                    0.0,
+                    &V2::zeros(),
+                );
+            }
+        }
+        s
+    }
+
+    /// δ⁺-SPH's shifting at the free surface ([`SurfaceShifting::Tangential`]). On a flat
+    /// surface row ∇C points into the fluid (−y), so the plain shift −∇C would push the particle
+    /// out of it, and the tangential one is zero (to round-off: the sums are symmetric in x).
+    /// With the row's right neighbour crowded in (x = 0.7) the particle moves away from it (−x),
+    /// and never along the renormalised normal n (n·δx = 0 to round-off; n within 10° of +y).
+    /// With [`SurfaceShifting::None`] a truncated support is not shifted.
+    #[test]
+    fn surface_shifting_moves_along_the_free_surface_only() {
+        let flat = surface_row_sums(1.0);
+        assert!(
+            flat.truncated() && flat.grad_c.y < -0.1,
+            "{} {}",
+            flat.shepard,
+            flat.grad_c
+        );
+        assert_eq!(flat.fickian_shift_at(1.0, SurfaceShifting::None), None);
+        let dx = flat
+            .fickian_shift_at(1.0, SurfaceShifting::Tangential)
+            .unwrap();
+        assert!(dx.norm() < 1e-14 * flat.grad_c.norm(), "{dx}");
+
+        let crowded = surface_row_sums(0.7);
+        assert_eq!(crowded.fickian_shift_at(1.0, SurfaceShifting::None), None);
+        let dx = crowded
+            .fickian_shift_at(1.0, SurfaceShifting::Tangential)
+            .unwrap();
+        let l = Renormalization::matrix_of(&crowded.moment, &RenormalizationConfig::default());
+        let n = -(l * crowded.grad_c).normalize();
+        assert!(n.y > 10f64.to_radians().cos(), "normal {n}");
+        assert!(n.dot(&dx).abs() < 1e-14 * dx.norm(), "{dx} along {n}");
+        assert!(
+            dx.x < 0.0 && dx.norm() > 0.01 * crowded.grad_c.norm(),
+            "{dx}"
         );
     }
 

@@ -272,3 +272,57 @@ fn an_unstable_run_fails_cleanly_and_keeps_its_frames() {
         sph_io::read_frame(dir.join(&e.file)).unwrap();
     }
 }
+
+/// `physics.shifting_surface = "tangential"` reaches the solver and acts at the free surface
+/// alone: one step of the column (fixed Δt, shifting A = 2, U = g Δt after the step), once with
+/// the truncated supports left alone and once shifted along the surface. The force evaluation
+/// is the same, and so is the shift of every particle with a full support, so the two runs
+/// differ exactly in the particles within the support radius 2h = 2.6 dp of the column's free
+/// faces (top y = 2, right x = 1; the walls fill the others): some of them, and none further in.
+#[test]
+fn surface_shifting_moves_only_the_particles_at_the_free_surface() {
+    let one_step = |name: &str, surface: &str| {
+        let sets = [
+            "dp=0.05".to_string(),
+            "time.dt_fixed=1e-3".into(),
+            "t_end=1e-3".into(),
+            "output.frame_interval=1e-3".into(),
+            "physics.shifting=2".into(),
+            format!("physics.shifting_surface={surface}"),
+        ];
+        let scene = Scene::load("dam_break_2d", &sets).unwrap();
+        let dir = out_dir(name);
+        let s = run_scene(&scene, RunOptions::new(&dir)).unwrap();
+        assert_eq!(
+            (s.status, s.steps),
+            (RunStatus::Completed, 1),
+            "{:?}",
+            s.error
+        );
+        let pvd = read_pvd(dir.join("frames.pvd")).unwrap();
+        let f = read_frame(&pvd.last().unwrap().file).unwrap();
+        let ids = f.scalar("id").unwrap().to_vec();
+        let mut by_id: Vec<(u64, [f64; 3])> = ids
+            .iter()
+            .zip(&f.points)
+            .map(|(&id, &x)| (id as u64, x))
+            .collect();
+        by_id.sort_by_key(|e| e.0);
+        by_id
+    };
+    let none = one_step("surface_none", "none");
+    let tangential = one_step("surface_tangential", "tangential");
+    assert_eq!(none.len(), tangential.len());
+    let reach = 2.6 * 0.05;
+    let mut moved = 0;
+    for ((id, a), (_, b)) in none.iter().zip(&tangential) {
+        if a == b {
+            continue;
+        }
+        moved += 1;
+        let near_surface = a[1] > 2.0 - reach || a[0] > 1.0 - reach;
+        assert!(near_surface, "particle {id} at {a:?} moved to {b:?}");
+    }
+    assert!(moved > 0, "no particle shifted along the surface");
+    eprintln!("{moved} particles shifted along the surface");
+}

@@ -270,6 +270,7 @@ fn blob(correction: KernelCorrection) -> Solver<f64, 2, WendlandC2, Scheme> {
         surface_shepard: 0.0,
         wall_velocity: WallVelocity::Prescribed,
         shifting: 0.0,
+        shifting_surface: Default::default(),
         kernel_correction: correction,
         background_pressure: None,
         pressure_offset: sph_solver::PressureOffset::None,

@@ -27,6 +27,7 @@ pub(crate) fn params(scene: &Scene) -> SolverParams<f64, 2> {
         surface_shepard: 0.0,
         wall_velocity: sph_solver::WallVelocity::Prescribed,
         shifting: 0.0,
+        shifting_surface: Default::default(),
         kernel_correction: sph_solver::KernelCorrection::None,
         background_pressure: None,
         pressure_offset: sph_solver::PressureOffset::None,

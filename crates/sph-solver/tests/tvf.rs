@@ -257,6 +257,7 @@ fn background_pressure_restores_a_perturbed_lattice_and_is_off_by_default() {
             surface_shepard: 0.0,
             wall_velocity: WallVelocity::Prescribed,
             shifting: 0.0,
+            shifting_surface: Default::default(),
             kernel_correction: KernelCorrection::None,
             background_pressure: tvf.then_some(rho0 * c0 * c0),
             pressure_offset: sph_solver::PressureOffset::None,

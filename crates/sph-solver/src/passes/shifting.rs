@@ -9,7 +9,8 @@ use sph_kernels::{Kernel, ScaledKernel};
 use sph_neighbors::{NeighborVisitor, Periodicity};
 use sph_operators::{FickianShift, MassDensity, Operators, Shift};
 
-/// Move every fluid particle by δx_i = −A h U Δt ∇C_i (none at a truncated support) and carry
+/// Move every fluid particle by δx_i = −A h U Δt ∇C_i (at a truncated support what
+/// `shifting.surface` says: none, or along the surface) and carry
 /// its velocity and density to the new position by the first-order Taylor expansion with
 /// renormalised gradients ([`Operators::fickian_shift`]; Xu et al. 2009; Lind et al. 2012).
 /// Positions that leave a periodic box re-enter through the opposite face. The neighbour
@@ -19,9 +20,7 @@ pub(crate) fn shift_particles<T: Real, const D: usize, K: Kernel, N: NeighborVis
     nb: &N,
     k: &ScaledKernel<K, T, D>,
     p: &mut Particles<T, D>,
-    a: T,
-    dt: T,
-    u_max: T,
+    shifting: &FickianShift<T>,
     per: &Periodicity<T, D>,
     buf: &mut Vec<Shift<T, D>>,
 ) -> SphResult<()> {
@@ -32,17 +31,7 @@ pub(crate) fn shift_particles<T: Real, const D: usize, K: Kernel, N: NeighborVis
         mass: &q.mass,
         rho: &q.rho,
     };
-    Operators::new(*k, nb, &q.pos).fickian_shift(
-        &FickianShift {
-            u_max: Some(u_max),
-            ..FickianShift::new(a, dt)
-        },
-        vol,
-        &q.kind,
-        &q.rho,
-        &q.vel,
-        buf,
-    )?;
+    Operators::new(*k, nb, &q.pos).fickian_shift(shifting, vol, &q.kind, &q.rho, &q.vel, buf)?;
     apply_shifts(p, per, buf);
     Ok(())
 }

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use sph_core::{Matrix, ParticleKind, Particles, Real, Vector};
 use sph_kernels::{Kernel, ScaledKernel};
 use sph_neighbors::NeighborVisitor;
-use sph_operators::{RenormalizationConfig, SupportRequest, SupportSums};
+use sph_operators::{RenormalizationConfig, SupportRequest, SupportSums, SurfaceShifting};
 use sph_schemes::Gradients;
 
 /// What the models of a run ask of the support pass.
@@ -22,6 +22,8 @@ pub(crate) struct SupportModels<T> {
     pub gradients: Gradients,
     /// The shifted transport velocity's δv_i = −A h U ∇C_i: `Some(A h U)`.
     pub shift_scale: Option<T>,
+    /// What the shifted transport does at a truncated support ([`SurfaceShifting`]).
+    pub surface: SurfaceShifting,
     /// The transport-velocity formulation's background pressure p_b: `shift_dv` is then the
     /// acceleration ã_i = −(p_b/m_i) Σ_j (V_i² + V_j²) ∇_iW_ij
     /// ([`SupportSums::background_pressure_acceleration`](sph_operators::SupportSums::background_pressure_acceleration))
@@ -40,7 +42,8 @@ impl<T> SupportModels<T> {
                 || self.shift_scale.is_some()
                 || self.background_pressure.is_some()
                 || self.pressure_offset,
-            moment: self.correction == KernelCorrection::Mls,
+            moment: self.correction == KernelCorrection::Mls
+                || (self.shift_scale.is_some() && self.surface == SurfaceShifting::Tangential),
             density_gradient: self.gradients.density,
             velocity_gradient: self.gradients.velocity,
             background_pressure: self.background_pressure.is_some() || self.pressure_offset,
@@ -154,7 +157,7 @@ pub(crate) fn support_pass<T: Real, const D: usize, K: Kernel, N: NeighborVisito
                         let m = p.mass[i];
                         s.background_pressure_acceleration(p_b, m, m / p.rho[i])
                     }
-                    None => s.fickian_shift(scale),
+                    None => s.fickian_shift_at(scale, models.surface),
                 })
                 .unwrap_or_else(Vector::zeros);
         }

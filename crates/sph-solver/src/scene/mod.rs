@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 use sph_core::SphError;
 use sph_kernels::{Kernel as _, KernelName};
 use sph_operators::pair::morris_lattice_moment;
+use sph_operators::SurfaceShifting;
 use sph_schemes::{Reconstruction, Transport};
 
 /// Built-in scenes: name and TOML text (the same files as in `scenes/`).
@@ -247,8 +248,11 @@ pub struct Physics {
     /// (Adami et al. 2012 extrapolation, for viscous channel flows; with mDBC from the ghost
     /// node) or `free-slip` (the fluid's velocity with its normal part mirrored at the wall).
     pub wall_velocity: WallVelocity,
-    /// Particle shifting coefficient A (0 = off; 2 is usual): δx = −A h |v| Δt ∇C.
+    /// Particle shifting coefficient A (0 = off; 2 is usual): δx = −A h U Δt ∇C.
     pub shifting: f64,
+    /// Shifting where the support is truncated (the free surface): `none` (the default: not
+    /// shifted) | `tangential` (along the surface only, δ⁺-SPH; [`SurfaceShifting`]).
+    pub shifting_surface: SurfaceShifting,
     /// `none` (the default) | `adami`: the transport-velocity formulation of Adami, Hu & Adams
     /// 2013 ([`TransportVelocity`]; replaces physics.shifting).
     pub transport_velocity: TransportVelocity,
@@ -297,6 +301,7 @@ impl Default for Physics {
             surface_shepard: 0.99,
             wall_velocity: WallVelocity::Prescribed,
             shifting: 0.0,
+            shifting_surface: SurfaceShifting::None,
             transport_velocity: TransportVelocity::None,
             background_pressure: None,
             kernel_correction: KernelCorrection::None,

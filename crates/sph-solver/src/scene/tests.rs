@@ -196,6 +196,16 @@ fn bad_input_names_the_key() {
     assert!(laminar("nan").contains("physics.morris_epsilon"));
     assert!(dam_err(&["physics.riemann_eta=0"]).contains("physics.riemann_eta"));
     assert!(dam_err(&["physics.riemann_eta=nan"]).contains("physics.riemann_eta"));
+    assert!(dam_err(&["physics.shifting_surface=tangential"]).contains("physics.shifting > 0"));
+    // the shipped dam break is δ-SPH: plain WCSPH is one key away, and the error says which
+    assert!(err(DAM, &["scheme=wcsph"]).contains("--set physics.diffusion=none"));
+    let sets = ["scheme=wcsph".to_string(), "physics.diffusion=none".into()];
+    assert!(Scene::parse(DAM, &sets).is_ok());
+    let e = dam_err(&["physics.shifting_surface=normal"]);
+    assert!(
+        e.contains("physics.shifting_surface") && e.contains("tangential"),
+        "{e}"
+    );
     assert!(dam_err(&["physics.diffusion=molteni"]).contains("delta-sph"));
     assert!(dam_err(&["time.integrator=euler"]).contains("time.integrator"));
     assert!(dam_err(&["physics.gravity=[0.0, 0.0]"]).contains("physics.c0"));

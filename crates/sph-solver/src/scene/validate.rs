@@ -153,7 +153,10 @@ impl Scene {
             (SchemeName::Wcsph, x) => {
                 return Err(bad(
                     "physics.diffusion",
-                    format!("`{x}` needs scheme = \"delta-sph\" (wcsph has no density diffusion)"),
+                    format!(
+                        "`{x}` needs scheme = \"delta-sph\" (wcsph has no density diffusion). \
+                         Run with --set physics.diffusion=none (or set it in the scene file)"
+                    ),
                 ))
             }
             (
@@ -180,6 +183,13 @@ impl Scene {
             return Err(bad(
                 "physics.shifting",
                 format!("must be ≥ 0, got {}", p.shifting),
+            ));
+        }
+        if p.shifting_surface == SurfaceShifting::Tangential && p.shifting == 0.0 {
+            return Err(bad(
+                "physics.shifting_surface",
+                "`tangential` shifts the free surface of particle shifting, which is off: set \
+                 physics.shifting > 0 (2 is usual)",
             ));
         }
         let t = &self.time;

@@ -17,7 +17,7 @@ use sph_boundary::AnyBoundary;
 use sph_core::{Particles, Real, SphResult, Vector};
 use sph_kernels::{Kernel, ScaledKernel};
 use sph_neighbors::{NeighborVisitor, Periodicity};
-use sph_operators::Shift;
+use sph_operators::{FickianShift, Shift};
 use sph_schemes::{EquationOfState, FluidScheme, Transport};
 
 /// The kernel at h and the scheme's pair terms: what of a run is a type parameter.
@@ -102,9 +102,7 @@ pub(super) trait Discretisation<T: Real, const D: usize, N>: Sync {
         &self,
         nb: &N,
         p: &mut Particles<T, D>,
-        a: T,
-        dt: T,
-        u_max: T,
+        shifting: FickianShift<T>,
         periodicity: &Periodicity<T, D>,
         shifts: &mut Vec<Shift<T, D>>,
     ) -> SphResult<()>;
@@ -200,6 +198,7 @@ where
             correction: params.kernel_correction,
             gradients: self.scheme.gradients(),
             shift_scale,
+            surface: params.shifting_surface,
             background_pressure,
             pressure_offset: params.pressure_offset == PressureOffset::LocalMean
                 && offset_acc.is_some(),
@@ -253,12 +252,10 @@ where
         &self,
         nb: &N,
         p: &mut Particles<T, D>,
-        a: T,
-        dt: T,
-        u_max: T,
+        shifting: FickianShift<T>,
         periodicity: &Periodicity<T, D>,
         shifts: &mut Vec<Shift<T, D>>,
     ) -> SphResult<()> {
-        shift_particles(nb, &self.kernel, p, a, dt, u_max, periodicity, shifts)
+        shift_particles(nb, &self.kernel, p, &shifting, periodicity, shifts)
     }
 }

@@ -30,7 +30,7 @@ use sph_core::{Matrix, ParticleKind, Particles, Real, SphError, SphResult, Vecto
 use sph_io::{CheckpointReader, CheckpointWriter};
 use sph_kernels::{Kernel, ScaledKernel};
 use sph_neighbors::{CellLinkedList, NeighborVisitor, Periodicity};
-use sph_operators::{max_fluid_speed, Shift};
+use sph_operators::{max_fluid_speed, FickianShift, Shift, SurfaceShifting};
 use sph_schemes::{FluidScheme, Transport};
 
 /// Solver parameters (plain data, documented defaults in the scene module).
@@ -66,8 +66,13 @@ pub struct SolverParams<T: Real, const D: usize> {
     /// with the global U of Sun et al. 2017's δ⁺-SPH rather than the local |v_i|: a local speed
     /// switches shifting off at stagnation points, where Lagrangian particles bunch worst).
     /// Particles whose Shepard sum Σ_j V_j W_ij is below 0.95 (a truncated support: free
-    /// surface or a splash) are not shifted, so the surface is not pulled apart.
+    /// surface or a splash) are not shifted, so the surface is not pulled apart, or shifted
+    /// along the surface alone ([`shifting_surface`](Self::shifting_surface)).
     pub shifting: T,
+    /// Shifting at a truncated support: none, or the part along the free surface
+    /// ([`SurfaceShifting`]; δ⁺-SPH, Sun et al. 2017). The shifted transport of R-ALE-SPH
+    /// takes it too.
+    pub shifting_surface: SurfaceShifting,
     /// Kernel-gradient correction of the pressure-gradient and continuity terms
     /// ([`KernelCorrection`]; default none).
     pub kernel_correction: KernelCorrection,
@@ -1022,12 +1027,15 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         self.neighbors
             .rebuild(&self.state.particles.pos)
             .map_err(|e| self.at().name(e))?;
+        let shifting = FickianShift {
+            u_max: Some(u_max),
+            surface: self.params.shifting_surface,
+            ..FickianShift::new(a, dt)
+        };
         m.shift_particles(
             &self.neighbors,
             &mut self.state.particles,
-            a,
-            dt,
-            u_max,
+            shifting,
             &self.params.periodicity,
             &mut self.scratch.shifts,
         )
