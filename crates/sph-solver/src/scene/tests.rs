@@ -201,6 +201,9 @@ fn bad_input_names_the_key() {
     assert!(err(DAM, &["scheme=wcsph"]).contains("--set physics.diffusion=none"));
     let sets = ["scheme=wcsph".to_string(), "physics.diffusion=none".into()];
     assert!(Scene::parse(DAM, &sets).is_ok());
+    // and the other way round: δ-SPH on a WCSPH scene needs a diffusion, and the error names one
+    assert!(dam_err(&["scheme=delta-sph"]).contains("--set physics.diffusion=fourtakas"));
+    assert!(dam(&["scheme=delta-sph", "physics.diffusion=fourtakas"]).is_ok());
     let e = dam_err(&["physics.shifting_surface=normal"]);
     assert!(
         e.contains("physics.shifting_surface") && e.contains("tangential"),

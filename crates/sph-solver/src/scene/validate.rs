@@ -167,7 +167,9 @@ impl Scene {
                 return Err(bad(
                     "physics.diffusion",
                     "delta-sph needs molteni, fourtakas or antuono, got `none` (for no \
-                     diffusion use scheme = \"wcsph\")",
+                     diffusion use scheme = \"wcsph\"). Run with --set \
+                     physics.diffusion=fourtakas (Fourtakas et al. 2019: no hydrostatic \
+                     drift), or set it in the scene file",
                 ))
             }
             // the Riemann schemes' choices are checked together, below
