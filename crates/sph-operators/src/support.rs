@@ -244,7 +244,7 @@ impl<T: Real, const D: usize> SupportSums<T, D> {
     /// or `None` for a truncated support.
     #[inline(always)]
     pub fn fickian_shift(&self, scale: T) -> Option<Vector<T, D>> {
-        (!self.truncated()).then(|| self.grad_c * (-scale))
+        self.fickian_shift_at(scale, SurfaceShifting::None)
     }
 
     /// [`fickian_shift`](Self::fickian_shift) where the support is full; where it is truncated,
