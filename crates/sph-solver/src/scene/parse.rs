@@ -218,13 +218,48 @@ fn apply_override(root: &mut toml::Value, spec: &str) -> Result<String, SphError
         let table = cur
             .as_table_mut()
             .ok_or_else(|| bad(key, format!("`{}` is not a table", parts[..n].join("."))))?;
-        if n + 1 == parts.len() {
-            table.insert(part.to_string(), value);
+        // `obstacle[0]`: entry 0 of the array of tables `[[obstacle]]`, which must exist
+        let (name, index) = match part.strip_suffix(']').and_then(|p| p.split_once('[')) {
+            Some((name, i)) => {
+                let i: usize = i.parse().map_err(|_| {
+                    bad(
+                        key,
+                        format!("`[{i}]` in `{part}` is not an index (0, 1, ...)"),
+                    )
+                })?;
+                (name, Some(i))
+            }
+            None => (*part, None),
+        };
+        let last = n + 1 == parts.len();
+        let Some(i) = index else {
+            if last {
+                table.insert(name.to_string(), value);
+                return Ok(key.to_string());
+            }
+            cur = table
+                .entry(name.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            continue;
+        };
+        let len = table.get(name).and_then(|v| v.as_array()).map(|a| a.len());
+        let entries = match len {
+            Some(len) if i < len => table.get_mut(name).and_then(|v| v.as_array_mut()).unwrap(),
+            _ => {
+                return Err(bad(
+                    key,
+                    format!(
+                        "the scene has {} `{name}` entries, so `{name}[{i}]` does not exist",
+                        len.unwrap_or(0)
+                    ),
+                ))
+            }
+        };
+        if last {
+            entries[i] = value;
             return Ok(key.to_string());
         }
-        cur = table
-            .entry(part.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        cur = &mut entries[i];
     }
     Ok(key.to_string())
 }

@@ -198,7 +198,8 @@ fn bad_input_names_the_key() {
     assert!(dam_err(&["physics.riemann_eta=nan"]).contains("physics.riemann_eta"));
     assert!(dam_err(&["physics.shifting_surface=tangential"]).contains("physics.shifting > 0"));
     // the shipped dam break is δ-SPH: plain WCSPH is one key away, and the error says which
-    assert!(err(DAM, &["scheme=wcsph"]).contains("--set physics.diffusion=none"));
+    let e = err(DAM, &["per_scheme={}", "scheme=wcsph"]);
+    assert!(e.contains("--set physics.diffusion=none"), "{e}");
     let sets = ["scheme=wcsph".to_string(), "physics.diffusion=none".into()];
     assert!(Scene::parse(DAM, &sets).is_ok());
     // and the other way round: δ-SPH on a WCSPH scene needs a diffusion, and the error names one
@@ -515,6 +516,60 @@ fn overrides_apply() {
     assert_eq!(s.dp, 0.05);
     assert_eq!(s.physics.alpha, 0.1);
     assert_eq!(s.scheme, SchemeName::DeltaSph);
+}
+
+/// `--set name[i].key=value` reaches entry i of an array of tables (`[[fluid]]`,
+/// `[[obstacle]]`, `[[probe]]`); an entry the scene does not have, or an index that is not a
+/// number, is an error naming the key.
+#[test]
+fn overrides_reach_entries_of_arrays_of_tables() {
+    let set = |v: &[&str]| -> Vec<String> { v.iter().map(|s| s.to_string()).collect() };
+    let s = Scene::parse(DAM, &set(&["fluid[0].max=[0.5, 1.0]"])).unwrap();
+    assert_eq!(s.fluid[0].max, Some(vec![0.5, 1.0]));
+    let e = Scene::parse(DAM, &set(&["fluid[1].max=[0.5, 1.0]"]))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("fluid[1].max") && e.contains("1 `fluid` entries"),
+        "{e}"
+    );
+    let e = Scene::parse(DAM, &set(&["obstacle[0].layers=3"]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("0 `obstacle` entries"), "{e}");
+    let e = Scene::parse(DAM, &set(&["fluid[x].max=1"]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("fluid[x]") && e.contains("not an index"), "{e}");
+}
+
+/// `--set scheme=X` on every built-in scene, for every scheme: the scene runs it, or the
+/// error says `Run with --set K=V ...`, and running with exactly those settings passes (every
+/// key that needs changing is named at once, obstacles' layers and the walls of open
+/// boundaries included).
+#[test]
+fn every_refusal_of_a_scheme_names_settings_that_suffice() {
+    for (name, _) in BUILTIN_SCENES {
+        for scheme in ["wcsph", "delta-sph", "rsph", "rale-sph"] {
+            let mut sets = vec![format!("scheme={scheme}")];
+            let Err(e) = Scene::load(name, &sets) else {
+                continue;
+            };
+            let e = e.to_string();
+            let fix = e
+                .split("Run with ")
+                .nth(1)
+                .and_then(|f| f.split(" (or set").next())
+                .unwrap_or_else(|| panic!("{name}, {scheme}: no settings in `{e}`"));
+            sets.extend(
+                fix.split("--set")
+                    .map(str::trim)
+                    .filter(|s| !s.is_empty())
+                    .map(String::from),
+            );
+            Scene::load(name, &sets).unwrap_or_else(|e| panic!("{name}, {sets:?}: {e}"));
+        }
+    }
 }
 
 /// `[per_scheme.<scheme>]` settings apply when the scene runs that scheme (and only then), over

@@ -167,9 +167,8 @@ impl Scene {
                 return Err(bad(
                     "physics.diffusion",
                     "delta-sph needs molteni, fourtakas or antuono, got `none` (for no \
-                     diffusion use scheme = \"wcsph\"). Run with --set \
-                     physics.diffusion=fourtakas (Fourtakas et al. 2019: no hydrostatic \
-                     drift), or set it in the scene file",
+                     diffusion use scheme = \"wcsph\"; fourtakas has no hydrostatic drift). \
+                     Run with --set physics.diffusion=fourtakas (or set it in the scene file)",
                 ))
             }
             // the Riemann schemes' choices are checked together, below
@@ -380,23 +379,6 @@ impl Scene {
                 ));
             }
         }
-        if let (need, Some(who)) = self.required_wall_layers() {
-            if let Some((n, o)) = self
-                .obstacle
-                .iter()
-                .enumerate()
-                .find(|(_, o)| o.layers < need)
-            {
-                return Err(bad(
-                    &format!("obstacle[{n}].layers"),
-                    format!(
-                        "{who} needs wall layers across the whole kernel support: at least \
-                         {need}, got {}",
-                        o.layers
-                    ),
-                ));
-            }
-        }
         // last: the count needs every box checked
         self.check_particle_count()
     }
@@ -431,8 +413,9 @@ impl Scene {
 
     /// What the Riemann schemes and mDBC need of the rest of the scene, checked together so that
     /// the error lists every key to change and its value, not only the first: a two-stage
-    /// integrator, no artificial viscosity and no density diffusion for `rsph` / `rale-sph`, and
-    /// tank walls across the kernel support ([`required_wall_layers`](Self::required_wall_layers)).
+    /// integrator, no artificial viscosity, no density diffusion and, with open boundaries,
+    /// mDBC walls for `rsph` / `rale-sph`, and tank and obstacle walls across the kernel support
+    /// ([`required_wall_layers`](Self::required_wall_layers)).
     fn check_scheme_requirements(&self) -> Result<(), SphError> {
         let s = self.scheme;
         let mut fixes: Vec<(&str, String, String)> = Vec::new();
@@ -459,6 +442,19 @@ impl Scene {
                 )),
                 ViscosityName::Laminar | ViscosityName::None => {}
             }
+            if self.boundary == BoundaryName::Dbc
+                && !(self.inlet.is_empty() && self.outlet.is_empty())
+            {
+                fixes.push((
+                    "boundary",
+                    "mdbc".into(),
+                    format!(
+                        "{s} with open boundaries needs mDBC walls: a DBC wall beside a buffer \
+                         zone has no fluid on that side, and its density grows to 2 ρ0 \
+                         (channel_inlet_outlet_2d: at t = 1.2–1.5 s)"
+                    ),
+                ));
+            }
             match self.physics.diffusion {
                 DiffusionName::None => {}
                 x
@@ -484,6 +480,24 @@ impl Scene {
                         tank.layers
                     ),
                 ));
+            }
+        }
+        let obstacle_keys: Vec<String> = (0..self.obstacle.len())
+            .map(|n| format!("obstacle[{n}].layers"))
+            .collect();
+        if let (need, Some(who)) = self.required_wall_layers() {
+            for (o, key) in self.obstacle.iter().zip(&obstacle_keys) {
+                if o.layers < need {
+                    fixes.push((
+                        key,
+                        need.to_string(),
+                        format!(
+                            "{who} needs wall layers across the whole kernel support: at least \
+                             {need}, got {}",
+                            o.layers
+                        ),
+                    ));
+                }
             }
         }
         if fixes.is_empty() {
