@@ -670,8 +670,9 @@ mod tests {
                 );
             }
         }
-        // the Lagrangian schemes of the Taylor–Green and cavity scenes, three each
-        assert_eq!(with_tables, 6);
+        // the Lagrangian schemes of the Taylor–Green and cavity scenes, three each, and plain
+        // WCSPH on the δ-SPH dam break and tank
+        assert_eq!(with_tables, 8);
         let quick = Grid::quick().standard_specs();
         assert!(quick.iter().all(|s| s.setup == Setup::Documented));
     }

@@ -570,6 +570,9 @@ fn every_refusal_of_a_scheme_names_settings_that_suffice() {
             Scene::load(name, &sets).unwrap_or_else(|e| panic!("{name}, {sets:?}: {e}"));
         }
     }
+    // the Riemann schemes on DBC walls beside open boundaries diverge (docs/stability.md)
+    let e = Scene::load("channel_inlet_outlet_2d", &["scheme=rsph".into()]).unwrap_err();
+    assert!(e.to_string().contains("--set boundary=mdbc"), "{e}");
 }
 
 /// `[per_scheme.<scheme>]` settings apply when the scene runs that scheme (and only then), over
