@@ -189,8 +189,8 @@ impl Scene {
         if p.shifting_surface == SurfaceShifting::Tangential && p.shifting == 0.0 {
             return Err(bad(
                 "physics.shifting_surface",
-                "`tangential` shifts the free surface of particle shifting, which is off: set \
-                 physics.shifting > 0 (2 is usual)",
+                "`tangential` says how particle shifting treats the free surface, but shifting \
+                 is off: set physics.shifting > 0 (2 is usual)",
             ));
         }
         let t = &self.time;
