@@ -570,6 +570,11 @@ fn every_refusal_of_a_scheme_names_settings_that_suffice() {
             Scene::load(name, &sets).unwrap_or_else(|e| panic!("{name}, {sets:?}: {e}"));
         }
     }
+    // the building's Riemann tables: 4 layers on the tank and on the building, summed
+    // densities for R-SPH (its continuity density diverged there: docs/stability.md)
+    let rsph = Scene::load("dam_break_building_3d", &["scheme=rsph".into()]).unwrap();
+    assert_eq!(rsph.physics.density, DensityMode::Summation);
+    assert_eq!((rsph.tank.unwrap().layers, rsph.obstacle[0].layers), (4, 4));
     // the Riemann schemes on DBC walls beside open boundaries diverge (docs/stability.md)
     let e = Scene::load("channel_inlet_outlet_2d", &["scheme=rsph".into()]).unwrap_err();
     assert!(e.to_string().contains("--set boundary=mdbc"), "{e}");
