@@ -48,21 +48,16 @@ riemann="time.integrator=symplectic physics.viscosity=none physics.diffusion=non
             echo "- $scene $scheme${extra:+ $extra}"
         done
     done
-    # the refused ones again, with the keys their messages name
+    # the refused ones again, with the settings their messages name (the scenes' own
+    # [per_scheme.X] tables cover the rest)
     for scene in hydrostatic_2d dam_break_2d dam_break_lobovsky_2d dam_break_cylinder_2d; do
-        echo "_fix $scene wcsph physics.diffusion=none"
         echo "_fix $scene rsph $riemann"
         echo "_fix $scene rale-sph $riemann"
     done
-    echo "_fix spheric_test2_3d wcsph dp=0.05 physics.diffusion=none"
     echo "_fix spheric_test2_3d rsph dp=0.05 $riemann"
     echo "_fix spheric_test2_3d rale-sph dp=0.05 $riemann"
-    echo "_fix dam_break_building_3d wcsph dp=0.0255 physics.diffusion=none"
-    echo "_fix dam_break_building_3d rsph dp=0.0255 $riemann tank.layers=4"
-    echo "_fix dam_break_building_3d rale-sph dp=0.0255 $riemann tank.layers=4"
-    echo "_fix channel_inlet_outlet_2d wcsph physics.diffusion=none"
-    echo "_fix channel_inlet_outlet_2d rsph physics.diffusion=none"
-    echo "_fix channel_inlet_outlet_2d rale-sph physics.diffusion=none"
+    echo "_fix channel_inlet_outlet_2d rsph physics.diffusion=none boundary=mdbc"
+    echo "_fix channel_inlet_outlet_2d rale-sph physics.diffusion=none boundary=mdbc"
     echo "_fix dam_break_3d delta-sph physics.diffusion=fourtakas"
     echo "_fix dam_break_3d rsph time.integrator=symplectic physics.viscosity=none tank.layers=3"
     echo "_fix dam_break_3d rale-sph time.integrator=symplectic physics.viscosity=none tank.layers=3"
