@@ -244,24 +244,31 @@ impl<T: Real, const D: usize> SupportSums<T, D> {
     /// or `None` for a truncated support.
     #[inline(always)]
     pub fn fickian_shift(&self, scale: T) -> Option<Vector<T, D>> {
-        self.fickian_shift_at(scale, SurfaceShifting::None)
+        self.fickian_shift_at(
+            scale,
+            SurfaceShifting::None,
+            &RenormalizationConfig::default(),
+        )
     }
 
     /// [`fickian_shift`](Self::fickian_shift) where the support is full; where it is truncated,
     /// what `surface` says ([`SurfaceShifting`]): nothing, or −`scale` (I − n⊗n) ∇C_i along
-    /// the surface (`None` where L_i∇C_i vanishes: no normal). `Tangential` needs the moment
-    /// matrix M_i in the request.
+    /// the surface (`None` where L_i∇C_i vanishes: no normal), L_i = M_i⁻¹ under `cfg`.
+    /// `Tangential` needs the moment matrix M_i in the request.
     #[inline(always)]
-    pub fn fickian_shift_at(&self, scale: T, surface: SurfaceShifting) -> Option<Vector<T, D>> {
+    pub fn fickian_shift_at(
+        &self,
+        scale: T,
+        surface: SurfaceShifting,
+        cfg: &RenormalizationConfig<T>,
+    ) -> Option<Vector<T, D>> {
         if !self.truncated() {
             return Some(self.grad_c * (-scale));
         }
         match surface {
             SurfaceShifting::None => None,
             SurfaceShifting::Tangential => {
-                let nu =
-                    Renormalization::matrix_of(&self.moment, &RenormalizationConfig::default())
-                        * self.grad_c;
+                let nu = Renormalization::matrix_of(&self.moment, cfg) * self.grad_c;
                 let len = nu.norm();
                 if !(len > T::zero()) {
                     return None;
@@ -327,7 +334,7 @@ impl<T: Real, const D: usize> SupportSums<T, D> {
         surface: SurfaceShifting,
         cfg: &RenormalizationConfig<T>,
     ) -> Option<Shift<T, D>> {
-        let dx = self.fickian_shift_at(scale, surface)?;
+        let dx = self.fickian_shift_at(scale, surface, cfg)?;
         let (grad_rho, grad_vel) = self.renormalized_gradients(cfg);
         Some(Shift {
             dx,
@@ -408,6 +415,22 @@ mod tests {
         );
     }
 
+    /// The lattice points (a, b), a in −3..=3 and b in `rows`, with (1, 0) moved to (x1, 0).
+    fn displaced_lattice(
+        rows: std::ops::RangeInclusive<i32>,
+        x1: f64,
+    ) -> impl Iterator<Item = V2> + Clone {
+        (-3..=3).flat_map(move |a| {
+            rows.clone().map(move |b| {
+                if (a, b) == (1, 0) {
+                    V2::new(x1, 0.0)
+                } else {
+                    V2::new(a as f64, b as f64)
+                }
+            })
+        })
+    }
+
     /// Sums (γ, ∇C, M) at the origin of a free-surface row: the lattice of `lattice_sums` below
     /// y = 0 and the row y = 0 itself, with the row's neighbour at x = 1 moved to `x1`.
     fn surface_row_sums(x1: f64) -> SupportSums<f64, 2> {
@@ -418,28 +441,21 @@ mod tests {
         };
         let k = ScaledKernel::<WendlandC2, f64, 2>::new(1.3);
         let mut s = SupportSums::new(request, k.w(0.0));
-        for a in -3..=3 {
-            for b in -3..=0 {
-                let xj = if (a, b) == (1, 0) {
-                    V2::new(x1, 0.0)
-                } else {
-                    V2::new(a as f64, b as f64)
-                };
-                let x_ij = -xj;
-                let r = x_ij.norm();
-                if r == 0.0 || r > k.radius() {
-                    continue;
-                }
-                s.add(
-                    1.0,
-                    k.w(r),
-                    &(x_ij * (-k.f(r))),
-                    &x_ij,
-                    false,
-                    0.0,
-                    &V2::zeros(),
-                );
+        for xj in displaced_lattice(-3..=0, x1) {
+            let x_ij = -xj;
+            let r = x_ij.norm();
+            if r == 0.0 || r > k.radius() {
+                continue;
             }
+            s.add(
+                1.0,
+                k.w(r),
+                &(x_ij * (-k.f(r))),
+                &x_ij,
+                false,
+                0.0,
+                &V2::zeros(),
+            );
         }
         s
     }
@@ -452,6 +468,7 @@ mod tests {
     /// With [`SurfaceShifting::None`] a truncated support is not shifted.
     #[test]
     fn surface_shifting_moves_along_the_free_surface_only() {
+        let cfg = RenormalizationConfig::default();
         let flat = surface_row_sums(1.0);
         assert!(
             flat.truncated() && flat.grad_c.y < -0.1,
@@ -459,18 +476,24 @@ mod tests {
             flat.shepard,
             flat.grad_c
         );
-        assert_eq!(flat.fickian_shift_at(1.0, SurfaceShifting::None), None);
+        assert_eq!(
+            flat.fickian_shift_at(1.0, SurfaceShifting::None, &cfg),
+            None
+        );
         let dx = flat
-            .fickian_shift_at(1.0, SurfaceShifting::Tangential)
+            .fickian_shift_at(1.0, SurfaceShifting::Tangential, &cfg)
             .unwrap();
         assert!(dx.norm() < 1e-14 * flat.grad_c.norm(), "{dx}");
 
         let crowded = surface_row_sums(0.7);
-        assert_eq!(crowded.fickian_shift_at(1.0, SurfaceShifting::None), None);
+        assert_eq!(
+            crowded.fickian_shift_at(1.0, SurfaceShifting::None, &cfg),
+            None
+        );
         let dx = crowded
-            .fickian_shift_at(1.0, SurfaceShifting::Tangential)
+            .fickian_shift_at(1.0, SurfaceShifting::Tangential, &cfg)
             .unwrap();
-        let l = Renormalization::matrix_of(&crowded.moment, &RenormalizationConfig::default());
+        let l = Renormalization::matrix_of(&crowded.moment, &cfg);
         let n = -(l * crowded.grad_c).normalize();
         assert!(n.y > 10f64.to_radians().cos(), "normal {n}");
         assert!(n.dot(&dx).abs() < 1e-14 * dx.norm(), "{dx} along {n}");
@@ -501,23 +524,16 @@ mod tests {
         let k = ScaledKernel::<WendlandC2, f64, 2>::new(1.3);
         let mut s = SupportSums::new(request, k.w(0.0));
         let mut want = V2::zeros();
-        for a in -3..=3 {
-            for b in -3..=3 {
-                let xj = if (a, b) == (1, 0) {
-                    V2::new(0.6, 0.0)
-                } else {
-                    V2::new(a as f64, b as f64)
-                };
-                let x_ij = -xj;
-                let r = x_ij.norm();
-                if r == 0.0 || r > k.radius() {
-                    continue;
-                }
-                let grad = x_ij * (-k.f(r));
-                let vol = 0.9 + 0.01 * a as f64; // symmetric in y
-                s.add(vol, k.w(r), &grad, &x_ij, false, 0.0, &V2::zeros());
-                want -= grad * (p_b / m_i * (v_i * v_i + vol * vol));
+        for xj in displaced_lattice(-3..=3, 0.6) {
+            let x_ij = -xj;
+            let r = x_ij.norm();
+            if r == 0.0 || r > k.radius() {
+                continue;
             }
+            let grad = x_ij * (-k.f(r));
+            let vol = 0.9 + 0.01 * xj.x.round(); // symmetric in y
+            s.add(vol, k.w(r), &grad, &x_ij, false, 0.0, &V2::zeros());
+            want -= grad * (p_b / m_i * (v_i * v_i + vol * vol));
         }
         let a = s.background_pressure_acceleration(p_b, m_i, v_i).unwrap();
         assert!((a - want).norm() <= 1e-12 * want.norm(), "{a} vs {want}");

@@ -157,7 +157,7 @@ pub(crate) fn support_pass<T: Real, const D: usize, K: Kernel, N: NeighborVisito
                         let m = p.mass[i];
                         s.background_pressure_acceleration(p_b, m, m / p.rho[i])
                     }
-                    None => s.fickian_shift_at(scale, models.surface),
+                    None => s.fickian_shift_at(scale, models.surface, &cfg),
                 })
                 .unwrap_or_else(Vector::zeros);
         }

@@ -242,15 +242,14 @@ fn apply_override(root: &mut toml::Value, spec: &str) -> Result<String, SphError
                 .or_insert_with(|| toml::Value::Table(toml::Table::new()));
             continue;
         };
-        let len = table.get(name).and_then(|v| v.as_array()).map(|a| a.len());
-        let entries = match len {
-            Some(len) if i < len => table.get_mut(name).and_then(|v| v.as_array_mut()).unwrap(),
-            _ => {
+        let entries = match table.get_mut(name).and_then(|v| v.as_array_mut()) {
+            Some(entries) if i < entries.len() => entries,
+            other => {
                 return Err(bad(
                     key,
                     format!(
                         "the scene has {} `{name}` entries, so `{name}[{i}]` does not exist",
-                        len.unwrap_or(0)
+                        other.map_or(0, |a| a.len())
                     ),
                 ))
             }

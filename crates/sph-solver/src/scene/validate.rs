@@ -418,11 +418,11 @@ impl Scene {
     /// ([`required_wall_layers`](Self::required_wall_layers)).
     fn check_scheme_requirements(&self) -> Result<(), SphError> {
         let s = self.scheme;
-        let mut fixes: Vec<(&str, String, String)> = Vec::new();
+        let mut fixes: Vec<(String, String, String)> = Vec::new();
         if s.is_riemann() {
             match self.time.integrator {
                 Integrator::Verlet => fixes.push((
-                    "time.integrator",
+                    "time.integrator".into(),
                     "symplectic".into(),
                     format!(
                         "{s} needs `symplectic` or `predictor-corrector`: the leapfrog of \
@@ -433,7 +433,7 @@ impl Scene {
             }
             match self.physics.viscosity {
                 ViscosityName::Artificial => fixes.push((
-                    "physics.viscosity",
+                    "physics.viscosity".into(),
                     "none".into(),
                     format!(
                         "{s} takes its dissipation from the Riemann solver: use `none` or \
@@ -446,7 +446,7 @@ impl Scene {
                 && !(self.inlet.is_empty() && self.outlet.is_empty())
             {
                 fixes.push((
-                    "boundary",
+                    "boundary".into(),
                     "mdbc".into(),
                     format!(
                         "{s} with open boundaries needs mDBC walls: a DBC wall beside a buffer \
@@ -460,7 +460,7 @@ impl Scene {
                 x
                 @ (DiffusionName::Molteni | DiffusionName::Fourtakas | DiffusionName::Antuono) => {
                     fixes.push((
-                        "physics.diffusion",
+                        "physics.diffusion".into(),
                         "none".into(),
                         format!("{s} has no density diffusion (`{x}` is δ-SPH's)"),
                     ))
@@ -470,7 +470,7 @@ impl Scene {
         if let (Some(tank), (need, Some(who))) = (&self.tank, self.required_wall_layers()) {
             if tank.layers < need {
                 fixes.push((
-                    "tank.layers",
+                    "tank.layers".into(),
                     need.to_string(),
                     format!(
                         "{who} needs wall layers across the whole kernel support ({} h = {:.2} \
@@ -482,14 +482,11 @@ impl Scene {
                 ));
             }
         }
-        let obstacle_keys: Vec<String> = (0..self.obstacle.len())
-            .map(|n| format!("obstacle[{n}].layers"))
-            .collect();
         if let (need, Some(who)) = self.required_wall_layers() {
-            for (o, key) in self.obstacle.iter().zip(&obstacle_keys) {
+            for (n, o) in self.obstacle.iter().enumerate() {
                 if o.layers < need {
                     fixes.push((
-                        key,
+                        format!("obstacle[{n}].layers"),
                         need.to_string(),
                         format!(
                             "{who} needs wall layers across the whole kernel support: at least \
@@ -503,7 +500,11 @@ impl Scene {
         if fixes.is_empty() {
             return Ok(());
         }
-        let keys = fixes.iter().map(|f| f.0).collect::<Vec<_>>().join(", ");
+        let keys = fixes
+            .iter()
+            .map(|f| f.0.as_str())
+            .collect::<Vec<_>>()
+            .join(", ");
         let sets = fixes
             .iter()
             .map(|(k, v, _)| format!("--set {k}={v}"))
