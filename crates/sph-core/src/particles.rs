@@ -150,6 +150,43 @@ impl<T: Real, const D: usize> Particles<T, D> {
         *self.normal.last_mut().expect("just pushed") = normal;
     }
 
+    /// The same particles in float type `U` (rounded to nearest when `U` is narrower,
+    /// exact when it is wider).
+    pub fn cast<U: Real>(&self) -> Particles<U, D> {
+        let mut out = Particles::<U, D>::new();
+        self.cast_into(&mut out);
+        out
+    }
+
+    /// [`cast`](Self::cast) into `out`, reusing its allocations.
+    pub fn cast_into<U: Real>(&self, out: &mut Particles<U, D>) {
+        let s = |x: &[T], y: &mut Vec<U>| {
+            y.clear();
+            y.extend(x.iter().map(|v| U::lit(v.to_f64())));
+        };
+        let v = |x: &[Vector<T, D>], y: &mut Vec<Vector<U, D>>| {
+            y.clear();
+            y.extend(x.iter().map(|v| v.map(|c| U::lit(c.to_f64()))));
+        };
+        // no `..`: a field added and not cast does not compile
+        let Particles {
+            pos,
+            vel,
+            rho,
+            mass,
+            pressure,
+            kind,
+            normal,
+        } = self;
+        v(pos, &mut out.pos);
+        v(vel, &mut out.vel);
+        s(rho, &mut out.rho);
+        s(mass, &mut out.mass);
+        s(pressure, &mut out.pressure);
+        out.kind.clone_from(kind);
+        v(normal, &mut out.normal);
+    }
+
     /// Remove particle `i` by moving the last particle into its slot (O(1); order changes).
     pub fn swap_remove(&mut self, i: usize) {
         self.pos.swap_remove(i);

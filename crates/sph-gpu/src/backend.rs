@@ -14,10 +14,17 @@ use std::sync::{Arc, Mutex};
 /// The precision is f32 unless asked otherwise ([`GpuBackend::new`], or `SPH_GPU_PRECISION=f64`
 /// through [`GpuBackend::from_env`]); f64 needs an adapter with `SHADER_F64` and is never
 /// downgraded.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct GpuBackend {
     precision: Precision,
     ctx: Mutex<Option<Arc<GpuContext>>>,
+}
+
+impl Default for GpuBackend {
+    /// f32, the GPU path's default.
+    fn default() -> Self {
+        Self::new(Precision::F32)
+    }
 }
 
 impl GpuBackend {
@@ -43,16 +50,27 @@ impl GpuBackend {
         self.precision
     }
 
-    /// Open (once) and return the device.
+    /// Open (once) and return the device, for the backend's precision.
     pub fn context(&self) -> SphResult<Arc<GpuContext>> {
+        self.context_for(self.precision)
+    }
+
+    /// The precision a scene runs in: its `precision` key where it has one, else the
+    /// backend's.
+    pub fn precision_of(&self, scene: &Scene) -> Precision {
+        scene.precision.unwrap_or(self.precision)
+    }
+
+    /// Open (once per precision) and return the device for `precision`.
+    pub fn context_for(&self, precision: Precision) -> SphResult<Arc<GpuContext>> {
         let mut guard = self
             .ctx
             .lock()
             .map_err(|_| SphError::Other("GPU context lock poisoned".into()))?;
-        if let Some(c) = guard.as_ref() {
+        if let Some(c) = guard.as_ref().filter(|c| c.precision == precision) {
             return Ok(c.clone());
         }
-        let c = GpuContext::new(self.precision)?;
+        let c = GpuContext::new(precision)?;
         *guard = Some(c.clone());
         Ok(c)
     }
@@ -68,7 +86,6 @@ fn run_dim<const D: usize>(
     let mut sim = GpuWcsph::<D>::new(ctx.clone(), scene, particles)?;
     let mut summary = run_simulation(scene, opts, &mut sim)?;
     summary.set_extra("adapter", ctx.describe());
-    summary.set_extra("precision", ctx.precision.as_str());
     summary
         .write(&out)
         .map_err(|e| SphError::Other(e.to_string()))?;
@@ -82,7 +99,7 @@ impl DeviceBackend for GpuBackend {
 
     fn run(&self, scene: &Scene, opts: RunOptions<'_>) -> SphResult<Summary> {
         check_scene(scene)?;
-        let ctx = self.context()?;
+        let ctx = self.context_for(self.precision_of(scene))?;
         match scene.dimension {
             2 => run_dim::<2>(ctx, scene, opts),
             3 => run_dim::<3>(ctx, scene, opts),
@@ -122,7 +139,7 @@ pub fn run_scene(
     }
     scene.validate()?;
     check_scene(scene)?;
-    match backend.context() {
+    match backend.context_for(backend.precision_of(scene)) {
         Ok(ctx) => {
             let s = run_scene_on(scene, opts, Some(backend))?;
             Ok((s, DeviceUsed::Gpu(ctx.describe())))

@@ -4,45 +4,9 @@ use crate::constants::WORKGROUP_SIZE;
 use sph_core::{SphError, SphResult};
 use std::sync::Arc;
 
-/// Floating-point type of the device state.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-pub enum Precision {
-    /// `f32`, every adapter (the default).
-    #[default]
-    F32,
-    /// `f64`, only on adapters with `SHADER_F64` (never emulated, never silently downgraded).
-    F64,
-}
-
-impl Precision {
-    /// `f32` or `f64`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Precision::F32 => "f32",
-            Precision::F64 => "f64",
-        }
-    }
-
-    /// Parse `f32` / `f64`; `key` names the setting in the error.
-    pub fn parse(s: &str, key: &str) -> SphResult<Self> {
-        match s {
-            "f32" => Ok(Precision::F32),
-            "f64" => Ok(Precision::F64),
-            x => Err(SphError::invalid(
-                key,
-                format!("unknown precision `{x}`; expected f32 or f64"),
-            )),
-        }
-    }
-
-    /// Bytes per real.
-    pub fn bytes(self) -> u64 {
-        match self {
-            Precision::F32 => 4,
-            Precision::F64 => 8,
-        }
-    }
-}
+/// Floating-point type of the device state: the scene's [`Precision`] (f32 on every adapter,
+/// f64 only on adapters with `SHADER_F64`, never emulated, never silently downgraded).
+pub use sph_solver::Precision;
 
 /// An open device: adapter description, device and queue, and the precision it was opened for.
 #[derive(Clone, Debug)]

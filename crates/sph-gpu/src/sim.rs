@@ -574,6 +574,9 @@ impl<const D: usize> Simulation<D> for GpuWcsph<D> {
     fn boundary_name(&self) -> &'static str {
         "dbc"
     }
+    fn precision(&self) -> Precision {
+        self.ctx.precision
+    }
     fn time(&self) -> f64 {
         self.time
     }

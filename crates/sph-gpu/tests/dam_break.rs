@@ -63,6 +63,10 @@ fn compare(integrator: &str, extra: &[&str], precision: Precision) -> Option<(f6
     );
     assert_eq!(cpu.fluid_particles, gpu.fluid_particles);
     assert_eq!(gpu.device, "gpu");
+    assert_eq!(
+        gpu.extra.get("precision").and_then(|v| v.as_str()),
+        Some(precision.as_str())
+    );
     let (fc, fg) = (front(&cpu_dir), front(&gpu_dir));
     let dp = 0.05;
     // Observations fall on the first step past each interval, so the two runs observe at times
@@ -120,4 +124,24 @@ fn delta_sph_symplectic_matches_cpu() {
             "mass errors {mc} {mg}"
         );
     }
+}
+
+/// A scene's `precision` key picks the device's float type over the backend's default, and
+/// `summary.json` records the one that ran.
+#[test]
+fn the_scene_precision_key_picks_the_device_float_type() {
+    if common::device(Precision::F64, "precision key").is_none() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let backend = GpuBackend::new(Precision::F32);
+    let sc = scene("gpu", "verlet", &["t_end=0.01", "precision=f64"]);
+    let (s, _) = run_scene(&sc, RunOptions::new(tmp.path()), &backend, &mut |m| {
+        panic!("unexpected fallback: {m}")
+    })
+    .unwrap();
+    assert_eq!(
+        s.extra.get("precision").and_then(|v| v.as_str()),
+        Some("f64")
+    );
 }

@@ -2,19 +2,19 @@
 //! solver (scheme family, kernel type, dimension) with the scene's models as run-time values.
 
 use crate::distributed::{run_distributed, Halo};
-use crate::models::{Device, DiffusionName, RiemannName, SchemeName, ViscosityName};
-use crate::run::{run_simulation, RunOptions};
+use crate::models::{Device, DiffusionName, Precision, RiemannName, SchemeName, ViscosityName};
+use crate::run::{run_simulation, RunOptions, Simulation, Widened};
 use crate::scene::Scene;
 use crate::setup::{eos_of, solver_inputs, SolverInputs};
 use crate::solver::Solver;
 use sph_boundary::BoundaryModel;
-use sph_core::{ParticleKind, Particles, SphError, SphResult};
+use sph_core::{ParticleKind, Particles, Real, SphError, SphResult};
 use sph_io::Summary;
 use sph_kernels::{Kernel, KernelName, WendlandC2};
 use sph_schemes::{
     Antuono, AnyDiffusion, AnyRiemann, AnyViscosity, ArtificialViscosity, FluidScheme, Fourtakas,
     LaminarViscosity, LowDissipationRiemann, Molteni, PressureForm, RaleSph, Reconstruction,
-    RiemannSph, Transport, Wcsph,
+    RiemannSph, Tait, Transport, Wcsph,
 };
 use std::path::Path;
 
@@ -171,51 +171,83 @@ struct Dispatch<'a, 'b, 'c, const D: usize> {
 impl<const D: usize> Dispatch<'_, '_, '_, D> {
     /// The shipped kernel (Wendland C2) runs as its own type; every other kernel runs as the
     /// run-time [`KernelName`], with the same values bit for bit and one branch per kernel
-    /// call, so the build compiles two solvers per scheme and dimension instead of five.
+    /// call, so the build compiles two solvers per scheme and dimension instead of five. An
+    /// f32 run (`precision = "f32"`, WCSPH and δ-SPH only: validated) takes the run-time kernel:
+    /// two more solvers in all, where every scheme and kernel type in f32 doubled the build of
+    /// this crate for a few per cent of speed (README.md, Benchmarks).
     fn run(self) -> SphResult<Summary> {
-        match self.scene.kernel {
-            KernelName::WendlandC2 => {
-                choose_models(WendlandC2, self.scene, self.opts, self.inspect)
+        let Self {
+            scene,
+            opts,
+            inspect,
+        } = self;
+        match (scene.precision.unwrap_or(Precision::F64), scene.kernel) {
+            (Precision::F64, KernelName::WendlandC2) => {
+                choose_models::<f64, _, D>(WendlandC2, scene, opts, inspect)
             }
-            named => choose_models(named, self.scene, self.opts, self.inspect),
+            (Precision::F64, named) => choose_models::<f64, _, D>(named, scene, opts, inspect),
+            (Precision::F32, _) if opts.comm.as_ref().is_some_and(|c| c.size() > 1) => {
+                Err(SphError::invalid(
+                    "precision",
+                    "runs on several ranks are f64 runs: use precision = \"f64\"",
+                ))
+            }
+            (Precision::F32, named) => match scene.scheme {
+                SchemeName::Wcsph | SchemeName::DeltaSph => {
+                    drive::<f32, _, D, _>(named, scene, opts, inspect, wcsph_of::<f32, D>(scene))
+                }
+                // refused by `Scene::validate`
+                SchemeName::Rsph | SchemeName::RaleSph => Err(SphError::invalid(
+                    "precision",
+                    format!("`{}` runs in f64 only", scene.scheme),
+                )),
+            },
         }
     }
 }
 
 /// The viscosity of the scene (validated), as a run-time choice.
-fn viscosity_of(scene: &Scene) -> AnyViscosity<f64> {
+fn viscosity_of<T: Real>(scene: &Scene) -> AnyViscosity<T> {
     let p = &scene.physics;
+    let lit = T::lit;
     match p.viscosity {
-        ViscosityName::Artificial => {
-            AnyViscosity::Artificial(ArtificialViscosity::new(p.alpha, p.beta, 0.01))
-        }
-        ViscosityName::Laminar => {
-            AnyViscosity::Laminar(LaminarViscosity::new(scene.morris_nu(), p.morris_epsilon))
-        }
+        ViscosityName::Artificial => AnyViscosity::Artificial(ArtificialViscosity::new(
+            lit(p.alpha),
+            lit(p.beta),
+            lit(0.01),
+        )),
+        ViscosityName::Laminar => AnyViscosity::Laminar(LaminarViscosity::new(
+            lit(scene.morris_nu()),
+            lit(p.morris_epsilon),
+        )),
         ViscosityName::None => AnyViscosity::None,
     }
 }
 
 /// The density diffusion of the scene (validated), as a run-time choice.
-fn diffusion_of(scene: &Scene) -> AnyDiffusion<f64> {
+fn diffusion_of<T: Real>(scene: &Scene) -> AnyDiffusion<T> {
     let p = &scene.physics;
+    let lit = T::lit;
     let g = scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
     match p.diffusion {
-        DiffusionName::Molteni => AnyDiffusion::Molteni(Molteni::new(p.delta)),
-        DiffusionName::Antuono => AnyDiffusion::Antuono(Antuono::new(p.delta)),
-        DiffusionName::Fourtakas => {
-            AnyDiffusion::Fourtakas(Fourtakas::new(p.delta, p.rho0, g, scene.c0()))
-        }
+        DiffusionName::Molteni => AnyDiffusion::Molteni(Molteni::new(lit(p.delta))),
+        DiffusionName::Antuono => AnyDiffusion::Antuono(Antuono::new(lit(p.delta))),
+        DiffusionName::Fourtakas => AnyDiffusion::Fourtakas(Fourtakas::new(
+            lit(p.delta),
+            lit(p.rho0),
+            lit(g),
+            lit(scene.c0()),
+        )),
         DiffusionName::None => AnyDiffusion::None,
     }
 }
 
 /// The Riemann solver and reconstruction of `rsph` / `rale-sph` (validated by the scene).
-fn riemann_of(scene: &Scene) -> (AnyRiemann<f64>, Reconstruction) {
+fn riemann_of<T: Real>(scene: &Scene) -> (AnyRiemann<T>, Reconstruction) {
     let p = &scene.physics;
     let riemann = match p.riemann {
         RiemannName::LowDissipation => {
-            AnyRiemann::LowDissipation(LowDissipationRiemann::new(p.riemann_eta))
+            AnyRiemann::LowDissipation(LowDissipationRiemann::new(T::lit(p.riemann_eta)))
         }
         RiemannName::Linearised => AnyRiemann::Linearised,
         RiemannName::Hllc => AnyRiemann::Hllc,
@@ -236,34 +268,34 @@ fn transport_of(scene: &Scene) -> Transport {
     }
 }
 
-/// One compiled solver per scheme family, kernel type and dimension: the models inside a scheme
-/// (viscosity, diffusion, q-form, Riemann solver, limiter) are run-time choices, one
-/// predictable branch per pair, which keeps the build to twelve solver instances (three
+/// One compiled solver per scheme family, kernel type and dimension: the models inside a
+/// scheme (viscosity, diffusion, q-form, Riemann solver, limiter) are run-time choices, one
+/// predictable branch per pair, which keeps the f64 build to twelve solver instances (three
 /// families, Wendland C2 or the run-time [`KernelName`], 2D or 3D).
-fn choose_models<K: Kernel, const D: usize>(
+fn choose_models<T: RunFloat, K: Kernel, const D: usize>(
     kernel: K,
     scene: &Scene,
     opts: RunOptions<'_>,
     inspect: Option<&mut Inspect<'_, D>>,
 ) -> SphResult<Summary> {
-    let h = scene.h();
-    let visc = viscosity_of(scene);
+    let h = T::lit(scene.h());
+    let visc = viscosity_of::<T>(scene);
     // the stress term of the transport-velocity formulation (rale-sph's ALE fluxes need none)
     let tvf = scene.background_pressure().is_some();
     match scene.scheme {
         SchemeName::Rsph | SchemeName::RaleSph => {
-            let (riemann, rec) = riemann_of(scene);
+            let (riemann, rec) = riemann_of::<T>(scene);
             let g = scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
-            let rho0_g = scene.physics.rho0 * g;
+            let rho0_g = T::lit(scene.physics.rho0 * g);
             if scene.scheme == SchemeName::RaleSph {
-                let s = RaleSph::<f64, D, _, _, _>::new(
-                    eos_of(scene),
+                let s = RaleSph::<T, D, _, _, _>::new(
+                    eos_of::<T>(scene),
                     riemann,
                     visc,
                     h,
                     transport_of(scene),
                 );
-                drive::<K, D, _>(
+                drive::<T, K, D, _>(
                     kernel,
                     scene,
                     opts,
@@ -271,8 +303,8 @@ fn choose_models<K: Kernel, const D: usize>(
                     s.with_reconstruction(rec).with_hydrostatic(rho0_g),
                 )
             } else {
-                let s = RiemannSph::<f64, D, _, _, _>::new(eos_of(scene), riemann, visc, h);
-                drive::<K, D, _>(
+                let s = RiemannSph::<T, D, _, _, _>::new(eos_of::<T>(scene), riemann, visc, h);
+                drive::<T, K, D, _>(
                     kernel,
                     scene,
                     opts,
@@ -284,21 +316,28 @@ fn choose_models<K: Kernel, const D: usize>(
             }
         }
         SchemeName::Wcsph | SchemeName::DeltaSph => {
-            let s = Wcsph::<f64, D, _, PressureForm, _, _>::new(
-                eos_of(scene),
-                visc,
-                diffusion_of(scene),
-                h,
-            )
-            .with_pressure_form(PressureForm::of_q(scene.physics.pressure_q).unwrap_or_default())
-            .with_transport_velocity(tvf);
-            drive::<K, D, _>(kernel, scene, opts, inspect, s)
+            drive::<T, K, D, _>(kernel, scene, opts, inspect, wcsph_of::<T, D>(scene))
         }
     }
 }
 
+/// WCSPH and δ-SPH: the scheme of the scene in float type `T`.
+type SceneWcsph<T, const D: usize> =
+    Wcsph<T, D, Tait<T>, PressureForm, AnyViscosity<T>, AnyDiffusion<T>>;
+
+fn wcsph_of<T: Real, const D: usize>(scene: &Scene) -> SceneWcsph<T, D> {
+    Wcsph::new(
+        eos_of::<T>(scene),
+        viscosity_of::<T>(scene),
+        diffusion_of::<T>(scene),
+        T::lit(scene.h()),
+    )
+    .with_pressure_form(PressureForm::of_q(scene.physics.pressure_q).unwrap_or_default())
+    .with_transport_velocity(scene.background_pressure().is_some())
+}
+
 /// Build the solver for one combination of models, and run it.
-fn drive<K, const D: usize, S>(
+fn drive<T, K, const D: usize, S>(
     kernel: K,
     scene: &Scene,
     opts: RunOptions<'_>,
@@ -306,18 +345,19 @@ fn drive<K, const D: usize, S>(
     scheme: S,
 ) -> SphResult<Summary>
 where
+    T: RunFloat,
     K: Kernel,
-    S: FluidScheme<f64, D>,
+    S: FluidScheme<T, D>,
 {
     let SolverInputs {
         particles,
         params,
         boundary,
         zones,
-    } = solver_inputs::<D>(scene)?;
+    } = solver_inputs::<T, D>(scene)?;
     let buffers = particles.count(ParticleKind::Buffer);
     let mut solver =
-        Solver::<f64, D, K, S>::with_kernel(kernel, particles, params, scheme, boundary)?;
+        Solver::<T, D, K, S>::with_kernel(kernel, particles, params, scheme, boundary)?;
     if !zones.is_empty() {
         // an inlet can fill the domain by its own buffer before the outlet drains anything
         solver = solver.with_open_boundaries(zones, 2 * buffers)?;
@@ -326,35 +366,74 @@ where
     if let Some(r) = opts.resume.as_mut() {
         solver.load_checkpoint(r)?;
     }
-    if let Some(comm) = opts.comm.clone() {
-        let radius = solver.kernel().radius();
-        let p = solver.particles();
-        // mDBC: a wall's density comes from the fluid around its mirror point x + 2n
-        let wall_reach = if solver.boundary().ghost_nodes().is_some() {
-            (0..p.len())
-                .filter(|&i| p.kind[i] == ParticleKind::Boundary)
-                .map(|i| p.normal[i].norm())
-                .fold(0.0, f64::max)
-        } else {
-            0.0
-        };
-        let halo = Halo::<D>::new(
-            comm.clone(),
-            radius,
-            Halo::<D>::width_for(radius, wall_reach),
-            solver.params().periodicity,
-        )?;
-        solver = solver.with_exchange(Box::new(halo))?;
-        let (summary, gathered) = run_distributed(scene, opts, &mut solver, comm)?;
-        // rank 0 inspects every rank's particles, by id
-        if let (Some(f), Some(g)) = (inspect, gathered) {
-            f(&g.particles);
+    T::run(scene, opts, solver, inspect)
+}
+
+/// How a built solver of float type `Self` runs: f64 on one rank or on several, f32 on one,
+/// seen by the run loop through f64 host arrays ([`Widened`]).
+trait RunFloat: Real {
+    fn run<K: Kernel, S: FluidScheme<Self, D>, const D: usize>(
+        scene: &Scene,
+        opts: RunOptions<'_>,
+        solver: Solver<Self, D, K, S>,
+        inspect: Option<&mut Inspect<'_, D>>,
+    ) -> SphResult<Summary>;
+}
+
+impl RunFloat for f64 {
+    fn run<K: Kernel, S: FluidScheme<f64, D>, const D: usize>(
+        scene: &Scene,
+        opts: RunOptions<'_>,
+        mut solver: Solver<f64, D, K, S>,
+        inspect: Option<&mut Inspect<'_, D>>,
+    ) -> SphResult<Summary> {
+        if let Some(comm) = opts.comm.clone() {
+            let radius = solver.kernel().radius();
+            let p = solver.particles();
+            // mDBC: a wall's density comes from the fluid around its mirror point x + 2n
+            let wall_reach = if solver.boundary().ghost_nodes().is_some() {
+                (0..p.len())
+                    .filter(|&i| p.kind[i] == ParticleKind::Boundary)
+                    .map(|i| p.normal[i].norm())
+                    .fold(0.0, f64::max)
+            } else {
+                0.0
+            };
+            let halo = Halo::<D>::new(
+                comm.clone(),
+                radius,
+                Halo::<D>::width_for(radius, wall_reach),
+                solver.params().periodicity,
+            )?;
+            solver = solver.with_exchange(Box::new(halo))?;
+            let (summary, gathered) = run_distributed(scene, opts, &mut solver, comm)?;
+            // rank 0 inspects every rank's particles, by id
+            if let (Some(f), Some(g)) = (inspect, gathered) {
+                f(&g.particles);
+            }
+            return Ok(summary);
         }
-        return Ok(summary);
+        let summary = run_simulation(scene, opts, &mut solver)?;
+        if let Some(f) = inspect {
+            f(solver.particles());
+        }
+        Ok(summary)
     }
-    let summary = run_simulation(scene, opts, &mut solver)?;
-    if let Some(f) = inspect {
-        f(solver.particles());
+}
+
+impl RunFloat for f32 {
+    fn run<K: Kernel, S: FluidScheme<f32, D>, const D: usize>(
+        scene: &Scene,
+        opts: RunOptions<'_>,
+        solver: Solver<f32, D, K, S>,
+        inspect: Option<&mut Inspect<'_, D>>,
+    ) -> SphResult<Summary> {
+        // one rank (several are refused in `Dispatch::run`): the ordinary program
+        let mut sim = Widened::new(solver);
+        let summary = run_simulation(scene, opts, &mut sim)?;
+        if let Some(f) = inspect {
+            f(sim.host()?.particles);
+        }
+        Ok(summary)
     }
-    Ok(summary)
 }

@@ -35,8 +35,8 @@ pub mod state;
 pub use dispatch::{run_scene, run_scene_inspect, run_scene_on, DeviceBackend, Inspect, Inspector};
 pub use models::{
     from_word, word, BoundaryName, DensityMode, Device, DiffusionName, EosName, InitialField,
-    Integrator, KernelCorrection, MorrisNormalisation, PressureOffset, RiemannName, SchemeName,
-    TransportVelocity, ViscosityName, WallVelocity,
+    Integrator, KernelCorrection, MorrisNormalisation, Precision, PressureOffset, RiemannName,
+    SchemeName, TransportVelocity, ViscosityName, WallVelocity,
 };
 pub use run::{prepare_restart, run_simulation, HostState, Progress, RunOptions, Simulation};
 pub use scene::{Scene, BUILTIN_SCENES};

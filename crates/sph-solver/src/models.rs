@@ -47,6 +47,7 @@ display_as_word!(
     SchemeName,
     BoundaryName,
     Device,
+    Precision,
     EosName,
     ViscosityName,
     DiffusionName,
@@ -107,6 +108,52 @@ pub enum Device {
     Cpu,
     /// The wgpu path of `sph-gpu` (a build with the `gpu` feature).
     Gpu,
+}
+
+/// The float type a run computes in (scene key `precision`): every per-particle field, the
+/// pair terms and the time step. The CPU solver runs f64 unless a scene asks for f32; the GPU
+/// path runs f32 unless a scene (or `SPH_GPU_PRECISION`) asks for f64. Output is f64 either
+/// way: an f32 run hands its particles to the observables and frames widened, exactly.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Precision {
+    /// Single precision: half the memory traffic of f64, 24-bit mantissa (ε = 6.0e-8), so a
+    /// position |x| carries an absolute rounding of about ε |x| per step.
+    #[serde(rename = "f32")]
+    F32,
+    /// Double precision (ε = 1.1e-16).
+    #[serde(rename = "f64")]
+    F64,
+}
+
+impl Precision {
+    /// `f32` or `f64`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+        }
+    }
+
+    /// Parse `f32` / `f64` outside a scene file; `key` names the setting in the error.
+    pub fn parse(s: &str, key: &str) -> SphResult<Self> {
+        from_word(key, s)
+    }
+
+    /// Bytes per real.
+    pub fn bytes(self) -> u64 {
+        match self {
+            Precision::F32 => 4,
+            Precision::F64 => 8,
+        }
+    }
+
+    /// Machine epsilon, the spacing of the floats just above 1.
+    pub fn epsilon(self) -> f64 {
+        match self {
+            Precision::F32 => f32::EPSILON as f64,
+            Precision::F64 => f64::EPSILON,
+        }
+    }
 }
 
 /// The equation of state (scene key `physics.eos`).

@@ -3,14 +3,14 @@
 
 use crate::checkpoint::{io_err, LoopState};
 use crate::distributed::{Communicator, HaloStats};
-use crate::models::{word, Device};
+use crate::models::{word, Device, Precision};
 use crate::observe::{Observer, TaylorGreen};
 use crate::scene::Scene;
 use crate::setup::{periodicity_of, vec_of};
 use crate::solver::Solver;
 use crate::state::ParticleState;
 use sph_boundary::BoundaryModel;
-use sph_core::{ParticleKind, Particles, SphError, SphResult, Vector};
+use sph_core::{ParticleKind, Particles, Real, SphError, SphResult, Vector};
 use sph_io::{CheckpointReader, CheckpointWriter, PvdEntry, CHECKPOINT_NAME};
 use sph_io::{CsvWriter, Frame, FrameWriter, RunStatus, Summary};
 use sph_kernels::{Kernel, ScaledKernel};
@@ -116,7 +116,7 @@ fn write_checkpoint<const D: usize>(
 ) -> SphResult<()> {
     let text = toml::to_string(scene)
         .map_err(|e| SphError::Other(format!("checkpoint: cannot write the scene: {e}")))?;
-    let mut w = CheckpointWriter::new(8, D as u8);
+    let mut w = CheckpointWriter::new(sim.precision().bytes() as u8, D as u8);
     w.bytes("scene", text.as_bytes());
     let base = scene
         .base_dir
@@ -139,6 +139,10 @@ pub trait Simulation<const D: usize> {
     fn kernel_name(&self) -> &'static str;
     /// Boundary model name.
     fn boundary_name(&self) -> &'static str;
+    /// The float type the simulation computes in (`summary.json`'s `precision`).
+    fn precision(&self) -> Precision {
+        Precision::F64
+    }
     /// Simulated time (s).
     fn time(&self) -> f64;
     /// Steps taken.
@@ -277,6 +281,80 @@ where
     }
 }
 
+/// A CPU solver in f32 (`precision = "f32"`), seen by the run loop through f64 host arrays:
+/// the particles are widened, exactly, when the run loop asks for them (observables, frames,
+/// probes), at most once per step, so observables and output are those of an f64 run of the
+/// same particles. Checkpoints hold the f32 values widened, so a restart continues bit for bit.
+pub(crate) struct Widened<const D: usize, K: Kernel, S: FluidScheme<f32, D>> {
+    solver: Solver<f32, D, K, S>,
+    host: Particles<f64, D>,
+    /// The step the host arrays hold (`None`: not filled yet).
+    host_step: Option<u64>,
+}
+
+impl<const D: usize, K: Kernel, S: FluidScheme<f32, D>> Widened<D, K, S> {
+    pub(crate) fn new(solver: Solver<f32, D, K, S>) -> Self {
+        Self {
+            solver,
+            host: Particles::new(),
+            host_step: None,
+        }
+    }
+}
+
+impl<const D: usize, K: Kernel, S: FluidScheme<f32, D>> Simulation<D> for Widened<D, K, S> {
+    fn scheme_name(&self) -> &'static str {
+        FluidScheme::<f32, D>::name(self.solver.scheme())
+    }
+    fn kernel_name(&self) -> &'static str {
+        self.solver.kernel().kernel().name()
+    }
+    fn boundary_name(&self) -> &'static str {
+        self.solver.boundary().name()
+    }
+    fn precision(&self) -> Precision {
+        Precision::F32
+    }
+    fn time(&self) -> f64 {
+        self.solver.time()
+    }
+    fn steps(&self) -> u64 {
+        self.solver.steps()
+    }
+    fn force_evaluations(&self) -> u64 {
+        self.solver.force_evaluations()
+    }
+    fn step(&mut self) -> SphResult<f64> {
+        self.solver.step().map(f32::to_f64)
+    }
+    fn host(&mut self) -> SphResult<HostState<'_, D>> {
+        let step = self.solver.steps();
+        if self.host_step != Some(step) {
+            self.solver.particles().cast_into(&mut self.host);
+            self.host_step = Some(step);
+        }
+        Ok(HostState {
+            particles: &self.host,
+            ids: self.solver.ids(),
+        })
+    }
+    fn open_flux(&self) -> Option<(f64, f64)> {
+        (!self.solver.open_boundaries().is_empty()).then(|| {
+            (
+                self.solver.inflow_mass().to_f64(),
+                self.solver.outflow_mass().to_f64(),
+            )
+        })
+    }
+    fn save_checkpoint(&self, w: &mut CheckpointWriter) -> SphResult<()> {
+        self.solver.save_checkpoint(w)
+    }
+    fn load_checkpoint(&mut self, r: &mut CheckpointReader) -> SphResult<()> {
+        self.host_step = None;
+        self.solver.load_checkpoint(r)
+    }
+}
+
 /// Run any [`Simulation`] of `scene` to `t_end`: observables, VTK frames, progress and
 /// `summary.json` (always written, with `status: failed` and the error if the run diverged).
 /// The simulation is a trait object: the run loop is compiled once per dimension rather than
@@ -376,7 +454,7 @@ pub fn run_simulation<const D: usize>(
     let mut probes = crate::probes::Probes::<D>::new(
         scene,
         &out,
-        periodicity_of::<D>(scene)?,
+        periodicity_of::<f64, D>(scene)?,
         &csv,
         resume.as_ref().map_or(0.0, |r| r.next_probe),
     )?;
@@ -575,6 +653,7 @@ pub fn run_simulation<const D: usize>(
     summary.wall_seconds = wall;
     summary.particle_steps_per_second = n * sim.steps() as f64 / wall.max(1e-9);
     summary.force_evaluations_per_second = n * sim.force_evaluations() as f64 / wall.max(1e-9);
+    summary.set_extra("precision", sim.precision().as_str());
     let mass = sim
         .host()
         .map(|h| h.particles.total_mass(ParticleKind::Fluid))

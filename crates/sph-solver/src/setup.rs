@@ -17,7 +17,12 @@ use sph_schemes::{EquationOfState, Tait};
 
 /// A scene's coordinate list (D entries) as a vector.
 pub(crate) fn vec_of<const D: usize>(v: &[f64]) -> Vector<f64, D> {
-    Vector::<f64, D>::from_fn(|k, _| v[k])
+    real_vec_of::<f64, D>(v)
+}
+
+/// A scene's coordinate list (D entries) as a vector of `T`.
+pub(crate) fn real_vec_of<T: Real, const D: usize>(v: &[f64]) -> Vector<T, D> {
+    Vector::<T, D>::from_fn(|k, _| T::lit(v[k]))
 }
 
 /// Particles of the scene: fluid blocks (hydrostatic density if asked) and tank walls.
@@ -26,7 +31,7 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
     let rho0 = scene.physics.rho0;
     let mass = rho0 * dp.powi(D as i32);
     let g = scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
-    let eos = eos_of(scene);
+    let eos = eos_of::<f64>(scene);
     let hydro = scene
         .physics
         .hydrostatic_init
@@ -197,7 +202,7 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
             p.push_wall(x, v, rho0, mass, n);
         }
     }
-    for z in open_zones_of::<D>(scene)? {
+    for z in open_zones_of::<f64, D>(scene)? {
         let v = match z.velocity {
             OpenVelocity::Fixed(v) => v,
             _ => Vector::zeros(),
@@ -217,7 +222,7 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
             p.push(x, v, rho, mass, ParticleKind::Buffer);
         }
     }
-    let per = periodicity_of::<D>(scene)?;
+    let per = periodicity_of::<f64, D>(scene)?;
     if let Some(i) = (0..p.len()).find(|&i| per.wrap(&p.pos[i]) != p.pos[i]) {
         return Err(SphError::invalid(
             "domain",
@@ -236,13 +241,13 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
     Ok(p)
 }
 
-/// The scene's `[[inlet]]` and `[[outlet]]` zones (validated by the scene).
-pub fn open_zones_of<const D: usize>(scene: &Scene) -> SphResult<Vec<OpenBoundary<f64, D>>> {
-    let zone = |kind: OpenKind, z: &OpenSpec| -> SphResult<OpenBoundary<f64, D>> {
+/// The scene's `[[inlet]]` and `[[outlet]]` zones (validated by the scene), in float type `T`.
+pub fn open_zones_of<T: Real, const D: usize>(scene: &Scene) -> SphResult<Vec<OpenBoundary<T, D>>> {
+    let zone = |kind: OpenKind, z: &OpenSpec| -> SphResult<OpenBoundary<T, D>> {
         // defaults: an outlet's velocity is zero-gradient (an inlet must name one; validated),
         // an inlet's pressure extrapolated and an outlet's 0
         let velocity = match &z.velocity {
-            Some(OpenVelocitySpec::Fixed(v)) => OpenVelocity::Fixed(vec_of::<D>(v)),
+            Some(OpenVelocitySpec::Fixed(v)) => OpenVelocity::Fixed(real_vec_of::<T, D>(v)),
             Some(OpenVelocitySpec::Rule(OpenVelocityRule::Extrapolated)) => {
                 OpenVelocity::Extrapolated
             }
@@ -251,7 +256,7 @@ pub fn open_zones_of<const D: usize>(scene: &Scene) -> SphResult<Vec<OpenBoundar
             }
         };
         let pressure = match (&z.pressure, kind) {
-            (Some(OpenPressureSpec::Fixed(p)), _) => OpenPressure::Fixed(*p),
+            (Some(OpenPressureSpec::Fixed(p)), _) => OpenPressure::Fixed(T::lit(*p)),
             (Some(OpenPressureSpec::Rule(OpenPressureRule::Hydrostatic)), _) => {
                 OpenPressure::Hydrostatic
             }
@@ -260,18 +265,18 @@ pub fn open_zones_of<const D: usize>(scene: &Scene) -> SphResult<Vec<OpenBoundar
             }
             (Some(OpenPressureSpec::Rule(OpenPressureRule::Extrapolated)), _)
             | (None, OpenKind::Inlet) => OpenPressure::Extrapolated,
-            (None, OpenKind::Outlet) => OpenPressure::Fixed(0.0),
+            (None, OpenKind::Outlet) => OpenPressure::Fixed(T::zero()),
         };
         let b = OpenBoundary::new(
             kind,
-            vec_of::<D>(&z.min),
-            vec_of::<D>(&z.max),
-            vec_of::<D>(&z.normal),
+            real_vec_of::<T, D>(&z.min),
+            real_vec_of::<T, D>(&z.max),
+            real_vec_of::<T, D>(&z.normal),
             velocity,
             pressure,
         )?;
         Ok(match z.water_level {
-            Some(l) => b.with_water_level(l, D - 1),
+            Some(l) => b.with_water_level(T::lit(l), D - 1),
             None => b,
         })
     };
@@ -285,13 +290,15 @@ pub fn open_zones_of<const D: usize>(scene: &Scene) -> SphResult<Vec<OpenBoundar
     Ok(out)
 }
 
-pub(crate) fn periodicity_of<const D: usize>(scene: &Scene) -> SphResult<Periodicity<f64, D>> {
+pub(crate) fn periodicity_of<T: Real, const D: usize>(
+    scene: &Scene,
+) -> SphResult<Periodicity<T, D>> {
     let axes = scene.periodic_axes();
     match &scene.domain {
         Some(d) if axes.iter().any(|p| *p) => Periodicity::new(
             std::array::from_fn(|k| axes[k]),
-            vec_of::<D>(&d.min),
-            vec_of::<D>(&d.max),
+            real_vec_of::<T, D>(&d.min),
+            real_vec_of::<T, D>(&d.max),
         ),
         _ => Ok(Periodicity::none()),
     }
@@ -329,50 +336,60 @@ impl<T: Real, const D: usize> Default for SolverParams<T, D> {
 }
 
 /// What a solver of the scene is built from, whatever its kernel and scheme: the particles,
-/// the parameters, the boundary model and the open boundaries.
-pub(crate) struct SolverInputs<const D: usize> {
-    pub particles: Particles<f64, D>,
-    pub params: SolverParams<f64, D>,
+/// the parameters, the boundary model and the open boundaries, in the run's float type `T`.
+pub(crate) struct SolverInputs<T: Real, const D: usize> {
+    pub particles: Particles<T, D>,
+    pub params: SolverParams<T, D>,
     pub boundary: AnyBoundary,
-    pub zones: Vec<OpenBoundary<f64, D>>,
+    pub zones: Vec<OpenBoundary<T, D>>,
 }
 
-// Not inlined into `drive`: it is compiled once per dimension rather than per kernel and scheme.
+// Not inlined into `drive`: it is compiled once per float type and dimension rather than per
+// kernel and scheme.
 #[inline(never)]
-pub(crate) fn solver_inputs<const D: usize>(scene: &Scene) -> SphResult<SolverInputs<D>> {
+pub(crate) fn solver_inputs<T: Real, const D: usize>(
+    scene: &Scene,
+) -> SphResult<SolverInputs<T, D>> {
+    let lit = T::lit;
     Ok(SolverInputs {
-        particles: build_particles::<D>(scene)?,
+        // built in f64 (geometry, hydrostatic densities, initial fields) and rounded once
+        particles: build_particles::<D>(scene)?.cast::<T>(),
         params: SolverParams {
-            gravity: vec_of::<D>(&scene.gravity()),
-            gravity_ramp: scene.physics.gravity_ramp,
-            cfl: scene.time.cfl,
+            gravity: real_vec_of::<T, D>(&scene.gravity()),
+            gravity_ramp: scene.physics.gravity_ramp.map(lit),
+            cfl: lit(scene.time.cfl),
             integrator: scene.time.integrator,
             verlet_interval: scene.time.verlet_interval,
-            dt_fixed: scene.time.dt_fixed,
+            dt_fixed: scene.time.dt_fixed.map(lit),
             density: scene.physics.density,
-            periodicity: periodicity_of::<D>(scene)?,
+            periodicity: periodicity_of::<T, D>(scene)?,
             resort_interval: scene.time.resort_interval,
-            surface_shepard: scene.physics.surface_shepard,
+            surface_shepard: lit(scene.physics.surface_shepard),
             wall_velocity: scene.physics.wall_velocity,
-            shifting: scene.physics.shifting,
+            shifting: lit(scene.physics.shifting),
             shifting_surface: scene.physics.shifting_surface,
             kernel_correction: scene.physics.kernel_correction,
-            background_pressure: scene.background_pressure(),
+            background_pressure: scene.background_pressure().map(lit),
             pressure_offset: scene.physics.pressure_offset,
         },
         boundary: match scene.boundary {
             BoundaryName::Dbc => AnyBoundary::Dbc(Dbc),
             BoundaryName::Mdbc => AnyBoundary::Mdbc(Mdbc::default()),
         },
-        zones: open_zones_of::<D>(scene)?,
+        zones: open_zones_of::<T, D>(scene)?,
     })
 }
 
-/// The equation of state of the scene: Tait with γ = 1 for `linear`.
-pub(crate) fn eos_of(scene: &Scene) -> Tait<f64> {
+/// The equation of state of the scene in float type `T`: Tait with γ = 1 for `linear`.
+pub(crate) fn eos_of<T: Real>(scene: &Scene) -> Tait<T> {
     let gamma = match scene.physics.eos {
         EosName::Linear => 1,
         EosName::Tait => scene.physics.gamma,
     };
-    Tait::new(scene.physics.rho0, scene.c0(), gamma, scene.physics.p0)
+    Tait::new(
+        T::lit(scene.physics.rho0),
+        T::lit(scene.c0()),
+        gamma,
+        T::lit(scene.physics.p0),
+    )
 }

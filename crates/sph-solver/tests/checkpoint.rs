@@ -192,16 +192,33 @@ fn a_restarted_dam_break_continues_bit_for_bit() {
     restart_matches_straight_run("dam_break_2d", &sets, 0.0025, &["front.csv"]);
 }
 
+/// The open channel of the restart tests, to a time after particles entered and left.
+const RESTART_CHANNEL: [&str; 5] = [
+    "dp=0.05",
+    "t_end=0.12",
+    "output.frame_interval=0.03",
+    "output.observe_interval=0.02",
+    "observables.profile_times=[0.04, 0.1]",
+];
+
 #[test]
 fn a_restarted_open_channel_continues_bit_for_bit() {
     // particles enter and leave between the checkpoint and the end
-    let sets = [
-        "dp=0.05",
-        "t_end=0.12",
-        "output.frame_interval=0.03",
-        "output.observe_interval=0.02",
-        "observables.profile_times=[0.04, 0.1]",
-    ];
+    restart_matches_straight_run(
+        "channel_inlet_outlet_2d",
+        &RESTART_CHANNEL,
+        0.07,
+        &["flux.csv", "profile.csv"],
+    );
+}
+
+/// `precision = "f32"`: the checkpoint holds the f32 state widened to f64, exactly, so the
+/// restart continues bit for bit too; the channel takes f32 through the open boundaries.
+#[test]
+fn a_restarted_f32_run_continues_bit_for_bit() {
+    let sets = [DAM, &["output.frame_interval=0.0005", "precision=f32"]].concat();
+    restart_matches_straight_run("dam_break_2d", &sets, 0.0025, &["front.csv"]);
+    let sets = [RESTART_CHANNEL.as_slice(), &["precision=f32"]].concat();
     restart_matches_straight_run(
         "channel_inlet_outlet_2d",
         &sets,

@@ -20,7 +20,7 @@ fn out_dir(name: &str) -> PathBuf {
 
 /// Mean and max |Z_sim(T − shift) − Z_exp(T)| over the experimental points after T = 0 (the
 /// comparison lives in `sph_io::compare`, shared with the accuracy benchmark `sph-bench`).
-fn front_error(dir: &std::path::Path, summary: &Summary) -> (f64, f64) {
+pub(crate) fn front_error(dir: &std::path::Path, summary: &Summary) -> (f64, f64) {
     let a = summary.extra_f64("column_width").unwrap();
     let g = summary.extra_f64("gravity").unwrap();
     let sim = read_csv(dir.join("front.csv")).unwrap();
@@ -103,8 +103,8 @@ fn dam_break(name: &str, extra: &[&str]) -> (f64, f64, Summary) {
 // Tolerances: the published Martin & Moyce front data differ between digitisations by up to
 // 0.065 in Z (refdata README, cross-check 4), and at the test resolution dp = a/20 the front is
 // resolved to one spacing, 0.05 in Z; their sum bounds the mean error, twice it the largest.
-const MEAN_TOL: f64 = 0.065 + 0.05;
-const MAX_TOL: f64 = 2.0 * (0.065 + 0.05);
+pub(crate) const MEAN_TOL: f64 = 0.065 + 0.05;
+pub(crate) const MAX_TOL: f64 = 2.0 * (0.065 + 0.05);
 
 #[test]
 fn front_matches_martin_moyce_with_each_integrator() {

@@ -15,6 +15,7 @@ mod kernel_correction;
 mod neighbor_seam;
 mod open_boundaries;
 mod particle_state;
+mod precision;
 mod probes;
 mod taylor_green;
 mod tvf;

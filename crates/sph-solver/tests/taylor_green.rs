@@ -90,6 +90,23 @@ fn reference_table_is_the_exact_decay() {
     assert!((m - 0.963).abs() < 1e-3, "m = {m}");
 }
 
+/// The decay-rate error of `decay.csv`'s columns `t`, `max_speed`: the least-squares slope of
+/// ln u_max(t) over the exact rate b = −8π²/Re, minus one.
+pub(crate) fn decay_rate_error(t: &[f64], um: &[f64]) -> f64 {
+    let n = t.len() as f64;
+    let (mt, mu) = (
+        t.iter().sum::<f64>() / n,
+        um.iter().map(|u| u.ln()).sum::<f64>() / n,
+    );
+    let slope = t
+        .iter()
+        .zip(um)
+        .map(|(t, u)| (t - mt) * (u.ln() - mu))
+        .sum::<f64>()
+        / t.iter().map(|t| (t - mt) * (t - mt)).sum::<f64>();
+    slope / (-8.0 * PI * PI / RE) - 1.0
+}
+
 struct Decay {
     /// max over the run of |u_max / (U e^{λbt}) − 1|.
     err_vs_lattice: f64,
@@ -366,19 +383,7 @@ fn shipped_scene_beats_pysph_and_decays_within_the_lattice_bound() {
         csv.column("max_speed").unwrap(),
         csv.column("l1").unwrap(),
     );
-    let n = t.len() as f64;
-    let (mt, mu) = (
-        t.iter().sum::<f64>() / n,
-        um.iter().map(|u| u.ln()).sum::<f64>() / n,
-    );
-    let slope = t
-        .iter()
-        .zip(&um)
-        .map(|(t, u)| (t - mt) * (u.ln() - mu))
-        .sum::<f64>()
-        / t.iter().map(|t| (t - mt) * (t - mt)).sum::<f64>();
-    let b = -8.0 * PI * PI / RE;
-    let rate_error = slope / b - 1.0;
+    let rate_error = decay_rate_error(&t, &um);
     let m = lattice_moment(1.3);
     // Ma = U/c0 with U = 1
     let mach = 1.0 / scene.physics.c0.expect("the scene sets c0");

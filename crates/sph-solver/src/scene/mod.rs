@@ -9,7 +9,7 @@
 
 use crate::models::{
     BoundaryName, DensityMode, Device, DiffusionName, EosName, InitialField, Integrator,
-    KernelCorrection, MorrisNormalisation, PressureOffset, RiemannName, SchemeName,
+    KernelCorrection, MorrisNormalisation, Precision, PressureOffset, RiemannName, SchemeName,
     TransportVelocity, ViscosityName, WallVelocity,
 };
 use serde::{Deserialize, Serialize};
@@ -94,6 +94,10 @@ pub struct Scene {
     /// `cpu` (default) or `gpu`.
     #[serde(default)]
     pub device: Device,
+    /// `f64` or `f32` ([`Precision`]): the float type the solver computes in. Unset: f64 on
+    /// the CPU, f32 on the GPU (or `SPH_GPU_PRECISION`).
+    #[serde(default)]
+    pub precision: Option<Precision>,
     /// Physical and model parameters.
     #[serde(default)]
     pub physics: Physics,

@@ -282,6 +282,7 @@ fn unknown_model_names_name_the_key_and_list_the_words() {
         ),
         (DAM, "boundary=ghost", "boundary", &["dbc", "mdbc"]),
         (DAM, "device=tpu", "device", &["cpu", "gpu"]),
+        (DAM, "precision=f16", "precision", &["f32", "f64"]),
         (DAM, "physics.eos=cole", "physics.eos", &["tait", "linear"]),
         (
             DAM,
@@ -674,7 +675,9 @@ min = [0.0, 0.0]
 max = [1.0, 1.0]
 "#;
     let scene = Scene::parse(text, &[]).unwrap();
-    let from_scene = crate::setup::solver_inputs::<2>(&scene).unwrap().params;
+    let from_scene = crate::setup::solver_inputs::<f64, 2>(&scene)
+        .unwrap()
+        .params;
     let default = crate::SolverParams::<f64, 2>::default();
     assert_eq!(format!("{from_scene:?}"), format!("{default:?}"));
 }

@@ -234,6 +234,38 @@ impl Scene {
                 "the scene needs a [tank] (min, max) or a [domain] (min, max, periodic)",
             )
         })?;
+        if self.precision == Some(Precision::F32)
+            && self.device == Device::Cpu
+            && !matches!(self.scheme, SchemeName::Wcsph | SchemeName::DeltaSph)
+        {
+            return Err(bad(
+                "precision",
+                format!(
+                    "the CPU solver runs `{}` in f64 only (f32: wcsph and delta-sph): use \
+                     --set precision=f64",
+                    self.scheme
+                ),
+            ));
+        }
+        if self.precision == Some(Precision::F32) && self.device == Device::Cpu {
+            // positions are f32 too: each update of a coordinate x rounds by up to ε|x|/2, which
+            // must stay far below a step's displacement (≈ 0.03 dp at CFL 0.2 and |v| = 0.1 c0)
+            // and, summed over 1e4 steps, below 1 % of dp: ε |x| ≤ 1e-4 dp (docs/stability.md,
+            // "Precision far from the origin")
+            let far = lo.iter().chain(&hi).fold(0.0f64, |m, x| m.max(x.abs()));
+            let rounding = Precision::F32.epsilon() * far;
+            if rounding > 1e-4 * self.dp {
+                return Err(bad(
+                    "precision",
+                    format!(
+                        "f32 positions up to {far} m from the origin round by {rounding:.2e} m, \
+                         {:.1e} dp (more than 1e-4 dp): move the scene nearer the origin or use \
+                         precision = \"f64\"",
+                        rounding / self.dp
+                    ),
+                ));
+            }
+        }
         if let Some(tank) = &self.tank {
             if tank.min.len() != d || tank.max.len() != d {
                 return Err(bad("tank", format!("min and max need {d} components")));

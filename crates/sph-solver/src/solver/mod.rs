@@ -93,7 +93,9 @@ pub struct SolverParams<T: Real, const D: usize> {
 /// Time, step counts and the integrator's bookkeeping.
 #[derive(Clone, Copy, Debug)]
 struct Clock<T> {
-    time: T,
+    /// Simulated time, in f64 whatever `T`: an f32 clock would add Δt ≈ 1e-4 s to t ≈ 10 s with
+    /// a rounding of 1e-6 s, a 1 % error per step.
+    time: f64,
     steps: u64,
     force_evaluations: u64,
     last_dt: T,
@@ -301,8 +303,8 @@ where
         self.core.step(&self.physics)
     }
 
-    /// Simulated time.
-    pub fn time(&self) -> T {
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
         self.core.clock.time
     }
     /// Steps taken.
@@ -446,7 +448,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
             neighbors,
             open: OpenFlow::closed(n as u32),
             clock: Clock {
-                time: T::zero(),
+                time: 0.0,
                 steps: 0,
                 force_evaluations: 0,
                 last_dt: T::zero(),
@@ -548,10 +550,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
             needs_resort,
             halo_current: _,
         } = self.clock;
-        w.f64s(
-            "clock",
-            &[time.to_f64(), last_dt.to_f64(), next_dt.to_f64()],
-        );
+        w.f64s("clock", &[time, last_dt.to_f64(), next_dt.to_f64()]);
         w.u64s(
             "clock_counts",
             &[
@@ -618,7 +617,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         self.state = state;
         self.state.reserve(extra);
         self.clock = Clock {
-            time: T::lit(time),
+            time,
             steps,
             force_evaluations,
             last_dt: T::lit(last_dt),
@@ -640,7 +639,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
     fn at(&self) -> At<'_> {
         At {
             step: self.clock.steps,
-            time: self.clock.time.to_f64(),
+            time: self.clock.time,
             ids: &self.state.ids,
         }
     }
@@ -700,6 +699,11 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         Ok(u[0])
     }
 
+    /// The time `dt` after the clock's, in the solver's float type (for the gravity ramp).
+    fn time_at(&self, dt: T) -> T {
+        T::lit(self.clock.time + dt.to_f64())
+    }
+
     /// [`Solver::step`].
     fn step(&mut self, m: &dyn Discretisation<T, D, N>) -> SphResult<T> {
         if self.clock.steps == 0
@@ -734,7 +738,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         if self.open_boundary_events(dt, m.c0())? {
             self.update_pressure(m);
         }
-        self.clock.time += dt;
+        self.clock.time += dt.to_f64();
         self.clock.steps += 1;
         self.clock.last_dt = dt;
         check_state(
@@ -749,7 +753,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
 
     /// Verlet: one force evaluation, then the leapfrog update ([`integrate::verlet`]).
     fn step_verlet(&mut self, m: &dyn Discretisation<T, D, N>) -> SphResult<T> {
-        let dt = self.evaluate(m, self.clock.time)?;
+        let dt = self.evaluate(m, self.time_at(T::zero()))?;
         let euler = self
             .clock
             .steps
@@ -769,7 +773,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
     /// masses) ρ^{n+1} is the summation at x^{n+1} instead, and the density-rate pass is skipped.
     fn step_symplectic(&mut self, m: &dyn Discretisation<T, D, N>) -> SphResult<T> {
         if !self.clock.have_rates {
-            self.clock.next_dt = self.evaluate(m, self.clock.time)?;
+            self.clock.next_dt = self.evaluate(m, self.time_at(T::zero()))?;
         }
         let dt = self.clock.next_dt;
         let update = self.update(m, dt);
@@ -785,7 +789,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
             // the halo drifted with its own rates, which are a truncated support's at its edge
             self.sync_halo(StateFields::DENSITY)?;
         }
-        self.clock.next_dt = self.force_pass(m, self.clock.time + dt)?;
+        self.clock.next_dt = self.force_pass(m, self.time_at(dt))?;
         integrate::kick(&mut self.state, dt);
         Ok(dt)
     }
@@ -793,11 +797,11 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
     /// Midpoint predictor–corrector (Monaghan 1989): forces at t^n, predictor to t^{n+½},
     /// forces there, corrector. Two force evaluations per step.
     fn step_predictor_corrector(&mut self, m: &dyn Discretisation<T, D, N>) -> SphResult<T> {
-        let dt = self.evaluate(m, self.clock.time)?;
+        let dt = self.evaluate(m, self.time_at(T::zero()))?;
         let update = self.update(m, dt);
         integrate::predict(&mut self.state, &update, dt, &mut self.scratch.start);
         self.wrap_positions();
-        self.evaluate(m, self.clock.time + T::lit(0.5) * dt)?;
+        self.evaluate(m, self.time_at(T::lit(0.5) * dt))?;
         integrate::correct(&mut self.state, &update, dt, &self.scratch.start);
         self.wrap_positions();
         Ok(dt)
