@@ -101,7 +101,9 @@ impl Case {
     /// What the `error` column holds.
     pub fn error_name(self) -> &'static str {
         match self {
-            Case::TaylorGreen => "max over t of |u_max − U e^{−8π²t/Re}| / (U e^{−8π²t/Re})",
+            Case::TaylorGreen => {
+                "L1 of the speed at t_end, Σ||v_i| − |v_e(x_i)|| / Σ|v_e| (decay.csv `l1`)"
+            }
             Case::DamBreak => "mean |ΔZ| of the front vs Martin & Moyce at T − 0.175",
             Case::Poiseuille => "max over the profile times of max |Δu| / u_max",
             Case::Hydrostatic => "max over t ≥ 2 s of |p_bottom − ρ0 g H| / (ρ0 g H)",
@@ -112,7 +114,9 @@ impl Case {
     /// What the `secondary` column holds.
     pub fn secondary_name(self) -> &'static str {
         match self {
-            Case::TaylorGreen => "relative u_max error at t_end",
+            Case::TaylorGreen => {
+                "decay-rate error |b_fit/b − 1|, b_fit the least-squares slope of ln u_max(t)"
+            }
             Case::DamBreak => "max |ΔZ|",
             Case::Poiseuille => "max |Δu| / u_max at t_end (steady state)",
             Case::Hydrostatic => "max level drift |level − H| / dp for t ≥ 2 s",
@@ -514,21 +518,37 @@ pub fn measure(
     };
     match case {
         Case::TaylorGreen => {
+            // issue 16's two measures, as PySPH's Taylor–Green example reports them: the
+            // field error at t_end, and the decay rate of u_max over the run (the largest
+            // relative u_max error, this column before 25 Dec 2026, follows the fastest
+            // particle, which the Lagrangian schemes' start-up transient throws ahead of the
+            // field: docs/accuracy.md)
             let t = read_csv(dir.join("decay.csv")).map_err(e)?;
             let (time, vmax) = (col(&t, "t")?, col(&t, "max_speed")?);
+            let l1 = *col(&t, "l1")?.last().ok_or("empty decay.csv")?;
             let u0 = scene.initial.as_ref().map_or(1.0, |i| i.u0);
             let (lo, hi) = scene.bounds().ok_or("no domain")?;
             let l = hi[0] - lo[0];
             let re = u0 * l / scene.physics.nu;
-            let rel: Vec<f64> = time
+            // ln u_max against τ = t U / L: exact slope ln(u_max(τ = 1)/U) = −8π²/Re
+            let (tau, ln_u): (Vec<f64>, Vec<f64>) = time
                 .iter()
                 .zip(&vmax)
-                .map(|(&t, &v)| {
-                    let exact = u0 * tgv_umax_ratio(t * u0 / l, re);
-                    (v - exact).abs() / exact
-                })
-                .collect();
-            Ok((max_finite(&rel)?, *rel.last().ok_or("empty decay.csv")?))
+                .map(|(&t, &v)| (t * u0 / l, v.ln()))
+                .unzip();
+            let n = tau.len() as f64;
+            let (mt, mu) = (tau.iter().sum::<f64>() / n, ln_u.iter().sum::<f64>() / n);
+            let sxx: f64 = tau.iter().map(|t| (t - mt) * (t - mt)).sum();
+            let sxy: f64 = tau
+                .iter()
+                .zip(&ln_u)
+                .map(|(t, u)| (t - mt) * (u - mu))
+                .sum();
+            if !(sxx > 0.0) {
+                return Err("decay.csv needs two times for the decay rate".into());
+            }
+            let rate_error = (sxy / sxx / tgv_umax_ratio(1.0, re).ln() - 1.0).abs();
+            Ok((max_finite(&[l1])?, max_finite(&[rate_error])?))
         }
         Case::DamBreak => {
             let a = summary.extra_f64("column_width").ok_or("no column_width")?;

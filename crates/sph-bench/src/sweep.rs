@@ -296,7 +296,7 @@ impl Grid {
     /// again for the lid-driven cavity, whose runs reach a steady state at t = 5): every scheme and
     /// diffusion at three resolutions with the scene's kernel and h/dx, plus every kernel at
     /// two h/dx with the scene's scheme (see [`Grid::standard_specs`]), plus each shipped scene
-    /// at the same resolutions; Taylor–Green to t = 0.5.
+    /// at the same resolutions; Taylor–Green to t = 1.
     pub fn standard() -> Self {
         Self {
             cases: Case::ALL.to_vec(),
@@ -311,7 +311,8 @@ impl Grid {
                 (Case::Hydrostatic, vec![0.1, 0.05, 0.025]),
                 (Case::Cavity, vec![0.04, 1.0 / 30.0, 0.025]),
             ],
-            t_end: vec![(Case::TaylorGreen, 0.5)],
+            // the vortex to t = 1, where issue 16 and PySPH's example measure it
+            t_end: vec![(Case::TaylorGreen, 1.0)],
             setups: vec![Setup::Documented, Setup::Shipped],
             options: Vec::new(),
         }

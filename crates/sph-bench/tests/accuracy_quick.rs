@@ -27,17 +27,18 @@ fn documented(errors: &[f64]) -> Vec<f64> {
 /// the quick grid that completes (docs/accuracy.md). Each listed run must complete.
 fn expected() -> Vec<(&'static str, &'static str, Vec<f64>)> {
     vec![
-        // Taylor–Green to t = 0.2 at dp = 1/10, 1/16, 1/20 (documented in docs/accuracy.md).
-        ("taylor_green", "wcsph", documented(&[0.300, 0.169, 0.100])),
+        // Taylor–Green to t = 0.2 at dp = 1/10, 1/16, 1/20, the L1 of the speed at t_end
+        // (documented in docs/accuracy.md).
+        ("taylor_green", "wcsph", documented(&[0.284, 0.135, 0.093])),
         (
             "taylor_green",
             "delta-sph",
-            documented(&[0.242, 0.148, 0.102]),
+            documented(&[0.283, 0.134, 0.086]),
         ),
         (
             "taylor_green",
             "rale-sph",
-            documented(&[0.282, 0.205, 0.145]),
+            documented(&[0.321, 0.166, 0.123]),
         ),
         // Dam break, mean |ΔZ| against Martin & Moyce at dp = a/10: documented 0.165, 0.122 and
         // 0.032 (sweep). The dam-break test's tolerance, the experiment's scatter plus one
@@ -121,8 +122,9 @@ fn quick_sweep_completes_within_the_documented_errors() {
             }
             errors.push(e);
         }
-        // The quick Taylor–Green resolutions converge (errors documented above fall by 1.4–1.8×
-        // per refinement, order 1–1.6 at these coarse dp): each refinement must lower the error.
+        // The quick Taylor–Green resolutions converge (errors documented above fall by 1.35–2.1×
+        // per refinement, order 1.4–1.7 at these coarse dp): each refinement must lower the
+        // error.
         if case == "taylor_green"
             && errors.len() == 3
             && !(errors[0] > errors[1] && errors[1] > errors[2])
