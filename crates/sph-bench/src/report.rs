@@ -187,12 +187,18 @@ fn cell(x: f64, digits: usize) -> String {
     }
 }
 
+/// An error for the tables: three decimals, or three significant digits below 0.1 (the shipped
+/// Taylor–Green errors are 1e-3: "0.001" would hide which run is better).
 fn sig(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x:.3}")
-    } else {
-        "–".into()
+    if !x.is_finite() {
+        return "–".into();
     }
+    let decimals = if x == 0.0 {
+        3
+    } else {
+        (2 - x.abs().log10().floor() as i32).clamp(3, 12) as usize
+    };
+    format!("{x:.decimals$}")
 }
 
 /// Error targets of the "cheapest set-up" table, relative to the best error reached.
@@ -282,7 +288,13 @@ pub fn markdown(records: &[Record], case: Case) -> String {
         s.push_str("| target error ≤ | cheapest run | its error | wall (s) |\n|---|---|---|---|\n");
         let mut targets: Vec<f64> = TARGET_FACTORS.iter().map(|f| f * best).collect();
         targets.reverse();
+        let mut last = String::new();
         for t in targets {
+            // a target that prints as the one before is that row again
+            if sig(t) == last {
+                continue;
+            }
+            last = sig(t);
             if let Some(r) = cheapest_for(&rs, t) {
                 let _ = writeln!(
                     s,
@@ -414,6 +426,21 @@ mod tests {
 
     /// A shipped scene's runs are a series of their own on the plots, named by their whole
     /// model; the documented sweep's runs are grouped by scheme.
+    /// Three decimals from 0.1 up, three significant digits below.
+    #[test]
+    fn errors_keep_three_significant_digits_below_a_tenth() {
+        for (x, want) in [
+            (0.3614, "0.361"),
+            (1.5, "1.500"),
+            (0.0347, "0.0347"),
+            (0.000823, "0.000823"),
+            (0.0, "0.000"),
+            (f64::NAN, "–"),
+        ] {
+            assert_eq!(sig(x), want, "{x}");
+        }
+    }
+
     #[test]
     fn shipped_runs_are_series_of_their_own() {
         let documented = rec(0.1, 1.0, 0.5);
