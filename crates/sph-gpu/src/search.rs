@@ -199,10 +199,7 @@ impl<T: Real, const D: usize> NeighborSearch<T, D> for GpuCellList<T, D> {
                 m = m.max(v.abs());
             }
         }
-        let eps = match self.ctx.precision {
-            Precision::F32 => f64::from(f32::EPSILON),
-            Precision::F64 => f64::EPSILON,
-        };
+        let eps = self.ctx.precision.epsilon();
         let r = radius.to_f64();
         let r2 = (radius * radius).to_f64();
         let margin = 16.0 * D as f64 * eps * (r * m + r2);

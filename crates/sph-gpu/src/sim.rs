@@ -297,10 +297,7 @@ impl<const D: usize> GpuWcsph<D> {
             lo[k] -= 2.0 * radius;
             hi[k] += 2.0 * radius;
         }
-        let eps = match ctx.precision {
-            Precision::F32 => f64::from(f32::EPSILON),
-            Precision::F64 => f64::EPSILON,
-        };
+        let eps = ctx.precision.epsilon();
         let min_cell = (radius + 16.0 * eps * m) * (1.0 + 1e-3);
         let max_cells = (4 * u64::from(n)).clamp(4096, u64::from(MAX_CELLS));
         let geom = GridGeometry::new(&grid_cfg, lo, hi, min_cell, max_cells);

@@ -250,8 +250,8 @@ impl Scene {
         if self.precision == Some(Precision::F32) && self.device == Device::Cpu {
             // positions are f32 too: each update of a coordinate x rounds by up to ε|x|/2, which
             // must stay far below a step's displacement (≈ 0.03 dp at CFL 0.2 and |v| = 0.1 c0)
-            // and, summed over 1e4 steps, below 1 % of dp: ε |x| ≤ 1e-4 dp (docs/stability.md,
-            // "Precision far from the origin")
+            // and, as a random walk over 1e4 steps (√N ε|x|/2), below 1 % of dp: ε |x| ≤ 1e-4 dp
+            // (docs/stability.md, "Precision far from the origin")
             let far = lo.iter().chain(&hi).fold(0.0f64, |m, x| m.max(x.abs()));
             let rounding = Precision::F32.epsilon() * far;
             if rounding > 1e-4 * self.dp {
