@@ -304,6 +304,17 @@ fn a_bad_scene_ends_every_rank_with_one_message() {
     // rank 0 alone prints it
     assert_eq!(err.matches("unknown field `alfa`").count(), 1, "{err}");
     assert!(!out.join("summary.json").exists());
+    // f32 runs on one rank only: refused on every rank before the run, one message
+    let Some((code, _, err)) = on_ranks(2, &out, &["precision=f32"]) else {
+        return;
+    };
+    assert_ne!(code, 0, "{err}");
+    assert_eq!(
+        err.matches("several ranks are f64 runs").count(),
+        1,
+        "{err}"
+    );
+    assert!(err.contains("precision"), "{err}");
 }
 
 #[test]
