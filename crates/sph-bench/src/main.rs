@@ -117,6 +117,12 @@ struct PerfArgs {
     /// DualSPHysics, whose figures are for the case as it is.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
+    /// A model option to time beside every run: scene settings separated by spaces, as the
+    /// accuracy sweep's `--option` takes them (`--option "precision=f32"`); repeatable. Each
+    /// case runs as it is and once with each option, interleaved within every repeat, so the
+    /// medians compare runs of the same sitting; the option's rows get no ratio.
+    #[arg(long = "option", value_name = "SETTINGS")]
+    options: Vec<String>,
     /// Output directory.
     #[arg(long, default_value = "out/perf")]
     out: PathBuf,
@@ -400,41 +406,50 @@ fn perf(a: PerfArgs) -> Result<(), String> {
     if a.repeats == 0 || a.threads.contains(&0) {
         return Err("--repeats and --threads must be at least 1".into());
     }
+    // the case as it is (with --set), then with each --option's settings on top
+    let mut variants: Vec<Vec<String>> = vec![a.sets.clone()];
+    for o in &a.options {
+        let mut v = a.sets.clone();
+        v.extend(option_settings(o)?);
+        variants.push(v);
+    }
     let exe = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
     std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
     let mut runs: Vec<PerfRun> = Vec::new();
     for k in 0..a.repeats {
         for c in &cases {
             for &threads in &a.threads {
-                let dir = a.out.join(format!("{}_{threads}t_{k}", c.name));
-                let out = std::process::Command::new(&exe)
-                    .args(["perf-one", "--case", c.name, "--threads"])
-                    .arg(threads.to_string())
-                    .arg("--out")
-                    .arg(&dir)
-                    .args(a.sets.iter().flat_map(|s| ["--set", s.as_str()]))
-                    .output()
-                    .map_err(|e| format!("cannot start {}: {e}", exe.display()))?;
-                if !out.status.success() {
-                    return Err(format!(
-                        "case {} with {threads} threads: {}",
+                for (vi, sets) in variants.iter().enumerate() {
+                    let dir = a.out.join(format!("{}_{threads}t_v{vi}_{k}", c.name));
+                    let out = std::process::Command::new(&exe)
+                        .args(["perf-one", "--case", c.name, "--threads"])
+                        .arg(threads.to_string())
+                        .arg("--out")
+                        .arg(&dir)
+                        .args(sets.iter().flat_map(|s| ["--set", s.as_str()]))
+                        .output()
+                        .map_err(|e| format!("cannot start {}: {e}", exe.display()))?;
+                    if !out.status.success() {
+                        return Err(format!(
+                            "case {} with {threads} threads {sets:?}: {}",
+                            c.name,
+                            String::from_utf8_lossy(&out.stderr).trim()
+                        ));
+                    }
+                    let r: PerfRun = serde_json::from_slice(&out.stdout)
+                        .map_err(|e| format!("case {}: bad perf-one output: {e}", c.name))?;
+                    eprintln!(
+                        "[{}/{}] {} {threads} threads {sets:?}: {} particles, {} steps, {:.1} s, {:.3e} particle-steps/s",
+                        k + 1,
+                        a.repeats,
                         c.name,
-                        String::from_utf8_lossy(&out.stderr).trim()
-                    ));
+                        r.particles,
+                        r.steps,
+                        r.wall_seconds,
+                        r.particle_steps_per_second
+                    );
+                    runs.push(r);
                 }
-                let r: PerfRun = serde_json::from_slice(&out.stdout)
-                    .map_err(|e| format!("case {}: bad perf-one output: {e}", c.name))?;
-                eprintln!(
-                    "[{}/{}] {} {threads} threads: {} particles, {} steps, {:.1} s, {:.3e} particle-steps/s",
-                    k + 1,
-                    a.repeats,
-                    c.name,
-                    r.particles,
-                    r.steps,
-                    r.wall_seconds,
-                    r.particle_steps_per_second
-                );
-                runs.push(r);
             }
         }
     }
