@@ -5,7 +5,7 @@ use crate::distributed::{run_distributed, Halo};
 use crate::models::{Device, DiffusionName, Precision, RiemannName, SchemeName, ViscosityName};
 use crate::run::{run_simulation, RunOptions, Simulation, Widened};
 use crate::scene::Scene;
-use crate::setup::{eos_of, solver_inputs, SolverInputs};
+use crate::setup::{build_particles, eos_of, solver_inputs, SolverInputs};
 use crate::solver::Solver;
 use sph_boundary::BoundaryModel;
 use sph_core::{ParticleKind, Particles, Real, SphError, SphResult};
@@ -183,9 +183,9 @@ impl<const D: usize> Dispatch<'_, '_, '_, D> {
         } = self;
         match (scene.precision.unwrap_or(Precision::F64), scene.kernel) {
             (Precision::F64, KernelName::WendlandC2) => {
-                choose_models::<f64, _, D>(WendlandC2, scene, opts, inspect)
+                choose_models::<_, D>(WendlandC2, scene, opts, inspect)
             }
-            (Precision::F64, named) => choose_models::<f64, _, D>(named, scene, opts, inspect),
+            (Precision::F64, named) => choose_models::<_, D>(named, scene, opts, inspect),
             (Precision::F32, _) if opts.comm.as_ref().is_some_and(|c| c.size() > 1) => {
                 Err(SphError::invalid(
                     "precision",
@@ -243,11 +243,11 @@ fn diffusion_of<T: Real>(scene: &Scene) -> AnyDiffusion<T> {
 }
 
 /// The Riemann solver and reconstruction of `rsph` / `rale-sph` (validated by the scene).
-fn riemann_of<T: Real>(scene: &Scene) -> (AnyRiemann<T>, Reconstruction) {
+fn riemann_of(scene: &Scene) -> (AnyRiemann<f64>, Reconstruction) {
     let p = &scene.physics;
     let riemann = match p.riemann {
         RiemannName::LowDissipation => {
-            AnyRiemann::LowDissipation(LowDissipationRiemann::new(T::lit(p.riemann_eta)))
+            AnyRiemann::LowDissipation(LowDissipationRiemann::new(p.riemann_eta))
         }
         RiemannName::Linearised => AnyRiemann::Linearised,
         RiemannName::Hllc => AnyRiemann::Hllc,
@@ -272,30 +272,30 @@ fn transport_of(scene: &Scene) -> Transport {
 /// scheme (viscosity, diffusion, q-form, Riemann solver, limiter) are run-time choices, one
 /// predictable branch per pair, which keeps the f64 build to twelve solver instances (three
 /// families, Wendland C2 or the run-time [`KernelName`], 2D or 3D).
-fn choose_models<T: RunFloat, K: Kernel, const D: usize>(
+fn choose_models<K: Kernel, const D: usize>(
     kernel: K,
     scene: &Scene,
     opts: RunOptions<'_>,
     inspect: Option<&mut Inspect<'_, D>>,
 ) -> SphResult<Summary> {
-    let h = T::lit(scene.h());
-    let visc = viscosity_of::<T>(scene);
+    let h = scene.h();
+    let visc = viscosity_of::<f64>(scene);
     // the stress term of the transport-velocity formulation (rale-sph's ALE fluxes need none)
     let tvf = scene.background_pressure().is_some();
     match scene.scheme {
         SchemeName::Rsph | SchemeName::RaleSph => {
-            let (riemann, rec) = riemann_of::<T>(scene);
+            let (riemann, rec) = riemann_of(scene);
             let g = scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
-            let rho0_g = T::lit(scene.physics.rho0 * g);
+            let rho0_g = scene.physics.rho0 * g;
             if scene.scheme == SchemeName::RaleSph {
-                let s = RaleSph::<T, D, _, _, _>::new(
-                    eos_of::<T>(scene),
+                let s = RaleSph::<f64, D, _, _, _>::new(
+                    eos_of::<f64>(scene),
                     riemann,
                     visc,
                     h,
                     transport_of(scene),
                 );
-                drive::<T, K, D, _>(
+                drive::<f64, K, D, _>(
                     kernel,
                     scene,
                     opts,
@@ -303,8 +303,8 @@ fn choose_models<T: RunFloat, K: Kernel, const D: usize>(
                     s.with_reconstruction(rec).with_hydrostatic(rho0_g),
                 )
             } else {
-                let s = RiemannSph::<T, D, _, _, _>::new(eos_of::<T>(scene), riemann, visc, h);
-                drive::<T, K, D, _>(
+                let s = RiemannSph::<f64, D, _, _, _>::new(eos_of::<f64>(scene), riemann, visc, h);
+                drive::<f64, K, D, _>(
                     kernel,
                     scene,
                     opts,
@@ -316,7 +316,7 @@ fn choose_models<T: RunFloat, K: Kernel, const D: usize>(
             }
         }
         SchemeName::Wcsph | SchemeName::DeltaSph => {
-            drive::<T, K, D, _>(kernel, scene, opts, inspect, wcsph_of::<T, D>(scene))
+            drive::<f64, K, D, _>(kernel, scene, opts, inspect, wcsph_of::<f64, D>(scene))
         }
     }
 }
@@ -354,7 +354,7 @@ where
         params,
         boundary,
         zones,
-    } = solver_inputs::<T, D>(scene)?;
+    } = solver_inputs::<T, D>(scene, T::from_f64_particles(build_particles::<D>(scene)?))?;
     let buffers = particles.count(ParticleKind::Buffer);
     let mut solver =
         Solver::<T, D, K, S>::with_kernel(kernel, particles, params, scheme, boundary)?;
@@ -369,9 +369,13 @@ where
     T::run(scene, opts, solver, inspect)
 }
 
-/// How a built solver of float type `Self` runs: f64 on one rank or on several, f32 on one,
-/// seen by the run loop through f64 host arrays ([`Widened`]).
+/// The scene's particles in float type `Self`, and how a built solver of that type runs: f64
+/// on one rank or on several, f32 on one, seen by the run loop through f64 host arrays
+/// ([`Widened`]).
 trait RunFloat: Real {
+    /// The particles as the scene builds them (in f64: geometry, hydrostatic densities,
+    /// initial fields), moved for f64 and rounded once for f32.
+    fn from_f64_particles<const D: usize>(p: Particles<f64, D>) -> Particles<Self, D>;
     fn run<K: Kernel, S: FluidScheme<Self, D>, const D: usize>(
         scene: &Scene,
         opts: RunOptions<'_>,
@@ -381,6 +385,9 @@ trait RunFloat: Real {
 }
 
 impl RunFloat for f64 {
+    fn from_f64_particles<const D: usize>(p: Particles<f64, D>) -> Particles<f64, D> {
+        p
+    }
     fn run<K: Kernel, S: FluidScheme<f64, D>, const D: usize>(
         scene: &Scene,
         opts: RunOptions<'_>,
@@ -422,6 +429,9 @@ impl RunFloat for f64 {
 }
 
 impl RunFloat for f32 {
+    fn from_f64_particles<const D: usize>(p: Particles<f64, D>) -> Particles<f32, D> {
+        p.cast()
+    }
     fn run<K: Kernel, S: FluidScheme<f32, D>, const D: usize>(
         scene: &Scene,
         opts: RunOptions<'_>,

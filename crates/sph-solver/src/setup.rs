@@ -344,16 +344,17 @@ pub(crate) struct SolverInputs<T: Real, const D: usize> {
     pub zones: Vec<OpenBoundary<T, D>>,
 }
 
+/// The inputs of a solver of `scene` with its `particles` ([`build_particles`], in `T`).
 // Not inlined into `drive`: it is compiled once per float type and dimension rather than per
 // kernel and scheme.
 #[inline(never)]
 pub(crate) fn solver_inputs<T: Real, const D: usize>(
     scene: &Scene,
+    particles: Particles<T, D>,
 ) -> SphResult<SolverInputs<T, D>> {
     let lit = T::lit;
     Ok(SolverInputs {
-        // built in f64 (geometry, hydrostatic densities, initial fields) and rounded once
-        particles: build_particles::<D>(scene)?.cast::<T>(),
+        particles,
         params: SolverParams {
             gravity: real_vec_of::<T, D>(&scene.gravity()),
             gravity_ramp: scene.physics.gravity_ramp.map(lit),

@@ -675,7 +675,8 @@ min = [0.0, 0.0]
 max = [1.0, 1.0]
 "#;
     let scene = Scene::parse(text, &[]).unwrap();
-    let from_scene = crate::setup::solver_inputs::<f64, 2>(&scene)
+    let particles = crate::setup::build_particles::<2>(&scene).unwrap();
+    let from_scene = crate::setup::solver_inputs(&scene, particles)
         .unwrap()
         .params;
     let default = crate::SolverParams::<f64, 2>::default();
