@@ -84,7 +84,9 @@ pub use mls::{MlsFit, MlsMoments, MlsStatus};
 pub use operators::{Operators, QForm};
 pub use pair::Hydrostatic;
 pub use shifting::{max_fluid_speed, FickianShift, SHIFT_REQUEST};
-pub use support::{Shift, SupportRequest, SupportSums, SurfaceShifting, TRUNCATED_SUPPORT};
+pub use support::{
+    Shift, SupportPair, SupportRequest, SupportSums, SurfaceShifting, TRUNCATED_SUPPORT,
+};
 
 use sph_core::{Real, SphError, SphResult, Vector};
 use std::ops::{Add, AddAssign, Mul, Sub};

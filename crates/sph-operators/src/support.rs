@@ -100,6 +100,28 @@ impl<T: Real, const D: usize> Default for Shift<T, D> {
     }
 }
 
+/// One pair (i, j) of a symmetric loop as [`SupportSums::add_pair`] takes it: index 0 is i,
+/// 1 is j.
+#[derive(Clone, Copy, Debug)]
+pub struct SupportPair<T: Real, const D: usize> {
+    /// W_ij.
+    pub w: T,
+    /// ∇_iW_ij.
+    pub grad: Vector<T, D>,
+    /// x_ij = x_i − x_j.
+    pub x_ij: Vector<T, D>,
+    /// (V_i, V_j).
+    pub vol: [T; 2],
+    /// Whether i, j are wall particles.
+    pub wall: [bool; 2],
+    /// (p_i, p_j).
+    pub pressure: [T; 2],
+    /// ρ_j − ρ_i.
+    pub rho_ji: T,
+    /// v_j − v_i.
+    pub vel_ji: Vector<T, D>,
+}
+
 /// The support sums of one particle i (volumes V_j = m_j/ρ_j, ∇_iW_ij = −x_ij F(r)):
 ///
 /// - γ_i = V_i W(0) + Σ_j V_j W_ij and ∇C_i = Σ_j V_j ∇_iW_ij (all neighbours);
@@ -151,6 +173,23 @@ impl<T: Real, const D: usize> SupportSums<T, D> {
             pressure_sum: T::zero(),
             count: T::zero(),
         }
+    }
+
+    /// Add the sums of another part of the same support: a symmetric pair loop sums each
+    /// particle's pairs in parts (those it owns, and the shares of the particles before it).
+    /// Sums that were not asked for are zero in both and stay zero.
+    #[inline(always)]
+    pub fn merge(&mut self, o: &Self) {
+        self.shepard += o.shepard;
+        self.grad_c += o.grad_c;
+        self.moment += o.moment;
+        self.fluid_moment += o.fluid_moment;
+        self.grad_rho += o.grad_rho;
+        self.grad_vel += o.grad_vel;
+        self.grad_w += o.grad_w;
+        self.grad_vol2 += o.grad_vol2;
+        self.pressure_sum += o.pressure_sum;
+        self.count += o.count;
     }
 
     /// Add one pressure p_j of the support to the mean p̄_i (the self term p_i too).
@@ -206,6 +245,68 @@ impl<T: Real, const D: usize> SupportSums<T, D> {
             }
             if r.density_gradient {
                 self.grad_rho += grad * (rho_ji * vol);
+            }
+        }
+    }
+
+    /// Add the shares of one pair (i, j) to both particles' sums, each where it is `Some` (a
+    /// symmetric pair loop visits the pair once): i receives what [`add`](Self::add) gives it
+    /// for neighbour j, and j the mirrored share (V_i, ∇_jW_ji = −∇_iW_ij, x_ji = −x_ij,
+    /// ρ_i − ρ_j, v_i − v_j). The outer products ∇_iW_ij ⊗ x_ij and ∇_iW_ij ⊗ (v_j − v_i) are
+    /// the same for both sides (both factors change sign) and are formed once.
+    #[inline(always)]
+    pub fn add_pair(sum_i: Option<&mut Self>, sum_j: Option<&mut Self>, pair: &SupportPair<T, D>) {
+        let request = match (&sum_i, &sum_j) {
+            (Some(s), _) | (None, Some(s)) => s.request,
+            (None, None) => return,
+        };
+        let SupportPair {
+            w,
+            grad,
+            x_ij,
+            vol,
+            wall,
+            pressure,
+            rho_ji,
+            vel_ji,
+        } = *pair;
+        let moment = (request.moment || request.fluid_gradients()).then(|| grad * x_ij.transpose());
+        let grad_vel = request.velocity_gradient.then(|| grad * vel_ji.transpose());
+        let sides = [
+            (sum_i, vol[1], wall[1], T::one()),
+            (sum_j, vol[0], wall[0], -T::one()),
+        ];
+        for (s, vol_other, wall_other, sign) in sides {
+            let Some(s) = s else { continue };
+            if request.mean_pressure {
+                s.pressure_sum += if sign > T::zero() {
+                    pressure[1]
+                } else {
+                    pressure[0]
+                };
+                s.count += T::one();
+            }
+            if request.shepard {
+                s.grad_c += grad * (sign * vol_other);
+                s.shepard += vol_other * w;
+            }
+            if let (true, Some(m)) = (request.moment, &moment) {
+                s.moment -= m * vol_other;
+            }
+            if request.background_pressure {
+                s.grad_w += grad * sign;
+                s.grad_vol2 += grad * (sign * vol_other * vol_other);
+            }
+            if request.fluid_gradients() && !wall_other {
+                if let Some(m) = &moment {
+                    s.fluid_moment -= m * vol_other;
+                }
+                if let Some(g) = &grad_vel {
+                    s.grad_vel += g * vol_other;
+                }
+                if request.density_gradient {
+                    s.grad_rho += grad * (rho_ji * vol_other);
+                }
             }
         }
     }
@@ -351,6 +452,101 @@ mod tests {
 
     type V2 = Vector<f64, 2>;
 
+    /// Every sum.
+    const ALL: SupportRequest = SupportRequest {
+        shepard: true,
+        moment: true,
+        density_gradient: true,
+        velocity_gradient: true,
+        background_pressure: true,
+        mean_pressure: true,
+    };
+
+    /// Every sum of one pair's [`SupportSums::add_pair`] against [`SupportSums::add`] from
+    /// each side: i with neighbour j, and j with neighbour i (x_ji = −x_ij, ∇_jW_ji = −∇_iW_ij,
+    /// the differences of the fields negated). The two forms take the same products in a
+    /// different order, so they agree to a few ulps of terms below 10 in size (bound 1e-12,
+    /// where a wrong sign or volume is of order 1); a wall j drops out of i's fluid gradients
+    /// only, and a side given as `None` is left as it was.
+    #[test]
+    fn a_pair_adds_to_both_sides_what_each_side_adds_alone() {
+        let request = ALL;
+        let k = ScaledKernel::<WendlandC2, f64, 2>::new(1.3);
+        let (xi, xj) = (V2::new(0.2, -0.1), V2::new(-0.7, 0.9));
+        let x_ij = xi - xj;
+        let r = x_ij.norm();
+        let (w, grad) = (k.w(r), x_ij * (-k.f(r)));
+        let (vol_i, vol_j, rho_i, rho_j) = (0.9, 1.3, 1000.0, 1003.5);
+        let (vel_i, vel_j, p_i, p_j) = (V2::new(0.3, -1.2), V2::new(-0.5, 0.4), 7.0, -2.5);
+        let close = |a: &SupportSums<f64, 2>, b: &SupportSums<f64, 2>| {
+            let parts = [
+                (a.shepard - b.shepard).abs(),
+                (a.grad_c - b.grad_c).norm(),
+                (a.moment - b.moment).norm(),
+                (a.fluid_moment - b.fluid_moment).norm(),
+                (a.grad_rho - b.grad_rho).norm(),
+                (a.grad_vel - b.grad_vel).norm(),
+                (a.grad_w - b.grad_w).norm(),
+                (a.grad_vol2 - b.grad_vol2).norm(),
+                (a.pressure_sum - b.pressure_sum).abs(),
+                (a.count - b.count).abs(),
+            ];
+            parts.iter().all(|&d| d <= 1e-12)
+        };
+        for wall_j in [false, true] {
+            let mut i_alone = SupportSums::new(request, 0.1);
+            i_alone.add_pressure(p_j);
+            i_alone.add(
+                vol_j,
+                w,
+                &grad,
+                &x_ij,
+                wall_j,
+                rho_j - rho_i,
+                &(vel_j - vel_i),
+            );
+            let mut j_alone = SupportSums::new(request, 0.2);
+            j_alone.add_pressure(p_i);
+            j_alone.add(
+                vol_i,
+                w,
+                &-grad,
+                &-x_ij,
+                false,
+                rho_i - rho_j,
+                &(vel_i - vel_j),
+            );
+            let pair = SupportPair {
+                w,
+                grad,
+                x_ij,
+                vol: [vol_i, vol_j],
+                wall: [false, wall_j],
+                pressure: [p_i, p_j],
+                rho_ji: rho_j - rho_i,
+                vel_ji: vel_j - vel_i,
+            };
+            let (mut si, mut sj) = (
+                SupportSums::new(request, 0.1),
+                SupportSums::new(request, 0.2),
+            );
+            SupportSums::add_pair(Some(&mut si), Some(&mut sj), &pair);
+            assert!(
+                close(&si, &i_alone),
+                "i, wall j {wall_j}: {si:?} vs {i_alone:?}"
+            );
+            assert!(
+                close(&sj, &j_alone),
+                "j, wall j {wall_j}: {sj:?} vs {j_alone:?}"
+            );
+            assert_ne!(si.grad_rho == V2::zeros(), !wall_j, "a wall j drops out");
+            let mut untouched = SupportSums::new(request, 0.2);
+            SupportSums::add_pair(Some(&mut si), None, &pair);
+            SupportSums::add_pair(None, Some(&mut untouched), &pair);
+            assert!(close(&untouched, &j_alone));
+        }
+    }
+
     /// Sums at the origin of a full lattice (dp = 1, h = 1.3) with field values f(x).
     fn lattice_sums(
         request: SupportRequest,
@@ -385,14 +581,7 @@ mod tests {
 
     #[test]
     fn renormalised_gradients_are_exact_for_linear_fields() {
-        let all = SupportRequest {
-            shepard: true,
-            moment: true,
-            density_gradient: true,
-            velocity_gradient: true,
-            background_pressure: true,
-            mean_pressure: true,
-        };
+        let all = ALL;
         let s = lattice_sums(
             all,
             |x| 1000.0 + 3.0 * x.x - 2.0 * x.y,

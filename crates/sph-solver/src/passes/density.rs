@@ -1,6 +1,6 @@
 //! Densities and pressures: the equation of state and summation density.
 
-use super::each_particle;
+use super::symmetric::{symmetric_pairs, PairSum, SymmetricScratch};
 use rayon::prelude::*;
 use sph_core::{ParticleKind, Particles, Real};
 use sph_kernels::{Kernel, ScaledKernel};
@@ -24,6 +24,22 @@ pub(crate) fn update_pressure<T: Real, const D: usize, E: EquationOfState<T>>(
         });
 }
 
+/// What summation density sums over a fluid particle's support: Σ_j m_j W_ij and the Shepard
+/// sum Σ_j V_j W_ij, self terms included.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct DensitySums<T> {
+    mass: T,
+    shepard: T,
+}
+
+impl<T: Real> PairSum for DensitySums<T> {
+    #[inline(always)]
+    fn merge(&mut self, o: &Self) {
+        self.mass += o.mass;
+        self.shepard += o.shepard;
+    }
+}
+
 /// Summation density for fluid particles (self term included), free-surface form:
 /// ρ_i = κ Σ_j m_j W_ij, where κ = ρ0 / (m Σ_k W(|k| dp)) over the infinite square lattice at
 /// the initial spacing dp = (m/ρ0)^{1/D} ([`lattice_kappa`]). κ removes the lattice-sum error of
@@ -31,40 +47,77 @@ pub(crate) fn update_pressure<T: Real, const D: usize, E: EquationOfState<T>>(
 /// order c0² Δρ, larger than the hydrostatic pressure of a dam break). A particle whose support
 /// is truncated by a free surface (Shepard sum Σ_j V_j W_ij below `surface_shepard`) takes
 /// max(ρ_i, ρ0): its missing neighbours would otherwise read as tension and glue the surface
-/// together. Other particles keep their density. `out` receives the new densities.
+/// together. Other particles keep their density. `out` receives the new densities of the
+/// `owned` first particles (the halo's, its owners' to compute, are its own); each pair is
+/// visited once ([`symmetric_pairs`]), `buffers` kept between calls.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn summation_density<T: Real, const D: usize, K: Kernel, N: NeighborVisitor<T, D>>(
     nb: &N,
     k: &ScaledKernel<K, T, D>,
     p: &Particles<T, D>,
+    owned: usize,
     kappa: T,
     surface_shepard: T,
     rho0: T,
     out: &mut Vec<T>,
+    buffers: (
+        &mut Vec<DensitySums<T>>,
+        &mut SymmetricScratch<DensitySums<T>>,
+    ),
 ) {
     let w0 = k.w(T::zero());
     let (pos, mass, rho, kind) = (&p.pos, &p.mass, &p.rho, &p.kind);
-    out.clear();
-    out.resize(p.len(), T::zero());
-    each_particle(out.par_iter_mut(), |i, out| {
-        if kind[i] != ParticleKind::Fluid {
-            *out = rho[i];
-            return;
-        }
-        let mut sum = mass[i] * w0;
-        let mut shepard = mass[i] / rho[i] * w0;
-        nb.for_each_neighbor(&pos[i], i, |j, _, r2| {
+    let (sums, scratch) = buffers;
+    sums.clear();
+    sums.par_extend((0..p.len()).into_par_iter().map(|i| DensitySums {
+        mass: mass[i] * w0,
+        shepard: mass[i] / rho[i] * w0,
+    }));
+    let zero = DensitySums {
+        mass: T::zero(),
+        shepard: T::zero(),
+    };
+    symmetric_pairs(
+        nb,
+        pos,
+        owned,
+        sums,
+        zero,
+        scratch,
+        |i| (kind[i] == ParticleKind::Fluid, mass[i], mass[i] / rho[i]),
+        |&(fluid_i, m_i, vol_i), j, _, r2, sum_i, sum_j| {
+            let fluid_j = kind[j] == ParticleKind::Fluid;
+            if !fluid_i && !fluid_j {
+                return;
+            }
             let w = k.w(r2.sqrt());
-            sum += mass[j] * w;
-            shepard += mass[j] / rho[j] * w;
-        });
-        let r = kappa * sum;
-        *out = if shepard < surface_shepard {
-            r.max(rho0)
-        } else {
-            r
-        };
-    });
+            if fluid_i {
+                sum_i.mass += mass[j] * w;
+                sum_i.shepard += mass[j] / rho[j] * w;
+            }
+            if fluid_j {
+                sum_j.mass += m_i * w;
+                sum_j.shepard += vol_i * w;
+            }
+        },
+    );
+    out.clear();
+    out.par_extend(
+        sums.par_iter()
+            .enumerate()
+            .with_min_len(super::UPDATE_TASK)
+            .map(|(i, s)| {
+                if kind[i] != ParticleKind::Fluid || i >= owned {
+                    return rho[i];
+                }
+                let r = kappa * s.mass;
+                if s.shepard < surface_shepard {
+                    r.max(rho0)
+                } else {
+                    r
+                }
+            }),
+    );
 }
 
 /// κ of [`summation_density`] from the first fluid particle's mass (1 without fluid).

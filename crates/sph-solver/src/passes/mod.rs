@@ -14,10 +14,41 @@ pub(crate) mod open;
 pub(crate) mod pairs;
 pub(crate) mod shifting;
 pub(crate) mod support;
+pub(crate) mod symmetric;
 pub(crate) mod timestep;
 pub(crate) mod walls;
 
+use density::DensitySums;
 use rayon::prelude::*;
+use sph_core::Real;
+use sph_operators::SupportSums;
+use sph_schemes::PairRates;
+use symmetric::SymmetricScratch;
+
+/// The buffers of the symmetric loops ([`symmetric::symmetric_pairs`]), kept between
+/// evaluations: each loop's per-particle sums and its blocks' spills.
+#[derive(Clone, Debug)]
+pub(crate) struct PairBuffers<T: Real, const D: usize> {
+    pub(crate) rates: Vec<PairRates<T, D>>,
+    pub(crate) rate_spill: SymmetricScratch<PairRates<T, D>>,
+    pub(crate) support: Vec<SupportSums<T, D>>,
+    pub(crate) support_spill: SymmetricScratch<SupportSums<T, D>>,
+    pub(crate) density: Vec<DensitySums<T>>,
+    pub(crate) density_spill: SymmetricScratch<DensitySums<T>>,
+}
+
+impl<T: Real, const D: usize> Default for PairBuffers<T, D> {
+    fn default() -> Self {
+        Self {
+            rates: Vec::new(),
+            rate_spill: SymmetricScratch::default(),
+            support: Vec::new(),
+            support_spill: SymmetricScratch::default(),
+            density: Vec::new(),
+            density_spill: SymmetricScratch::default(),
+        }
+    }
+}
 
 /// Particles per rayon task of the neighbour passes (a neighbour visit costs a few hundred
 /// flops, so smaller tasks only add scheduling).

@@ -4,13 +4,16 @@
 //! the shifted transport.
 
 use super::each_particle;
+use super::symmetric::{symmetric_pairs, PairSum, SymmetricScratch};
 use crate::KernelCorrection;
 use rayon::iter::Either;
 use rayon::prelude::*;
 use sph_core::{Matrix, ParticleKind, Particles, Real, Vector};
 use sph_kernels::{Kernel, ScaledKernel};
 use sph_neighbors::NeighborVisitor;
-use sph_operators::{RenormalizationConfig, SupportRequest, SupportSums, SurfaceShifting};
+use sph_operators::{
+    RenormalizationConfig, SupportPair, SupportRequest, SupportSums, SurfaceShifting,
+};
 use sph_schemes::Gradients;
 
 /// What the models of a run ask of the support pass.
@@ -52,34 +55,74 @@ impl<T> SupportModels<T> {
     }
 }
 
-/// The sums of `request` over the support of fluid particle i: all neighbours (fluid, buffer,
-/// wall), volumes m_j/ρ_j; the self term V_i W(0) in the Shepard sum.
-#[inline(always)]
+/// The support sums of a pass ([`symmetric_pairs`]).
+impl<T: Real, const D: usize> PairSum for SupportSums<T, D> {
+    #[inline(always)]
+    fn merge(&mut self, o: &Self) {
+        SupportSums::merge(self, o);
+    }
+}
+
+/// The sums of `request` over the support of every fluid particle ([`SupportSums`]) into
+/// `sums`: all neighbours (fluid, buffer, wall), volumes m_j/ρ_j, the self term V_i W(0) in the
+/// Shepard sum and p_i in the mean pressure. Each pair is visited once ([`symmetric_pairs`])
+/// and gives i its share (V_j, ∇_iW_ij, x_ij, ρ_j − ρ_i, v_j − v_i) and j the mirrored one
+/// (V_i, ∇_jW_ji = −∇_iW_ij, x_ji = −x_ij, ...); a pair of two non-fluid particles is skipped.
+/// The entries of the halo and of non-fluid particles are not sums of a whole support.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn support_sums<T: Real, const D: usize, K: Kernel, N: NeighborVisitor<T, D>>(
     nb: &N,
     k: &ScaledKernel<K, T, D>,
     p: &Particles<T, D>,
-    i: usize,
+    owned: usize,
     request: SupportRequest,
-) -> SupportSums<T, D> {
-    let (pos, vel, rho, mass, kind) = (&p.pos, &p.vel, &p.rho, &p.mass, &p.kind);
-    let mut sums = SupportSums::new(request, mass[i] / rho[i] * k.w(T::zero()));
-    sums.add_pressure(p.pressure[i]);
-    nb.for_each_neighbor(&pos[i], i, |j, x_ij, r2| {
-        sums.add_pressure(p.pressure[j]);
-        let r = r2.sqrt();
-        let grad = x_ij * (-k.f(r));
-        sums.add(
-            mass[j] / rho[j],
-            k.w(r),
-            &grad,
-            &x_ij,
-            kind[j] == ParticleKind::Boundary,
-            rho[j] - rho[i],
-            &(vel[j] - vel[i]),
-        );
-    });
-    sums
+    sums: &mut Vec<SupportSums<T, D>>,
+    scratch: &mut SymmetricScratch<SupportSums<T, D>>,
+) {
+    let (pos, vel, rho, mass, kind, pressure) =
+        (&p.pos, &p.vel, &p.rho, &p.mass, &p.kind, &p.pressure);
+    let w0 = k.w(T::zero());
+    sums.clear();
+    sums.par_extend((0..p.len()).into_par_iter().map(|i| {
+        let mut s = SupportSums::new(request, mass[i] / rho[i] * w0);
+        s.add_pressure(pressure[i]);
+        s
+    }));
+    symmetric_pairs(
+        nb,
+        pos,
+        owned,
+        sums,
+        SupportSums::new(request, T::zero()),
+        scratch,
+        |i| {
+            let k = kind[i];
+            (
+                i,
+                k == ParticleKind::Fluid,
+                k == ParticleKind::Boundary,
+                mass[i] / rho[i],
+            )
+        },
+        |&(i, fluid_i, wall_i, vol_i), j, x_ij, r2, sum_i, sum_j| {
+            let fluid_j = kind[j] == ParticleKind::Fluid;
+            if !fluid_i && !fluid_j {
+                return;
+            }
+            let r = r2.sqrt();
+            let pair = SupportPair {
+                w: k.w(r),
+                grad: x_ij * (-k.f(r)),
+                x_ij,
+                vol: [vol_i, mass[j] / rho[j]],
+                wall: [wall_i, kind[j] == ParticleKind::Boundary],
+                pressure: [pressure[i], pressure[j]],
+                rho_ji: rho[j] - rho[i],
+                vel_ji: vel[j] - vel[i],
+            };
+            SupportSums::add_pair(fluid_i.then_some(sum_i), fluid_j.then_some(sum_j), &pair);
+        },
+    );
 }
 
 /// An optional per-particle output: the array's entries, or nothing for an empty array.
@@ -91,8 +134,9 @@ fn optional<X: Send>(v: &mut [X], n: usize) -> impl IndexedParallelIterator<Item
     }
 }
 
-/// Fill the per-particle fields `models` ask for: `corr` (L_i; the identity for non-fluid
-/// particles), `grads` (⟨∇ρ⟩^L, ⟨∇v⟩^L; zero for non-fluid), `shift_dv` (−A h U ∇C_i, or
+/// Fill the per-particle fields `models` ask for from the support sums of the `owned` first
+/// particles ([`support_sums`]; the halo's entries are its owners' to compute): `corr` (L_i;
+/// the identity for non-fluid particles), `grads` (⟨∇ρ⟩^L, ⟨∇v⟩^L; zero for non-fluid), `shift_dv` (−A h U ∇C_i, or
 /// the background-pressure acceleration of the transport-velocity formulation) and
 /// `offset_acc` (the pressure offset's acceleration); the last two zero at a truncated
 /// support and for non-fluid. Arrays of fields nobody asks for stay as they
@@ -102,7 +146,12 @@ pub(crate) fn support_pass<T: Real, const D: usize, K: Kernel, N: NeighborVisito
     nb: &N,
     k: &ScaledKernel<K, T, D>,
     p: &Particles<T, D>,
+    owned: usize,
     models: &SupportModels<T>,
+    buffers: (
+        &mut Vec<SupportSums<T, D>>,
+        &mut SymmetricScratch<SupportSums<T, D>>,
+    ),
     corr: &mut Vec<Matrix<T, D>>,
     grads: &mut Vec<(Vector<T, D>, Matrix<T, D>)>,
     shift_dv: &mut Vec<Vector<T, D>>,
@@ -129,29 +178,28 @@ pub(crate) fn support_pass<T: Real, const D: usize, K: Kernel, N: NeighborVisito
     }
     let scale = models.shift_scale.unwrap_or_else(T::zero);
     let cfg = RenormalizationConfig::default();
+    let (sums, scratch) = buffers;
+    support_sums(nb, k, p, owned, request, sums, scratch);
+    let sums = &sums[..];
     let kind = &p.kind;
     let outs = optional(corr, n)
         .zip(optional(grads, n))
         .zip(optional(shift_dv, n))
         .zip(optional(offset_acc, n));
     each_particle(outs, |i, (((corr, grads), dv), offset)| {
-        let fluid = kind[i] == ParticleKind::Fluid;
-        let sums = fluid.then(|| support_sums(nb, k, p, i, request));
+        // the halo's fields come from its owners (the sums of its support are not whole here)
+        let fluid = kind[i] == ParticleKind::Fluid && i < owned;
+        let sums = fluid.then_some(&sums[i]);
         if let Some(c) = corr {
-            *c = sums
-                .as_ref()
-                .map_or_else(Matrix::identity, |s| kernel_correction(s, correction, &cfg));
+            *c = sums.map_or_else(Matrix::identity, |s| kernel_correction(s, correction, &cfg));
         }
         if let Some(g) = grads {
-            *g = sums
-                .as_ref()
-                .map_or((Vector::zeros(), Matrix::zeros()), |s| {
-                    s.renormalized_gradients(&cfg)
-                });
+            *g = sums.map_or((Vector::zeros(), Matrix::zeros()), |s| {
+                s.renormalized_gradients(&cfg)
+            });
         }
         if let Some(dv) = dv {
             *dv = sums
-                .as_ref()
                 .and_then(|s| match models.background_pressure {
                     Some(p_b) => {
                         let m = p.mass[i];
@@ -163,7 +211,6 @@ pub(crate) fn support_pass<T: Real, const D: usize, K: Kernel, N: NeighborVisito
         }
         if let Some(a) = offset {
             *a = sums
-                .as_ref()
                 .and_then(|s| {
                     let m = p.mass[i];
                     s.pressure_offset_acceleration(m, m / p.rho[i])

@@ -8,10 +8,11 @@ use super::SolverParams;
 use crate::models::{PressureOffset, WallVelocity};
 use crate::passes::density::{lattice_kappa, summation_density, update_pressure};
 use crate::passes::open::OpenFlow;
-use crate::passes::pairs::{self, BlockScratch, PairInputs, PairRatesOf};
+use crate::passes::pairs::{self, PairInputs, PairRatesOf};
 use crate::passes::shifting::shift_particles;
 use crate::passes::support::{support_pass, SupportModels};
 use crate::passes::walls::{dbc_wall_velocities, ghost_nodes};
+use crate::passes::PairBuffers;
 use crate::state::ParticleState;
 use sph_boundary::AnyBoundary;
 use sph_core::{Particles, Real, SphResult, Vector};
@@ -37,13 +38,16 @@ pub(super) trait Discretisation<T: Real, const D: usize, N>: Sync {
     fn dt_limit(&self) -> T;
     fn update_pressure(&self, p: &mut Particles<T, D>, sound: &mut [T]);
     fn lattice_kappa(&self, p: &Particles<T, D>) -> T;
+    #[allow(clippy::too_many_arguments)]
     fn summation_density(
         &self,
         nb: &N,
         p: &Particles<T, D>,
+        owned: usize,
         kappa: T,
         surface_shepard: T,
         out: &mut Vec<T>,
+        buffers: &mut PairBuffers<T, D>,
     );
     #[allow(clippy::too_many_arguments)]
     fn ghost_nodes(
@@ -68,13 +72,16 @@ pub(super) trait Discretisation<T: Real, const D: usize, N>: Sync {
     /// speed `u_max` scales the Fickian shift. `offset_acc` receives the pressure offset's
     /// accelerations when `params.pressure_offset` asks for them; `None` skips them (a
     /// density-rate pass, whose pair terms do not read them).
+    #[allow(clippy::too_many_arguments)]
     fn support_pass(
         &self,
         nb: &N,
         s: &mut ParticleState<T, D>,
+        owned: usize,
         params: &SolverParams<T, D>,
         u_max: T,
         offset_acc: Option<&mut Vec<Vector<T, D>>>,
+        buffers: &mut PairBuffers<T, D>,
     );
     fn dbc_wall_velocities(
         &self,
@@ -95,7 +102,7 @@ pub(super) trait Discretisation<T: Real, const D: usize, N>: Sync {
         walls_evolve: bool,
         drift_scale: T,
         owned: usize,
-        blocks: &mut Vec<BlockScratch<T, D>>,
+        buffers: &mut PairBuffers<T, D>,
     ) -> T;
     #[allow(clippy::too_many_arguments)]
     fn shift_particles(
@@ -143,12 +150,25 @@ where
         &self,
         nb: &N,
         p: &Particles<T, D>,
+        owned: usize,
         kappa: T,
         surface_shepard: T,
         out: &mut Vec<T>,
+        buffers: &mut PairBuffers<T, D>,
     ) {
         let rho0 = self.scheme.eos().rho0();
-        summation_density(nb, &self.kernel, p, kappa, surface_shepard, rho0, out);
+        let b = (&mut buffers.density, &mut buffers.density_spill);
+        summation_density(
+            nb,
+            &self.kernel,
+            p,
+            owned,
+            kappa,
+            surface_shepard,
+            rho0,
+            out,
+            b,
+        );
     }
     fn ghost_nodes(
         &self,
@@ -186,9 +206,11 @@ where
         &self,
         nb: &N,
         s: &mut ParticleState<T, D>,
+        owned: usize,
         params: &SolverParams<T, D>,
         u_max: T,
         offset_acc: Option<&mut Vec<Vector<T, D>>>,
+        buffers: &mut PairBuffers<T, D>,
     ) {
         let shifted = self.scheme.transport() == Transport::Shifted;
         let background_pressure = params.background_pressure.filter(|_| shifted);
@@ -207,7 +229,9 @@ where
             nb,
             &self.kernel,
             &s.particles,
+            owned,
             &models,
+            (&mut buffers.support, &mut buffers.support_spill),
             &mut s.corr,
             &mut s.grads,
             &mut s.shift_dv,
@@ -232,7 +256,7 @@ where
         walls_evolve: bool,
         drift_scale: T,
         owned: usize,
-        blocks: &mut Vec<BlockScratch<T, D>>,
+        buffers: &mut PairBuffers<T, D>,
     ) -> T {
         let inputs = PairInputs {
             nb,
@@ -243,9 +267,14 @@ where
             drift_scale,
             owned,
         };
+        let (sums, spill) = (&mut buffers.rates, &mut buffers.rate_spill);
         match rates {
-            PairRatesOf::Forces => pairs::pair_rates::<T, D, K, S, N, true>(&inputs, s, blocks),
-            PairRatesOf::Density => pairs::pair_rates::<T, D, K, S, N, false>(&inputs, s, blocks),
+            PairRatesOf::Forces => {
+                pairs::pair_rates::<T, D, K, S, N, true>(&inputs, s, sums, spill)
+            }
+            PairRatesOf::Density => {
+                pairs::pair_rates::<T, D, K, S, N, false>(&inputs, s, sums, spill)
+            }
         }
     }
     fn shift_particles(

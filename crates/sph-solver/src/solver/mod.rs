@@ -21,8 +21,9 @@ use crate::models::{DensityMode, Integrator, KernelCorrection, PressureOffset, W
 use crate::passes::checks::{check_state, At};
 use crate::passes::integrate::{self, StepStart, Update};
 use crate::passes::open::OpenFlow;
-use crate::passes::pairs::{BlockScratch, PairRatesOf};
+use crate::passes::pairs::PairRatesOf;
 use crate::passes::timestep::{add_gravity, cfl_time_step, gravity_at};
+use crate::passes::PairBuffers;
 use crate::state::{ParticleState, StateFields, StateScratch, NO_ZONE};
 use discretisation::{Discretisation, KernelScheme};
 use sph_boundary::{AnyBoundary, BoundaryModel, OpenBoundary};
@@ -115,7 +116,8 @@ struct Clock<T> {
 struct Scratch<T: Real, const D: usize> {
     state: StateScratch<T, D>,
     order: Vec<u32>,
-    blocks: Vec<BlockScratch<T, D>>,
+    /// The symmetric loops' sums and spills.
+    pairs: PairBuffers<T, D>,
     densities: Vec<T>,
     shifts: Vec<Shift<T, D>>,
     /// The pressure offset's accelerations of this evaluation ([`PressureOffset::LocalMean`]).
@@ -871,12 +873,15 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
     /// positions (the neighbour structure must be current). Returns the CFL Δt.
     fn force_pass(&mut self, m: &dyn Discretisation<T, D, N>, t: T) -> SphResult<T> {
         if self.params.density == DensityMode::Summation {
+            let owned = self.owned();
             m.summation_density(
                 &self.neighbors,
                 &self.state.particles,
+                owned,
                 self.summation_kappa,
                 self.params.surface_shepard,
                 &mut self.scratch.densities,
+                &mut self.scratch.pairs,
             );
             std::mem::swap(&mut self.state.particles.rho, &mut self.scratch.densities);
             self.sync_halo(StateFields::DENSITY)?;
@@ -911,7 +916,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
             walls_evolve,
             drift_scale,
             owned,
-            &mut self.scratch.blocks,
+            &mut self.scratch.pairs,
         );
         let gravity = gravity_at(self.params.gravity, self.params.gravity_ramp, t);
         let n = self.owned();
@@ -954,7 +959,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
             self.boundary.evolves_wall_density(),
             drift_scale,
             owned,
-            &mut self.scratch.blocks,
+            &mut self.scratch.pairs,
         );
         Ok(())
     }
@@ -975,12 +980,15 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         } else {
             T::zero()
         };
+        let owned = self.owned();
         m.support_pass(
             &self.neighbors,
             &mut self.state,
+            owned,
             &self.params,
             u_max,
             (rates == PairRatesOf::Forces).then_some(&mut self.scratch.pressure_offset),
+            &mut self.scratch.pairs,
         );
         let mode = self.params.wall_velocity;
         if mode != WallVelocity::Prescribed && self.boundary.ghost_nodes().is_none() {
