@@ -1,6 +1,6 @@
 //! Densities and pressures: the equation of state and summation density.
 
-use super::symmetric::{symmetric_pairs, PairSum, SymmetricScratch};
+use super::symmetric::{pair_block_len, symmetric_pairs, PairSum, SymmetricScratch};
 use rayon::prelude::*;
 use sph_core::{ParticleKind, Particles, Real};
 use sph_kernels::{Kernel, ScaledKernel};
@@ -68,22 +68,23 @@ pub(crate) fn summation_density<T: Real, const D: usize, K: Kernel, N: NeighborV
     let w0 = k.w(T::zero());
     let (pos, mass, rho, kind) = (&p.pos, &p.mass, &p.rho, &p.kind);
     let (sums, scratch) = buffers;
-    sums.clear();
-    sums.par_extend((0..p.len()).into_par_iter().map(|i| DensitySums {
-        mass: mass[i] * w0,
-        shepard: mass[i] / rho[i] * w0,
-    }));
     let zero = DensitySums {
         mass: T::zero(),
         shepard: T::zero(),
     };
+    out.resize(p.len(), T::zero());
+    let outs = out.par_chunks_mut(pair_block_len(p.len()));
     symmetric_pairs(
         nb,
         pos,
         owned,
         sums,
-        zero,
         scratch,
+        zero,
+        |i| DensitySums {
+            mass: mass[i] * w0,
+            shepard: mass[i] / rho[i] * w0,
+        },
         |i| (kind[i] == ParticleKind::Fluid, mass[i], mass[i] / rho[i]),
         |&(fluid_i, m_i, vol_i), j, _, r2, sum_i, sum_j| {
             let fluid_j = kind[j] == ParticleKind::Fluid;
@@ -100,23 +101,19 @@ pub(crate) fn summation_density<T: Real, const D: usize, K: Kernel, N: NeighborV
                 sum_j.shepard += vol_i * w;
             }
         },
-    );
-    out.clear();
-    out.par_extend(
-        sums.par_iter()
-            .enumerate()
-            .with_min_len(super::UPDATE_TASK)
-            .map(|(i, s)| {
-                if kind[i] != ParticleKind::Fluid || i >= owned {
-                    return rho[i];
-                }
-                let r = kappa * s.mass;
-                if s.shepard < surface_shepard {
-                    r.max(rho0)
+        outs,
+        |first, sums, out| {
+            for (k, (o, s)) in out.iter_mut().zip(sums).enumerate() {
+                let i = first + k;
+                *o = if kind[i] != ParticleKind::Fluid || i >= owned {
+                    rho[i]
+                } else if s.shepard < surface_shepard {
+                    (kappa * s.mass).max(rho0)
                 } else {
-                    r
-                }
-            }),
+                    kappa * s.mass
+                };
+            }
+        },
     );
 }
 

@@ -4,7 +4,7 @@
 //! [`PairView`], and what a pair of kinds contributes is decided in one match.
 
 use super::integrate::Drift;
-use super::symmetric::{symmetric_pairs, PairSum, SymmetricScratch};
+use super::symmetric::{pair_block_len, symmetric_pairs, PairSum, SymmetricScratch};
 use crate::state::ParticleState;
 use rayon::prelude::*;
 use sph_core::{Matrix, ParticleKind, Particles, Real, Vector};
@@ -226,15 +226,19 @@ where
     let (view, (acc_out, drho_out, dmass_out)) = split(s, scheme.transport(), drift_scale);
     let kind = &view.p.kind;
     let zero = PairRates::default();
-    rates.clear();
-    rates.resize(n, zero);
+    let block_len = pair_block_len(n);
+    let outs = acc_out
+        .par_chunks_mut(block_len)
+        .zip(drho_out.par_chunks_mut(block_len))
+        .zip(dmass_out.par_chunks_mut(block_len));
     symmetric_pairs(
         nb,
         &view.p.pos,
         owned,
         rates,
-        zero,
         scratch,
+        zero,
+        |_| zero,
         |i| (i, kind[i] == ParticleKind::Fluid, view.get(i)),
         |&(i, fluid_i, ref pi), j, x_ij, r2, sum_i, sum_j| {
             let fluid_j = kind[j] == ParticleKind::Fluid;
@@ -301,28 +305,22 @@ where
                 sum_j.dmass += rj.dmass;
             }
         },
+        outs,
+        |_, sums, ((acc, drho), dmass)| {
+            for (k, r) in sums.iter().enumerate() {
+                if FORCES {
+                    acc[k] = r.acc;
+                }
+                drho[k] = r.drho;
+                dmass[k] = r.dmass;
+            }
+        },
     );
-    let rates = &rates[..];
-    let mu = if FORCES {
-        acc_out
-            .par_iter_mut()
-            .zip(rates)
-            .with_min_len(super::UPDATE_TASK)
-            .for_each(|(a, r)| *a = r.acc);
+    if FORCES {
         rates[..owned].iter().fold(T::zero(), |mu, r| mu.max(r.mu))
     } else {
         T::zero()
-    };
-    drho_out
-        .par_iter_mut()
-        .zip(dmass_out.par_iter_mut())
-        .zip(rates)
-        .with_min_len(super::UPDATE_TASK)
-        .for_each(|((d, m), r)| {
-            *d = r.drho;
-            *m = r.dmass;
-        });
-    mu
+    }
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 //! the shifted transport.
 
 use super::each_particle;
-use super::symmetric::{symmetric_pairs, PairSum, SymmetricScratch};
+use super::symmetric::{no_outputs, symmetric_pairs, PairSum, SymmetricScratch};
 use crate::KernelCorrection;
 use rayon::iter::Either;
 use rayon::prelude::*;
@@ -82,19 +82,18 @@ pub(crate) fn support_sums<T: Real, const D: usize, K: Kernel, N: NeighborVisito
     let (pos, vel, rho, mass, kind, pressure) =
         (&p.pos, &p.vel, &p.rho, &p.mass, &p.kind, &p.pressure);
     let w0 = k.w(T::zero());
-    sums.clear();
-    sums.par_extend((0..p.len()).into_par_iter().map(|i| {
-        let mut s = SupportSums::new(request, mass[i] / rho[i] * w0);
-        s.add_pressure(pressure[i]);
-        s
-    }));
     symmetric_pairs(
         nb,
         pos,
         owned,
         sums,
-        SupportSums::new(request, T::zero()),
         scratch,
+        SupportSums::new(request, T::zero()),
+        |i| {
+            let mut s = SupportSums::new(request, mass[i] / rho[i] * w0);
+            s.add_pressure(pressure[i]);
+            s
+        },
         |i| {
             let k = kind[i];
             (
@@ -122,6 +121,8 @@ pub(crate) fn support_sums<T: Real, const D: usize, K: Kernel, N: NeighborVisito
             };
             SupportSums::add_pair(fluid_i.then_some(sum_i), fluid_j.then_some(sum_j), &pair);
         },
+        no_outputs(p.len()),
+        |_, _, ()| {},
     );
 }
 

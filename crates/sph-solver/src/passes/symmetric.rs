@@ -160,34 +160,43 @@ impl<A> Default for SymmetricScratch<A> {
 /// halo follows them): for every pair (i, j) of neighbours with i < j and i < `owned`, once,
 /// `visit(&p_i, j, x_ij, r², sum_i, sum_j)` adds the pair's shares to particle i's and j's
 /// sums, where `p_i = particle(i)` is what the pairs of i read of it (gathered once per i).
-/// `sums` holds each particle's starting value (its self term, or `zero`) and receives the
-/// totals; a halo particle's share goes nowhere (its owner computes it), and its entry is left
-/// as it was. `zero` adds nothing ([`PairSum::merge`]).
+/// Each particle's sum starts at `init(i)` (its self term, or `zero`, which adds nothing:
+/// [`PairSum::merge`]); a halo particle's share goes nowhere (its owner computes it), so its
+/// entry stays `init(i)`. Then `finish(first, sums, out)` runs once per block, in parallel,
+/// with the block's first particle, its finished sums and its item of `outs` (one item per
+/// block of [`pair_block_len`] particles, such as `par_chunks_mut` of an output array), while
+/// they are in cache. `sums` (resized to `pos.len()`) keeps the totals.
 ///
 /// `sum_i` starts at `zero` for each i and is merged into i's entry after i's pairs, so that
 /// i's total is (the shares of the particles before it in its block) + (its own pairs) + (the
 /// spills of earlier blocks, in block order): an order fixed by the particle count.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn symmetric_pairs<T, const D: usize, N, A, P, G, F>(
+pub(crate) fn symmetric_pairs<T, const D: usize, N, A, P, O>(
     nb: &N,
     pos: &[Vector<T, D>],
     owned: usize,
-    sums: &mut [A],
-    zero: A,
+    sums: &mut Vec<A>,
     scratch: &mut SymmetricScratch<A>,
-    particle: G,
-    visit: F,
+    zero: A,
+    init: impl Fn(usize) -> A + Sync,
+    particle: impl Fn(usize) -> P + Sync,
+    visit: impl Fn(&P, usize, Vector<T, D>, T, &mut A, &mut A) + Sync,
+    outs: O,
+    finish: impl Fn(usize, &[A], O::Item) + Sync,
 ) where
     T: Real,
     N: NeighborVisitor<T, D>,
     A: PairSum,
-    G: Fn(usize) -> P + Sync,
-    F: Fn(&P, usize, Vector<T, D>, T, &mut A, &mut A) + Sync,
+    O: IndexedParallelIterator,
 {
-    let n = sums.len();
-    debug_assert_eq!(n, pos.len());
+    let n = pos.len();
+    if sums.len() != n {
+        sums.clear();
+        sums.resize(n, zero);
+    }
     let block_len = pair_block_len(n);
     let nblocks = n.div_ceil(block_len);
+    debug_assert_eq!(outs.len(), nblocks, "one output item per block");
     let nchunks = owned.div_ceil(SPILL_CHUNK);
     let blocks = &mut scratch.blocks;
     if blocks.len() < nblocks {
@@ -197,6 +206,9 @@ pub(crate) fn symmetric_pairs<T, const D: usize, N, A, P, G, F>(
     each_block(items, |b, (own, spill)| {
         let start = b * block_len;
         let end = start + own.len();
+        for (k, s) in own.iter_mut().enumerate() {
+            *s = init(start + k);
+        }
         spill.reset(nchunks);
         // a pair of two halo particles is its owners' (j > i, and the halo comes last)
         for i in start..end.min(owned) {
@@ -221,7 +233,7 @@ pub(crate) fn symmetric_pairs<T, const D: usize, N, A, P, G, F>(
     // Each block adds what the blocks before it owe its particles, chunk by chunk, in block
     // order (the fixed summation order that makes the sums thread-count independent).
     let sources = &blocks[..nblocks];
-    each_block(sums.par_chunks_mut(block_len), |t, own| {
+    each_block(sums.par_chunks_mut(block_len).zip(outs), |t, (own, out)| {
         let start = t * block_len;
         let len = own.len().min(owned.saturating_sub(start));
         for source in &sources[..t] {
@@ -236,7 +248,13 @@ pub(crate) fn symmetric_pairs<T, const D: usize, N, A, P, G, F>(
                 }
             }
         }
+        finish(start, own, out);
     });
+}
+
+/// One item per block of [`symmetric_pairs`] for a pass without block outputs.
+pub(crate) fn no_outputs(n: usize) -> impl IndexedParallelIterator<Item = ()> {
+    rayon::iter::repeat_n((), n.div_ceil(pair_block_len(n)))
 }
 
 #[cfg(test)]
@@ -270,27 +288,32 @@ mod tests {
         let mut nb = CellLinkedList::<f64, 2>::new(radius, Periodicity::none());
         nb.build(&pos).unwrap();
         for owned in [n, n - 97] {
-            let mut sums = vec![(0.0, V2::zeros()); n];
-            sums[n - 1] = (-7.0, V2::zeros());
+            let mut sums = Vec::new();
             let mut scratch = SymmetricScratch::default();
+            let mut counts = vec![0.0; n];
             for _ in 0..2 {
-                // twice: the scratch of the first call is reused
-                for s in &mut sums[..owned] {
-                    *s = (0.0, V2::zeros());
-                }
+                // twice: the buffers of the first call are reused
                 symmetric_pairs(
                     &nb,
                     &pos,
                     owned,
                     &mut sums,
-                    (0.0, V2::zeros()),
                     &mut scratch,
+                    (0.0, V2::zeros()),
+                    |i| (if i >= owned { -7.0 } else { 0.0 }, V2::zeros()),
                     |_| (),
                     |_, _, x_ij, r2, si, sj| {
                         si.0 += 1.0;
                         sj.0 += 1.0;
                         si.1 += x_ij * r2;
                         sj.1 -= x_ij * r2;
+                    },
+                    counts.par_chunks_mut(pair_block_len(n)),
+                    |first, sums, out| {
+                        for (o, s) in out.iter_mut().zip(sums) {
+                            *o = s.0;
+                        }
+                        assert_eq!(out.len(), sums.len(), "block at {first}");
                     },
                 );
             }
@@ -301,13 +324,14 @@ mod tests {
                     f += x_ij * r2;
                 });
                 assert_eq!(sums[i].0, count, "particle {i} of {owned} owned");
+                assert_eq!(counts[i], count, "the block outputs");
                 assert!(
                     (sums[i].1 - f).norm() <= 1e-12 * (1.0 + f.norm()),
                     "particle {i}"
                 );
             }
             if owned < n {
-                assert_eq!(sums[n - 1].0, -7.0, "a halo entry is left as it was");
+                assert_eq!(sums[n - 1].0, -7.0, "a halo entry stays its starting value");
             }
         }
     }
@@ -331,19 +355,22 @@ mod tests {
                 .build()
                 .unwrap();
             pool.install(|| {
-                let mut sums = vec![0.0f64; pos.len()];
+                let mut sums = Vec::new();
                 symmetric_pairs(
                     &nb,
                     &pos,
                     pos.len(),
                     &mut sums,
-                    0.0,
                     &mut SymmetricScratch::default(),
+                    0.0f64,
+                    |i| i as f64,
                     |_| (),
                     |_, _, x_ij, r2, si, sj| {
                         *si += x_ij[0].sin() / (1.0 + r2);
                         *sj += x_ij[1].cos() / (3.0 + r2);
                     },
+                    no_outputs(pos.len()),
+                    |_, _, ()| {},
                 );
                 sums
             })
