@@ -99,6 +99,43 @@ impl<T: Real, const D: usize> MlsMoments<T, D> {
         self.vel_g += grad_w * vel.transpose() * vol;
     }
 
+    /// How many values [`push_values`](Self::push_values) writes: 2 + 4D + 2D².
+    pub const VALUES: usize = 2 + 4 * D + 2 * D * D;
+
+    /// Append every sum, in a fixed order. The moments of a union of particle sets are the sums
+    /// of each set's, so a domain-decomposed run adds these values over its ranks and reads
+    /// the total back with [`from_values`](Self::from_values).
+    pub fn push_values(&self, out: &mut Vec<T>) {
+        out.push(self.a);
+        out.extend(self.b.iter().chain(&self.c).chain(self.m.iter()));
+        out.push(self.rho_w);
+        out.extend(
+            self.rho_g
+                .iter()
+                .chain(&self.vel_w)
+                .chain(self.vel_g.iter()),
+        );
+    }
+
+    /// The moments whose values [`push_values`](Self::push_values) wrote at the start of
+    /// `v` (at least [`VALUES`](Self::VALUES) long).
+    pub fn from_values(v: &[T]) -> Self {
+        let vector = |at: usize| Vector::<T, D>::from_fn(|k, _| v[at + k]);
+        let matrix = |at: usize| Matrix::<T, D>::from_column_slice(&v[at..at + D * D]);
+        let at_m = 1 + 2 * D;
+        let at_rho = at_m + D * D;
+        Self {
+            a: v[0],
+            b: vector(1),
+            c: vector(1 + D),
+            m: matrix(at_m),
+            rho_w: v[at_rho],
+            rho_g: vector(at_rho + 1),
+            vel_w: vector(at_rho + 1 + D),
+            vel_g: matrix(at_rho + 1 + 2 * D),
+        }
+    }
+
     /// The scalar field extrapolated to the point x_g + `x_wg` (for mDBC the wall particle,
     /// x_wg = x_w − x_g), ρ_w = ρ_g + ∇ρ_g·x_wg, and the vector field v_g at x_g itself (the
     /// slip conditions mirror it about the wall: no slip v_w = 2 v_wall − v_g). First order
@@ -191,5 +228,49 @@ mod tests {
         assert!((determinant(&m) - m.determinant()).abs() < 1e-12);
         let s = Matrix::<f64, 2>::new(1.0, 2.0, 2.0, 4.0);
         assert_eq!(determinant(&s), 0.0);
+    }
+
+    /// The moments of two particle sets, written as values and added, are the moments of the
+    /// union: the two orders of addition differ by round-off (1e-15 relative), which the
+    /// fit's 4×4 system amplifies by its condition number (here below 1e4), so the fits agree
+    /// to 1e-10; a value read back from the wrong place changes the fit at order 1. Values
+    /// written, read and written again are the same bits.
+    #[test]
+    fn values_of_two_sets_add_to_the_moments_of_their_union() {
+        fn moments(js: std::ops::Range<usize>) -> MlsMoments<f64, 3> {
+            let mut m = MlsMoments::default();
+            for j in js {
+                let t = j as f64;
+                let x = Vector::<f64, 3>::new(t.sin(), (1.3 * t).cos(), 0.2 * t - 0.5);
+                let v = Vector::<f64, 3>::new(0.1 * t, -t.cos(), 2.0);
+                m.add(
+                    0.9 + 0.01 * t,
+                    1000.0 + t,
+                    &v,
+                    1.0 / (1.0 + t),
+                    &(x * -0.7),
+                    &x,
+                );
+            }
+            m
+        }
+        let (a, b, all) = (moments(0..7), moments(7..20), moments(0..20));
+        let (mut va, mut vb) = (Vec::new(), Vec::new());
+        a.push_values(&mut va);
+        b.push_values(&mut vb);
+        assert_eq!(va.len(), MlsMoments::<f64, 3>::VALUES);
+        let sum: Vec<f64> = va.iter().zip(&vb).map(|(x, y)| x + y).collect();
+        let (fit, want) = (
+            MlsMoments::<f64, 3>::from_values(&sum).fit(1e-12).unwrap(),
+            all.fit(1e-12).unwrap(),
+        );
+        assert_eq!(fit.status, MlsStatus::Linear);
+        assert!((fit.rho - want.rho).abs() <= 1e-10 * want.rho.abs());
+        assert!((fit.vel - want.vel).norm() <= 1e-10 * (1.0 + want.vel.norm()));
+        assert!((fit.grad_vel - want.grad_vel).norm() <= 1e-9 * (1.0 + want.grad_vel.norm()));
+        let back = MlsMoments::<f64, 3>::from_values(&va);
+        let mut again = Vec::new();
+        back.push_values(&mut again);
+        assert_eq!(again, va);
     }
 }

@@ -413,7 +413,8 @@ impl RunFloat for f64 {
                 solver.params().periodicity,
             )?;
             solver = solver.with_exchange(Box::new(halo))?;
-            let (summary, gathered) = run_distributed(scene, opts, &mut solver, comm)?;
+            let (summary, gathered) =
+                run_distributed(scene, opts, &mut solver, comm, inspect.is_some())?;
             // rank 0 inspects every rank's particles, by id
             if let (Some(f), Some(g)) = (inspect, gathered) {
                 f(&g.particles);

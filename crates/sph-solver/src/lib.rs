@@ -38,6 +38,7 @@ pub use models::{
     Integrator, KernelCorrection, MorrisNormalisation, Precision, PressureOffset, RiemannName,
     SchemeName, TransportVelocity, ViscosityName, WallVelocity,
 };
+pub use observe::{Measurement, Measures, Partials};
 pub use run::{prepare_restart, run_simulation, HostState, Progress, RunOptions, Simulation};
 pub use scene::{Scene, BUILTIN_SCENES};
 pub use setup::build_particles;

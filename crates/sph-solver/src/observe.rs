@@ -4,8 +4,10 @@
 
 use crate::checkpoint::io_err;
 use crate::models::{InitialField, ViscosityName};
+use crate::probes::ProbePoints;
 use crate::scene::Scene;
-use sph_core::{ParticleKind, Particles, SphResult, Vector};
+use crate::setup::periodicity_of;
+use sph_core::{ParticleKind, Particles, SphError, SphResult, Vector};
 use sph_io::CsvWriter;
 use sph_kernels::{ScaledKernel, WendlandC2};
 use std::path::Path;
@@ -59,12 +61,13 @@ impl TaylorGreen {
         (v, p)
     }
 
-    /// The L1 error of the speed, Σ_i ||v_i| − |v_e(x_i, t)|| / Σ_i |v_e(x_i, t)| over the
-    /// fluid particles: the mean error of the speed over the mean exact speed, as PySPH's
-    /// Taylor–Green example defines it (Ramachandran & Puri 2019), so the figures compare.
-    pub(crate) fn l1<const D: usize>(&self, p: &Particles<f64, D>, t: f64) -> f64 {
+    /// The sums of the L1 error of the speed over the fluid among the first `owned`
+    /// particles: (Σ_i ||v_i| − |v_e(x_i, t)||, Σ_i |v_e(x_i, t)|). Their ratio is the mean
+    /// error of the speed over the mean exact speed, as PySPH's Taylor–Green example defines
+    /// it (Ramachandran & Puri 2019), so the figures compare.
+    fn l1_sums<const D: usize>(&self, p: &Particles<f64, D>, owned: usize, t: f64) -> [f64; 2] {
         let (mut err, mut norm) = (0.0, 0.0);
-        for i in 0..p.len() {
+        for i in 0..owned {
             if p.kind[i] != ParticleKind::Fluid {
                 continue;
             }
@@ -73,98 +76,326 @@ impl TaylorGreen {
             err += (p.vel[i].norm() - exact).abs();
             norm += exact;
         }
-        err / norm
+        [err, norm]
     }
 }
 
-/// Observables recorded while the simulation runs.
-pub(crate) struct Observer<const D: usize> {
-    pub(crate) front: Option<CsvWriter>,
-    pub(crate) hydro: Option<CsvWriter>,
-    pub(crate) decay: Option<CsvWriter>,
+/// What the run loop measures of the particles, each in one pass over them (and, in a split
+/// run, one reduction over the ranks).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Measurement {
+    /// The particle counts and the fluid mass.
+    Totals = 1,
+    /// `front.csv`, `decay.csv`, `hydrostatic.csv`, and the counts of `flux.csv` and of the
+    /// progress line.
+    Observables = 2,
+    /// `profile.csv`.
+    Profile = 3,
+    /// `probes.csv`, `gauges.csv`, `forces.csv`.
+    Probes = 4,
+    /// `centerline_u.csv`, `centerline_v.csv`.
+    Centerlines = 5,
+}
+
+impl Measurement {
+    /// The measurement whose `as u8` is `v`.
+    pub(crate) fn from_u8(v: u8) -> Option<Self> {
+        [
+            Self::Totals,
+            Self::Observables,
+            Self::Profile,
+            Self::Probes,
+            Self::Centerlines,
+        ]
+        .into_iter()
+        .find(|m| *m as u8 == v)
+    }
+}
+
+/// A measurement over some particles (one rank's, in a split run): sums, which add over the
+/// ranks, and maxima, the largest over the ranks. Every measurement is one of these, so a split
+/// run measures by two reductions and no rank gathers particles.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Partials {
+    /// The sums, added over the ranks.
+    pub sums: Vec<f64>,
+    /// The maxima, the largest over the ranks.
+    pub maxes: Vec<f64>,
+}
+
+/// The counts and the fluid mass of [`Measurement::Totals`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Totals {
+    pub(crate) fluid: usize,
+    pub(crate) buffers: usize,
+    pub(crate) particles: usize,
+    pub(crate) fluid_mass: f64,
+}
+
+/// Where and what a run measures, from its scene alone: what every rank of a split run needs
+/// to compute its share of a measurement.
+pub struct Measures<const D: usize> {
+    front: bool,
+    decay: bool,
+    hydro: bool,
+    profile: bool,
     /// The exact vortex of a Taylor–Green scene: `decay.csv` gains its `l1` column.
     pub(crate) taylor_green: Option<TaylorGreen>,
-    pub(crate) profile: Option<CsvWriter>,
-    /// Profile times still to write, ascending.
-    pub(crate) profile_due: Vec<f64>,
     /// Lower bound along the last axis of the profile layers.
-    pub(crate) y_lo: f64,
-    pub(crate) x_wall: f64,
-    pub(crate) centre: f64,
-    pub(crate) y_floor: f64,
+    y_lo: f64,
+    /// Layers of the profile, dp thick from `y_lo` to the top of the domain.
+    profile_layers: usize,
+    /// Range of the first axis the profile averages over.
+    profile_window: (f64, f64),
+    x_wall: f64,
+    centre: f64,
+    y_floor: f64,
+    dp: f64,
+    g: f64,
+    rho0: f64,
     /// Probe kernel (Wendland C2 at the scene's h, whatever kernel the run uses, so that probes
     /// of different set-ups average over the same neighbourhood).
-    pub(crate) probe: ScaledKernel<WendlandC2, f64, D>,
+    probe: ScaledKernel<WendlandC2, f64, D>,
     /// Centre-line profiles at t_end (`observables.centerline`): the bounding box of the fluid
     /// blocks, whose middle lines are sampled.
     pub(crate) centerline: Option<(Vector<f64, D>, Vector<f64, D>)>,
+    /// The probes, gauges and forces.
+    pub(crate) places: ProbePoints<D>,
+}
+
+/// The sample points of the two centre lines: the vertical middle line (u) and the horizontal
+/// one (v), dp/2 apart: (axis along the line, points).
+fn centre_lines<const D: usize>(
+    lo: &Vector<f64, D>,
+    hi: &Vector<f64, D>,
+    dp: f64,
+) -> [(usize, Vec<Vector<f64, D>>); 2] {
+    [1, 0].map(|along| {
+        let across = 1 - along;
+        let len = hi[along] - lo[along];
+        let n = (2.0 * len / dp).ceil().max(1.0) as usize;
+        let points = (0..n)
+            .map(|k| {
+                let mut probe = Vector::<f64, D>::zeros();
+                probe[across] = 0.5 * (lo[across] + hi[across]);
+                probe[along] = lo[along] + (k as f64 + 0.5) * len / n as f64;
+                probe
+            })
+            .collect();
+        (along, points)
+    })
+}
+
+impl<const D: usize> Measures<D> {
+    /// The measurements of `scene` (its domain or tank bounds must exist: validated).
+    pub(crate) fn new(scene: &Scene) -> SphResult<Self> {
+        let (lo, hi) = scene
+            .bounds()
+            .ok_or_else(|| SphError::invalid("tank", "missing"))?;
+        let centerline = scene.observables.centerline.then(|| {
+            let (mut blo, mut bhi) = (
+                Vector::<f64, D>::repeat(f64::INFINITY),
+                Vector::<f64, D>::repeat(f64::NEG_INFINITY),
+            );
+            for (lo, hi) in scene.fluid_extents() {
+                blo = blo.inf(&Vector::<f64, D>::from_fn(|k, _| lo[k]));
+                bhi = bhi.sup(&Vector::<f64, D>::from_fn(|k, _| hi[k]));
+            }
+            (blo, bhi)
+        });
+        let o = &scene.observables;
+        Ok(Self {
+            front: o.front,
+            decay: o.decay,
+            hydro: o.hydrostatic,
+            profile: o.profile,
+            taylor_green: TaylorGreen::of(scene),
+            y_lo: lo[D - 1],
+            profile_layers: ((hi[D - 1] - lo[D - 1]) / scene.dp).ceil().max(0.0) as usize + 1,
+            profile_window: o
+                .profile_window
+                .as_ref()
+                .map_or((f64::NEG_INFINITY, f64::INFINITY), |w| (w[0], w[1])),
+            x_wall: lo[0],
+            centre: 0.5 * (lo[0] + hi[0]),
+            y_floor: lo[D - 1],
+            dp: scene.dp,
+            g: scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt(),
+            rho0: scene.physics.rho0,
+            probe: ScaledKernel::new(scene.h()),
+            centerline,
+            places: ProbePoints::new(scene, periodicity_of::<f64, D>(scene)?)?,
+        })
+    }
+
+    /// The share of `what` of the first `owned` particles of `p` (one rank's own particles in
+    /// a split run, all of them otherwise) at time `t`.
+    pub(crate) fn partials(
+        &mut self,
+        what: Measurement,
+        p: &Particles<f64, D>,
+        owned: usize,
+        t: f64,
+    ) -> SphResult<Partials> {
+        let mut r = Partials::default();
+        let fluid = |i: &usize| p.kind[*i] == ParticleKind::Fluid;
+        match what {
+            Measurement::Totals => {
+                let count = |k| (0..owned).filter(|&i| p.kind[i] == k).count() as f64;
+                let mass = (0..owned).filter(fluid).map(|i| p.mass[i]).sum();
+                r.sums = vec![
+                    count(ParticleKind::Fluid),
+                    count(ParticleKind::Buffer),
+                    owned as f64,
+                    mass,
+                ];
+            }
+            Measurement::Observables => {
+                let e_kin: f64 = (0..owned)
+                    .filter(fluid)
+                    .map(|i| 0.5 * p.mass[i] * p.vel[i].norm_squared())
+                    .sum();
+                let n_fluid = (0..owned).filter(fluid).count() as f64;
+                let [l1_err, l1_norm] = match (&self.taylor_green, self.decay) {
+                    (Some(tg), true) => tg.l1_sums(p, owned, t),
+                    _ => [0.0; 2],
+                };
+                // the floor probe of hydrostatic.csv: Σ V W, Σ V W p, Σ V W y
+                let (mut sw, mut sp, mut sy) = (0.0, 0.0, 0.0);
+                let mut level = f64::NEG_INFINITY;
+                if self.hydro {
+                    let mut x = Vector::<f64, D>::zeros();
+                    x[0] = self.centre;
+                    x[D - 1] = self.y_floor;
+                    let r2max = self.probe.radius() * self.probe.radius();
+                    let h = self.probe.h();
+                    for j in (0..owned).filter(fluid) {
+                        let r2 = (p.pos[j] - x).norm_squared();
+                        if r2 <= r2max {
+                            let w = self.probe.w(r2.sqrt()) * p.mass[j] / p.rho[j];
+                            sw += w;
+                            sp += w * p.pressure[j];
+                            sy += w * p.pos[j][D - 1];
+                        }
+                        if (p.pos[j][0] - self.centre).abs() < 2.0 * h {
+                            level = level.max(p.pos[j][D - 1]);
+                        }
+                    }
+                }
+                let extreme = |f: &dyn Fn(usize) -> f64| {
+                    (0..owned)
+                        .filter(fluid)
+                        .map(f)
+                        .fold(f64::NEG_INFINITY, f64::max)
+                };
+                let front = if self.front {
+                    extreme(&|i| p.pos[i][0])
+                } else {
+                    f64::NEG_INFINITY
+                };
+                let vmax = if self.decay {
+                    extreme(&|i| p.vel[i].norm()).max(0.0)
+                } else {
+                    0.0
+                };
+                r.sums = vec![owned as f64, n_fluid, e_kin, l1_err, l1_norm, sw, sp, sy];
+                r.maxes = vec![front, vmax, level];
+            }
+            Measurement::Profile => {
+                // per layer k (dp thick from y_lo): Σ u of its fluid particles, their count
+                let layers = if self.profile { self.profile_layers } else { 0 };
+                r.sums = vec![0.0; 2 * layers];
+                let (wx0, wx1) = self.profile_window;
+                for i in (0..owned).filter(fluid) {
+                    let x = p.pos[i][0];
+                    if x < wx0 || x > wx1 {
+                        continue;
+                    }
+                    let k = ((p.pos[i][D - 1] - self.y_lo) / self.dp).floor();
+                    if k >= 0.0 && (k as usize) < layers {
+                        r.sums[2 * k as usize] += p.vel[i][0];
+                        r.sums[2 * k as usize + 1] += 1.0;
+                    }
+                }
+            }
+            Measurement::Probes => self.places.partials(p, owned, &mut r.sums)?,
+            Measurement::Centerlines => {
+                // per point: Σ V W, Σ V W x, Σ V W v over the fluid within the support
+                if let Some((lo, hi)) = &self.centerline {
+                    let r2max = self.probe.radius() * self.probe.radius();
+                    for (_, points) in centre_lines(lo, hi, self.dp) {
+                        for x in &points {
+                            let (mut sw, mut sx, mut sv) =
+                                (0.0, Vector::<f64, D>::zeros(), Vector::<f64, D>::zeros());
+                            for j in (0..owned).filter(fluid) {
+                                let r2 = (p.pos[j] - x).norm_squared();
+                                if r2 <= r2max {
+                                    let w = self.probe.w(r2.sqrt()) * p.mass[j] / p.rho[j];
+                                    sw += w;
+                                    sx += p.pos[j] * w;
+                                    sv += p.vel[j] * w;
+                                }
+                            }
+                            r.sums.push(sw);
+                            r.sums.extend(sx.iter().chain(sv.iter()));
+                        }
+                    }
+                }
+            }
+        }
+        Ok(r)
+    }
+}
+
+/// The CSV files of the observables and what the run loop keeps of them between rows.
+pub(crate) struct Observer {
+    pub(crate) front: Option<CsvWriter>,
+    pub(crate) hydro: Option<CsvWriter>,
+    pub(crate) decay: Option<CsvWriter>,
+    pub(crate) profile: Option<CsvWriter>,
+    /// Profile times still to write, ascending.
+    pub(crate) profile_due: Vec<f64>,
     /// `flux.csv` and the (t, inflow, outflow) of its last row.
     pub(crate) flux: Option<CsvWriter>,
     pub(crate) flux_last: (f64, f64, f64),
-    /// Range of the first axis the profile averages over.
-    pub(crate) profile_window: (f64, f64),
 }
 
-pub(crate) fn kinetic_energy<const D: usize>(p: &Particles<f64, D>) -> f64 {
-    p.vel
-        .iter()
-        .zip(&p.mass)
-        .zip(&p.kind)
-        .filter(|(_, k)| **k == ParticleKind::Fluid)
-        .map(|((v, m), _)| 0.5 * m * v.norm_squared())
-        .sum()
+/// What [`Observer::observe`] returns for the flux rows and the progress line: the particle
+/// count and the fluid particle count.
+pub(crate) struct Counts {
+    pub(crate) particles: usize,
+    pub(crate) fluid: usize,
 }
 
-/// One centre-line sample: the kernel-weighted centroid of the fluid particles around `probe`
-/// and their Shepard-normalised velocity Σ_j V_j W_j v_j / Σ_j V_j W_j; `None` where no fluid
-/// particle is within the support.
-fn shepard_sample<const D: usize>(
-    kernel: &ScaledKernel<WendlandC2, f64, D>,
-    p: &Particles<f64, D>,
-    probe: &Vector<f64, D>,
-) -> Option<(Vector<f64, D>, Vector<f64, D>)> {
-    let r2max = kernel.radius() * kernel.radius();
-    let (mut sw, mut sx, mut sv) = (0.0, Vector::<f64, D>::zeros(), Vector::<f64, D>::zeros());
-    for j in 0..p.len() {
-        let r2 = (p.pos[j] - probe).norm_squared();
-        if p.kind[j] == ParticleKind::Fluid && r2 <= r2max {
-            let w = kernel.w(r2.sqrt()) * p.mass[j] / p.rho[j];
-            sw += w;
-            sx += p.pos[j] * w;
-            sv += p.vel[j] * w;
-        }
-    }
-    (sw > 0.0).then(|| (sx / sw, sv / sw))
-}
-
-impl<const D: usize> Observer<D> {
+impl Observer {
     /// Write `centerline_u.csv` (`y,u` on the vertical middle line of the fluid box) and
-    /// `centerline_v.csv` (`x,v` on the horizontal one), probes dp/2 apart; each row gives the
-    /// centroid coordinate of the particles averaged (see `Observables::centerline`), sorted.
-    pub(crate) fn write_centerlines(
+    /// `centerline_v.csv` (`x,v` on the horizontal one), probes dp/2 apart, from the sums of
+    /// [`Measurement::Centerlines`]; each row gives the Shepard-weighted centroid coordinate
+    /// of the particles averaged and their Shepard-normalised velocity
+    /// Σ_j V_j W_j v_j / Σ_j V_j W_j, sorted; a point without fluid in its support is left out.
+    pub(crate) fn write_centerlines<const D: usize>(
         &self,
-        p: &Particles<f64, D>,
-        dp: f64,
+        m: &Measures<D>,
+        r: &Partials,
         out: &Path,
     ) -> SphResult<()> {
-        let Some((lo, hi)) = &self.centerline else {
+        let Some((lo, hi)) = &m.centerline else {
             return Ok(());
         };
+        let mut values = r.sums.chunks_exact(1 + 2 * D);
         // line k: along axis `along`, through the middle of the other axis; velocity component
         // `along ^ 1` (u on the vertical line, v on the horizontal one)
-        for (along, name, header) in [
-            (1, "centerline_u.csv", ["y", "u"]),
-            (0, "centerline_v.csv", ["x", "v"]),
-        ] {
+        for ((along, points), (name, header)) in centre_lines(lo, hi, m.dp).into_iter().zip([
+            ("centerline_u.csv", ["y", "u"]),
+            ("centerline_v.csv", ["x", "v"]),
+        ]) {
             let across = 1 - along;
-            let len = hi[along] - lo[along];
-            let n = (2.0 * len / dp).ceil().max(1.0) as usize;
-            let mut rows: Vec<[f64; 2]> = (0..n)
-                .filter_map(|k| {
-                    let mut probe = Vector::<f64, D>::zeros();
-                    probe[across] = 0.5 * (lo[across] + hi[across]);
-                    probe[along] = lo[along] + (k as f64 + 0.5) * len / n as f64;
-                    shepard_sample(&self.probe, p, &probe).map(|(x, v)| [x[along], v[across]])
+            let mut rows: Vec<[f64; 2]> = points
+                .iter()
+                .filter_map(|_| {
+                    let v = values.next()?;
+                    (v[0] > 0.0).then(|| [v[1 + along] / v[0], v[1 + D + across] / v[0]])
                 })
                 .collect();
             rows.sort_by(|a, b| a[0].total_cmp(&b[0]));
@@ -182,121 +413,83 @@ impl<const D: usize> Observer<D> {
             && (last || self.profile_due.first().is_some_and(|&tp| t >= tp - 1e-12))
     }
 
-    /// Write the velocity profile if a profile time has been reached (or `last`).
-    pub(crate) fn observe_profile(
+    /// Write the velocity profile of [`Measurement::Profile`]'s sums (the mean u of each
+    /// layer with fluid) and drop the profile times reached.
+    pub(crate) fn write_profile<const D: usize>(
         &mut self,
-        p: &Particles<f64, D>,
+        m: &Measures<D>,
+        r: &Partials,
         t: f64,
-        dp: f64,
-        last: bool,
     ) -> SphResult<()> {
         let Some(w) = &mut self.profile else {
             return Ok(());
         };
-        let due = self.profile_due.first().is_some_and(|&tp| t >= tp - 1e-12);
-        if !(due || last) {
-            return Ok(());
-        }
         while self.profile_due.first().is_some_and(|&tp| t >= tp - 1e-12) {
             self.profile_due.remove(0);
         }
-        let mut bins: Vec<(f64, usize)> = Vec::new();
-        let (wx0, wx1) = self.profile_window;
-        for i in 0..p.len() {
-            if p.kind[i] != ParticleKind::Fluid || p.pos[i][0] < wx0 || p.pos[i][0] > wx1 {
-                continue;
-            }
-            let k = ((p.pos[i][D - 1] - self.y_lo) / dp).floor();
-            if k < 0.0 {
-                continue;
-            }
-            let k = k as usize;
-            if bins.len() <= k {
-                bins.resize(k + 1, (0.0, 0));
-            }
-            bins[k].0 += p.vel[i][0];
-            bins[k].1 += 1;
-        }
-        for (k, (sum, n)) in bins.iter().enumerate() {
-            if *n > 0 {
-                let y = self.y_lo + (k as f64 + 0.5) * dp;
-                w.write_row(&[t, y, sum / *n as f64]).map_err(io_err)?;
+        for (k, layer) in r.sums.chunks_exact(2).enumerate() {
+            if layer[1] > 0.0 {
+                let y = m.y_lo + (k as f64 + 0.5) * m.dp;
+                w.write_row(&[t, y, layer[0] / layer[1]]).map_err(io_err)?;
             }
         }
         Ok(())
     }
 
-    pub(crate) fn observe(
+    /// Write a row of `front.csv`, `decay.csv` and `hydrostatic.csv` (each that is on) from
+    /// [`Measurement::Observables`]'s sums and maxima; returns the counts.
+    pub(crate) fn observe<const D: usize>(
         &mut self,
-        p: &Particles<f64, D>,
+        m: &Measures<D>,
+        r: &Partials,
         t: f64,
-        scene: &Scene,
-    ) -> SphResult<()> {
+    ) -> SphResult<Counts> {
+        let [n_all, n_fluid, e_kin, l1_err, l1_norm, sw, sp, sy] = r.sums[..] else {
+            unreachable!("the sums of Measurement::Observables")
+        };
+        let [front, vmax, level] = r.maxes[..] else {
+            unreachable!("the maxima of Measurement::Observables")
+        };
         if let Some(w) = &mut self.front {
             // Leading edge: the farthest fluid particle plus half a spacing (its own extent), so
             // that the front is exactly the column width a at t = 0.
-            let xmax = p
-                .pos
-                .iter()
-                .zip(&p.kind)
-                .filter(|(_, k)| **k == ParticleKind::Fluid)
-                .map(|(x, _)| x[0])
-                .fold(f64::NEG_INFINITY, f64::max);
-            w.write_row(&[t, xmax + 0.5 * scene.dp - self.x_wall])
+            w.write_row(&[t, front + 0.5 * m.dp - m.x_wall])
                 .map_err(io_err)?;
         }
         if let Some(w) = &mut self.decay {
-            let vmax = p
-                .vel
-                .iter()
-                .zip(&p.kind)
-                .filter(|(_, k)| **k == ParticleKind::Fluid)
-                .map(|(v, _)| v.norm())
-                .fold(0.0, f64::max);
-            match &self.taylor_green {
-                Some(tg) => w.write_row(&[t, kinetic_energy(p), vmax, tg.l1(p, t)]),
-                None => w.write_row(&[t, kinetic_energy(p), vmax]),
+            match &m.taylor_green {
+                Some(_) => w.write_row(&[t, e_kin, vmax, l1_err / l1_norm]),
+                None => w.write_row(&[t, e_kin, vmax]),
             }
             .map_err(io_err)?;
         }
         if let Some(w) = &mut self.hydro {
-            let h = self.probe.h();
-            let g = scene.gravity().iter().map(|x| x * x).sum::<f64>().sqrt();
-            let rho0 = scene.physics.rho0;
             // Bottom pressure: Shepard average of p and of y over fluid particles around the
             // probe at the floor centre, extrapolated to the floor with the hydrostatic gradient
             // p(y_floor) ≈ p̄ + ρ0 g (ȳ − y_floor).
-            let mut probe = Vector::<f64, D>::zeros();
-            probe[0] = self.centre;
-            probe[D - 1] = self.y_floor;
-            let r2max = self.probe.radius() * self.probe.radius();
-            let (mut sw, mut sp, mut sy) = (0.0, 0.0, 0.0);
-            for j in 0..p.len() {
-                let r2 = (p.pos[j] - probe).norm_squared();
-                if p.kind[j] == ParticleKind::Fluid && r2 <= r2max {
-                    let w = self.probe.w(r2.sqrt()) * p.mass[j] / p.rho[j];
-                    sw += w;
-                    sp += w * p.pressure[j];
-                    sy += w * p.pos[j][D - 1];
-                }
-            }
             let p_bottom = if sw > 0.0 {
-                sp / sw + rho0 * g * (sy / sw - self.y_floor)
+                sp / sw + m.rho0 * m.g * (sy / sw - m.y_floor)
             } else {
                 f64::NAN
             };
-            let level = p
-                .pos
-                .iter()
-                .zip(&p.kind)
-                .filter(|(x, k)| **k == ParticleKind::Fluid && (x[0] - self.centre).abs() < 2.0 * h)
-                .map(|(x, _)| x[D - 1])
-                .fold(f64::NEG_INFINITY, f64::max)
-                + 0.5 * scene.dp
-                - self.y_floor;
-            w.write_row(&[t, p_bottom, level, kinetic_energy(p)])
-                .map_err(io_err)?;
+            let level = level + 0.5 * m.dp - m.y_floor;
+            w.write_row(&[t, p_bottom, level, e_kin]).map_err(io_err)?;
         }
-        Ok(())
+        Ok(Counts {
+            particles: n_all as usize,
+            fluid: n_fluid as usize,
+        })
+    }
+}
+
+impl Partials {
+    /// The counts and fluid mass of [`Measurement::Totals`]'s sums.
+    pub(crate) fn totals(&self) -> Totals {
+        Totals {
+            fluid: self.sums[0] as usize,
+            buffers: self.sums[1] as usize,
+            particles: self.sums[2] as usize,
+            fluid_mass: self.sums[3],
+        }
     }
 }

@@ -489,13 +489,15 @@ pub struct Sample<const D: usize> {
 }
 
 impl<const D: usize> FluidCopy<D> {
-    fn fill(&mut self, p: &Particles<f64, D>) -> SphResult<()> {
+    /// The fluid among the first `owned` particles of `p` (a split run's own, without its
+    /// halo: each particle counts on one rank only).
+    fn fill(&mut self, p: &Particles<f64, D>, owned: usize) -> SphResult<()> {
         self.pos.clear();
         self.vel.clear();
         self.vol.clear();
         self.rho.clear();
         self.p.clear();
-        for i in 0..p.len() {
+        for i in 0..owned {
             if p.kind[i] == ParticleKind::Fluid {
                 self.pos.push(p.pos[i]);
                 self.vel.push(p.vel[i]);
@@ -515,13 +517,16 @@ impl<const D: usize> FluidCopy<D> {
         c
     }
 
-    /// The first-order fit at `x` (two [`MlsMoments`], pressure and density, sharing the
-    /// velocity).
-    fn sample(
+    /// The moments of the first-order fit at `x` (two [`MlsMoments`], pressure and density,
+    /// sharing the velocity), appended as values ([`MlsMoments::push_values`]); with
+    /// `density`, the density's moments and the Shepard sum Σ_j V_j W_j after them.
+    fn push_moments(
         &self,
         k: &ScaledKernel<WendlandC2, f64, D>,
         x: &Vector<f64, D>,
-    ) -> Option<Sample<D>> {
+        density: bool,
+        out: &mut Vec<f64>,
+    ) {
         let (mut mp, mut mr) = (
             MlsMoments::<f64, D>::default(),
             MlsMoments::<f64, D>::default(),
@@ -533,19 +538,40 @@ impl<const D: usize> FluidCopy<D> {
             let (w, v) = (k.w(r), self.vol[j]);
             let gw = d * (-k.f(r));
             mp.add(v, v * self.p[j], &self.vel[j], w, &gw, &(-d));
-            mr.add(v, v * self.rho[j], &self.vel[j], w, &gw, &(-d));
-            support += v * w;
+            if density {
+                mr.add(v, v * self.rho[j], &self.vel[j], w, &gw, &(-d));
+                support += v * w;
+            }
         });
-        let fp = mp.fit(MLS_THRESHOLD)?;
-        let fr = mr.fit(MLS_THRESHOLD)?;
-        Some(Sample {
-            p: fp.rho,
-            vel: fp.vel,
-            rho: fr.rho,
-            support,
-            status: fp.status,
-        })
+        mp.push_values(out);
+        if density {
+            mr.push_values(out);
+            out.push(support);
+        }
     }
+}
+
+/// The sample of [`FluidCopy::push_moments`]'s values (summed over the ranks of a split run):
+/// the fit of pressure, velocity and density, or `None` with no fluid in the support.
+fn sample_of<const D: usize>(v: &[f64]) -> Option<Sample<D>> {
+    let n = MlsMoments::<f64, D>::VALUES;
+    let fp = MlsMoments::<f64, D>::from_values(&v[..n]).fit(MLS_THRESHOLD)?;
+    let fr = MlsMoments::<f64, D>::from_values(&v[n..2 * n]).fit(MLS_THRESHOLD)?;
+    Some(Sample {
+        p: fp.rho,
+        vel: fp.vel,
+        rho: fr.rho,
+        support: v[2 * n],
+        status: fp.status,
+    })
+}
+
+/// The pressure of [`FluidCopy::push_moments`]'s values without density (the forces' surface
+/// points): `None` with no fluid in the support.
+fn pressure_of<const D: usize>(v: &[f64]) -> Option<f64> {
+    MlsMoments::<f64, D>::from_values(&v[..MlsMoments::<f64, D>::VALUES])
+        .fit(MLS_THRESHOLD)
+        .map(|f| f.rho)
 }
 
 struct Body<const D: usize> {
@@ -553,8 +579,10 @@ struct Body<const D: usize> {
     reference: Vector<f64, D>,
 }
 
-/// The probes, gauges and forces of a run, with their CSV files.
-pub(crate) struct Probes<const D: usize> {
+/// Where a scene measures (its probe points, the sample points of its gauge lines and the
+/// surface points of its force bodies) and the fluid copy the samples are taken from: what
+/// every rank of a split run holds to compute its share of a sample ([`partials`](Self::partials)).
+pub(crate) struct ProbePoints<const D: usize> {
     kernel: ScaledKernel<WendlandC2, f64, D>,
     fluid: FluidCopy<D>,
     /// Every probe point, in column order.
@@ -562,6 +590,124 @@ pub(crate) struct Probes<const D: usize> {
     /// Gauges: the sample points of each line, bottom to top.
     gauges: Vec<(Vec<Vector<f64, D>>, f64)>,
     bodies: Vec<Body<D>>,
+}
+
+/// The probe points of `scene` with their column prefixes: a point probe's name, or
+/// `<name>_<k>` for point k of a line probe.
+fn probe_points<const D: usize>(scene: &Scene) -> Vec<(String, Vector<f64, D>)> {
+    let mut out = Vec::new();
+    for p in &scene.probe {
+        match (&p.point, &p.from, &p.to, p.count) {
+            (Some(x), ..) => out.push((p.name.clone(), vec_of::<D>(x))),
+            (None, Some(a), Some(b), Some(n)) => {
+                let (a, b) = (vec_of::<D>(a), vec_of::<D>(b));
+                for k in 0..n {
+                    let s = k as f64 / (n - 1) as f64;
+                    out.push((format!("{}_{k}", p.name), a + (b - a) * s));
+                }
+            }
+            _ => unreachable!("validated by Scene::validate"),
+        }
+    }
+    out
+}
+
+impl<const D: usize> ProbePoints<D> {
+    /// The measuring places of `scene` (none when it has no probe, gauge or force).
+    pub(crate) fn new(scene: &Scene, periodicity: Periodicity<f64, D>) -> SphResult<Self> {
+        let kernel = ScaledKernel::<WendlandC2, f64, D>::new(scene.h());
+        let radius = kernel.radius();
+        let points = probe_points::<D>(scene)
+            .into_iter()
+            .map(|(_, x)| x)
+            .collect();
+        // gauges: points dp/4 apart (or closer) from bottom to top
+        let gauges = scene
+            .gauge
+            .iter()
+            .map(|g| {
+                let (lo, hi) = gauge_ends(scene, g);
+                let n = ((hi - lo) / (0.25 * scene.dp)).ceil().max(1.0) as usize;
+                let line = (0..=n)
+                    .map(|k| {
+                        let mut x = Vector::<f64, D>::zeros();
+                        for (a, v) in g.x.iter().enumerate() {
+                            x[a] = *v;
+                        }
+                        x[D - 1] = lo + (hi - lo) * k as f64 / n as f64;
+                        x
+                    })
+                    .collect();
+                (line, lo)
+            })
+            .collect();
+        let mut bodies = Vec::new();
+        let dir = scene.base_dir.as_deref();
+        for (n, f) in scene.force.iter().enumerate() {
+            let shape = match f.obstacle {
+                Some(i) => scene.obstacle[i]
+                    .keys()
+                    .shape::<D>(&format!("obstacle[{i}]"), dir)?,
+                None => f.keys().shape::<D>(&format!("force[{n}]"), dir)?,
+            };
+            let reference = f
+                .reference
+                .as_ref()
+                .map_or_else(|| centroid(&shape, scene.dp), |r| vec_of::<D>(r));
+            bodies.push(Body {
+                surface: surface_points(&shape, scene.dp),
+                reference,
+            });
+        }
+        Ok(Self {
+            kernel,
+            fluid: FluidCopy {
+                pos: Vec::new(),
+                vel: Vec::new(),
+                vol: Vec::new(),
+                rho: Vec::new(),
+                p: Vec::new(),
+                cells: CellLinkedList::new(radius, periodicity),
+            },
+            points,
+            gauges,
+            bodies,
+        })
+    }
+
+    /// This rank's share of a sample, appended to `sums`: the values to add over the ranks
+    /// (every sum of a fit is a sum over particles, so the ranks' shares add to the sums of
+    /// the whole fluid), from the fluid among the first `owned` particles of `p`. Per probe
+    /// point the pressure and density moments and the Shepard sum; per gauge point the fluid
+    /// fraction; per surface point of a force body the pressure moments.
+    pub(crate) fn partials(
+        &mut self,
+        p: &Particles<f64, D>,
+        owned: usize,
+        sums: &mut Vec<f64>,
+    ) -> SphResult<()> {
+        if self.points.is_empty() && self.gauges.is_empty() && self.bodies.is_empty() {
+            return Ok(());
+        }
+        self.fluid.fill(p, owned)?;
+        let k = self.kernel;
+        for x in &self.points {
+            self.fluid.push_moments(&k, x, true, sums);
+        }
+        for (line, _) in &self.gauges {
+            sums.extend(line.iter().map(|x| self.fluid.fraction(&k, x)));
+        }
+        for b in &self.bodies {
+            for s in &b.surface {
+                self.fluid.push_moments(&k, &s.x, false, sums);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The probes, gauges and forces of a run: their CSV files and when they are sampled.
+pub(crate) struct Probes<const D: usize> {
     probe_csv: Option<CsvWriter>,
     gauge_csv: Option<CsvWriter>,
     force_csv: Option<CsvWriter>,
@@ -600,35 +746,19 @@ impl<const D: usize> Probes<D> {
     pub(crate) fn new(
         scene: &Scene,
         out: &Path,
-        periodicity: Periodicity<f64, D>,
         csv: &dyn Fn(&str, &[&str]) -> SphResult<CsvWriter>,
         next: f64,
     ) -> SphResult<Self> {
-        let kernel = ScaledKernel::<WendlandC2, f64, D>::new(scene.h());
-        let radius = kernel.radius();
-        let mut points = Vec::new();
-        let mut header: Vec<String> = vec!["t".into()];
         let comps = ["u", "v", "w"];
-        for p in &scene.probe {
-            let mut push = |prefix: String, x: Vector<f64, D>| {
-                points.push(x);
-                header.push(format!("{prefix}_p"));
-                for c in &comps[..D] {
-                    header.push(format!("{prefix}_{c}"));
-                }
-                header.push(format!("{prefix}_rho"));
-            };
-            match (&p.point, &p.from, &p.to, p.count) {
-                (Some(x), ..) => push(p.name.clone(), vec_of::<D>(x)),
-                (None, Some(a), Some(b), Some(n)) => {
-                    let (a, b) = (vec_of::<D>(a), vec_of::<D>(b));
-                    for k in 0..n {
-                        let s = k as f64 / (n - 1) as f64;
-                        push(format!("{}_{k}", p.name), a + (b - a) * s);
-                    }
-                }
-                _ => unreachable!("validated by Scene::validate"),
+        let mut header: Vec<String> = vec!["t".into()];
+        for (prefix, _) in probe_points::<D>(scene) {
+            header.push(format!("{prefix}_p"));
+            for c in &comps[..D] {
+                header.push(format!("{prefix}_{c}"));
             }
+            header.push(format!("{prefix}_rho"));
+        }
+        for p in &scene.probe {
             if let (Some(file), Some(col)) = (&p.reference, &p.reference_column) {
                 let rows = read_reference(
                     &resolve(scene, file),
@@ -648,55 +778,17 @@ impl<const D: usize> Probes<D> {
                 }
             }
         }
-        let probe_csv = if points.is_empty() {
-            None
-        } else {
+        let open = |name: &str, header: &[String]| -> SphResult<Option<CsvWriter>> {
+            if header.len() < 2 {
+                return Ok(None);
+            }
             let h: Vec<&str> = header.iter().map(String::as_str).collect();
-            Some(csv("probes.csv", &h)?)
+            csv(name, &h).map(Some)
         };
-        // gauges: points dp/4 apart (or closer) from bottom to top
-        let mut gauges = Vec::new();
         let mut gauge_header = vec!["t".to_string()];
-        for g in &scene.gauge {
-            let (lo, hi) = gauge_ends(scene, g);
-            let n = ((hi - lo) / (0.25 * scene.dp)).ceil().max(1.0) as usize;
-            let line = (0..=n)
-                .map(|k| {
-                    let mut x = Vector::<f64, D>::zeros();
-                    for (a, v) in g.x.iter().enumerate() {
-                        x[a] = *v;
-                    }
-                    x[D - 1] = lo + (hi - lo) * k as f64 / n as f64;
-                    x
-                })
-                .collect();
-            gauges.push((line, lo));
-            gauge_header.push(g.name.clone());
-        }
-        let gauge_csv = if gauges.is_empty() {
-            None
-        } else {
-            let h: Vec<&str> = gauge_header.iter().map(String::as_str).collect();
-            Some(csv("gauges.csv", &h)?)
-        };
-        let mut bodies = Vec::new();
+        gauge_header.extend(scene.gauge.iter().map(|g| g.name.clone()));
         let mut force_header = vec!["t".to_string()];
-        let dir = scene.base_dir.as_deref();
-        for (n, f) in scene.force.iter().enumerate() {
-            let shape = match f.obstacle {
-                Some(i) => scene.obstacle[i]
-                    .keys()
-                    .shape::<D>(&format!("obstacle[{i}]"), dir)?,
-                None => f.keys().shape::<D>(&format!("force[{n}]"), dir)?,
-            };
-            let reference = f
-                .reference
-                .as_ref()
-                .map_or_else(|| centroid(&shape, scene.dp), |r| vec_of::<D>(r));
-            bodies.push(Body {
-                surface: surface_points(&shape, scene.dp),
-                reference,
-            });
+        for f in &scene.force {
             for c in ["fx", "fy", "fz"].iter().take(D) {
                 force_header.push(format!("{}_{c}", f.name));
             }
@@ -705,28 +797,10 @@ impl<const D: usize> Probes<D> {
                 force_header.push(format!("{}_{c}", f.name));
             }
         }
-        let force_csv = if bodies.is_empty() {
-            None
-        } else {
-            let h: Vec<&str> = force_header.iter().map(String::as_str).collect();
-            Some(csv("forces.csv", &h)?)
-        };
         Ok(Self {
-            kernel,
-            fluid: FluidCopy {
-                pos: Vec::new(),
-                vel: Vec::new(),
-                vol: Vec::new(),
-                rho: Vec::new(),
-                p: Vec::new(),
-                cells: CellLinkedList::new(radius, periodicity),
-            },
-            points,
-            gauges,
-            bodies,
-            probe_csv,
-            gauge_csv,
-            force_csv,
+            probe_csv: open("probes.csv", &header)?,
+            gauge_csv: open("gauges.csv", &gauge_header)?,
+            force_csv: open("forces.csv", &force_header)?,
             interval: scene
                 .output
                 .probe_interval
@@ -747,46 +821,53 @@ impl<const D: usize> Probes<D> {
             && t >= self.next - 1e-12
     }
 
-    /// Sample every probe, gauge and force at time `t` and append a row to each file.
-    pub(crate) fn sample(&mut self, p: &Particles<f64, D>, t: f64) -> SphResult<()> {
+    /// Write the sample of time `t` of every probe, gauge and force, from the sums of
+    /// [`ProbePoints::partials`] over every rank, a row to each file.
+    pub(crate) fn write(&mut self, places: &ProbePoints<D>, sums: &[f64], t: f64) -> SphResult<()> {
         self.next += self.interval;
-        self.fluid.fill(p)?;
-        let k = self.kernel;
-        if let Some(w) = &mut self.probe_csv {
-            self.row.clear();
-            self.row.push(t);
-            for x in &self.points {
-                match self.fluid.sample(&k, x) {
-                    Some(s) => {
-                        self.row.push(s.p);
-                        self.row.extend(s.vel.iter());
-                        self.row.push(s.rho);
-                    }
-                    // no fluid: p = 0, v = 0, ρ = 0 (see the module documentation)
-                    None => self.row.extend(std::iter::repeat_n(0.0, D + 2)),
+        let n = MlsMoments::<f64, D>::VALUES;
+        let mut rest = sums;
+        let mut take = |len: usize| {
+            let (head, tail) = rest.split_at(len);
+            rest = tail;
+            head
+        };
+        self.row.clear();
+        self.row.push(t);
+        for _ in &places.points {
+            match sample_of::<D>(take(2 * n + 1)) {
+                Some(s) => {
+                    self.row.push(s.p);
+                    self.row.extend(s.vel.iter());
+                    self.row.push(s.rho);
                 }
+                // no fluid: p = 0, v = 0, ρ = 0 (see the module documentation)
+                None => self.row.extend(std::iter::repeat_n(0.0, D + 2)),
             }
+        }
+        if let Some(w) = &mut self.probe_csv {
             w.write_row(&self.row).map_err(io_err)?;
+        }
+        self.row.clear();
+        self.row.push(t);
+        for (line, bottom) in &places.gauges {
+            let fractions = take(line.len());
+            self.row.push(elevation(line, *bottom, |k| fractions[k]));
         }
         if let Some(w) = &mut self.gauge_csv {
-            self.row.clear();
-            self.row.push(t);
-            for (line, bottom) in &self.gauges {
-                self.row
-                    .push(elevation(line, *bottom, |x| self.fluid.fraction(&k, x)));
-            }
             w.write_row(&self.row).map_err(io_err)?;
         }
+        self.row.clear();
+        self.row.push(t);
+        for b in &places.bodies {
+            let values = take(b.surface.len() * n);
+            let (f, m) = pressure_force(&b.surface, &b.reference, |k| {
+                pressure_of::<D>(&values[k * n..(k + 1) * n])
+            });
+            self.row.extend(f.iter());
+            self.row.extend(m);
+        }
         if let Some(w) = &mut self.force_csv {
-            self.row.clear();
-            self.row.push(t);
-            for b in &self.bodies {
-                let (f, m) = pressure_force(&b.surface, &b.reference, |x| {
-                    self.fluid.sample(&k, x).map(|s| s.p)
-                });
-                self.row.extend(f.iter());
-                self.row.extend(m);
-            }
             w.write_row(&self.row).map_err(io_err)?;
         }
         Ok(())
@@ -796,15 +877,15 @@ impl<const D: usize> Probes<D> {
 /// The free-surface elevation on a gauge line (points bottom to top): the highest point where
 /// the fluid fraction C crosses [`SURFACE_FRACTION`] from below, located by linear
 /// interpolation between the two samples around the crossing; the top if C ≥ ½ there; the
-/// bottom (no water) where C stays below ½ all along.
+/// bottom (no water) where C stays below ½ all along. `fraction(k)` is C at `line[k]`.
 pub fn elevation<const D: usize>(
     line: &[Vector<f64, D>],
     bottom: f64,
-    mut fraction: impl FnMut(&Vector<f64, D>) -> f64,
+    mut fraction: impl FnMut(usize) -> f64,
 ) -> f64 {
     let mut above: Option<(f64, f64)> = None;
-    for x in line.iter().rev() {
-        let (z, c) = (x[D - 1], fraction(x));
+    for (k, x) in line.iter().enumerate().rev() {
+        let (z, c) = (x[D - 1], fraction(k));
         if c >= SURFACE_FRACTION {
             return match above {
                 Some((za, ca)) => z + (za - z) * (c - SURFACE_FRACTION) / (c - ca),
@@ -817,17 +898,18 @@ pub fn elevation<const D: usize>(
 }
 
 /// The pressure force F = −∮ p n dA and its moment M = ∮ (x − x_ref) × (−p n) dA about `x_ref`
-/// by the quadrature of `surface` (a point without fluid in support contributes 0). The
-/// moment has one component (z) in 2D, three in 3D.
+/// by the quadrature of `surface`, `pressure(k)` the pressure at `surface[k]` (a point
+/// without fluid in support, `None`, contributes 0). The moment has one component (z) in 2D,
+/// three in 3D.
 pub fn pressure_force<const D: usize>(
     surface: &[SurfacePoint<D>],
     x_ref: &Vector<f64, D>,
-    mut pressure: impl FnMut(&Vector<f64, D>) -> Option<f64>,
+    mut pressure: impl FnMut(usize) -> Option<f64>,
 ) -> (Vector<f64, D>, Vec<f64>) {
     let mut f = Vector::<f64, D>::zeros();
     let mut m = [0.0; 3];
-    for s in surface {
-        let Some(p) = pressure(&s.x) else { continue };
+    for (k, s) in surface.iter().enumerate() {
+        let Some(p) = pressure(k) else { continue };
         let df = s.normal * (-p * s.area);
         f += df;
         let r = s.x - x_ref;
@@ -859,8 +941,8 @@ mod tests {
         assert!((perim - 2.0 * (0.3 + 0.15)).abs() < 1e-12);
         // ∮ n dA = 0 and, for p = ρ g (H − y), F_y = ρ g A (Archimedes) exactly for a linear
         // field and the midpoint rule
-        let (f, m) = pressure_force(&pts, &Vector::<f64, 2>::new(0.25, 0.275), |x| {
-            Some(1000.0 * 9.81 * (1.0 - x[1]))
+        let (f, m) = pressure_force(&pts, &Vector::<f64, 2>::new(0.25, 0.275), |k| {
+            Some(1000.0 * 9.81 * (1.0 - pts[k].x[1]))
         });
         let buoy = 1000.0 * 9.81 * 0.3 * 0.15;
         assert!(
@@ -881,8 +963,8 @@ mod tests {
         // lattice adds a scatter of order (dp/R)² = 0.25 % (measured +0.37 %), so 1 % (the
         // sharp band of thickness dp was off by −2.4 %)
         assert!((area - exact).abs() < 0.01 * exact, "{area} vs {exact}");
-        let (f, _) = pressure_force(&pts, &Vector::<f64, 3>::new(0.5, 0.5, 0.5), |x| {
-            Some(1000.0 * 9.81 * (1.0 - x[2]))
+        let (f, _) = pressure_force(&pts, &Vector::<f64, 3>::new(0.5, 0.5, 0.5), |k| {
+            Some(1000.0 * 9.81 * (1.0 - pts[k].x[2]))
         });
         let buoy = 1000.0 * 9.81 * 4.0 / 3.0 * std::f64::consts::PI * 0.008;
         // the same quadrature error as the area's
@@ -895,7 +977,7 @@ mod tests {
             .map(|k| Vector::<f64, 2>::new(0.0, 0.1 * k as f64))
             .collect();
         // C = 1 below 0.4, falling linearly to 0 at 0.6: the ½ level at 0.5
-        let z = elevation(&line, 0.0, |x| ((0.6 - x[1]) / 0.2).clamp(0.0, 1.0));
+        let z = elevation(&line, 0.0, |k| ((0.6 - line[k][1]) / 0.2).clamp(0.0, 1.0));
         assert!((z - 0.5).abs() < 1e-12, "{z}");
         assert_eq!(elevation(&line, -1.0, |_| 0.0), -1.0);
         assert_eq!(elevation(&line, 0.0, |_| 1.0), 1.0);

@@ -4,16 +4,15 @@
 use crate::checkpoint::{io_err, LoopState};
 use crate::distributed::{Communicator, HaloStats};
 use crate::models::{word, Device, Precision};
-use crate::observe::{Observer, TaylorGreen};
+use crate::observe::{Measurement, Measures, Observer, Partials};
 use crate::scene::Scene;
-use crate::setup::{periodicity_of, vec_of};
 use crate::solver::Solver;
 use crate::state::ParticleState;
 use sph_boundary::BoundaryModel;
-use sph_core::{ParticleKind, Particles, Real, SphError, SphResult, Vector};
+use sph_core::{Particles, Real, SphError, SphResult};
 use sph_io::{CheckpointReader, CheckpointWriter, PvdEntry, CHECKPOINT_NAME};
 use sph_io::{CsvWriter, Frame, FrameWriter, RunStatus, Summary};
-use sph_kernels::{Kernel, ScaledKernel};
+use sph_kernels::Kernel;
 use sph_neighbors::NeighborVisitor;
 use sph_schemes::FluidScheme;
 use std::path::{Path, PathBuf};
@@ -130,8 +129,9 @@ fn write_checkpoint<const D: usize>(
 }
 
 /// What the run loop needs of a running simulation: the CPU [`Solver`], or a device
-/// implementation behind [`DeviceBackend`](crate::DeviceBackend). Observables and output are computed from the host
-/// copy of the particles, so every implementation writes the same files.
+/// implementation behind [`DeviceBackend`](crate::DeviceBackend). Observables and output are
+/// computed from the host copy of the particles (a split run's from every rank's own,
+/// [`measure`](Self::measure)), so every implementation writes the same files.
 pub trait Simulation<const D: usize> {
     /// Scheme name (`wcsph`, `delta-sph`, `rsph`, …).
     fn scheme_name(&self) -> &'static str;
@@ -153,6 +153,18 @@ pub trait Simulation<const D: usize> {
     fn step(&mut self) -> SphResult<f64>;
     /// The particle state in host memory as of the last step (a device copies it back first).
     fn host(&mut self) -> SphResult<HostState<'_, D>>;
+    /// `what` of `measures` at time `t` over every particle, as sums and maxima. One
+    /// simulation measures its host particles; a split run has every rank measure its own and
+    /// reduces the shares, so no rank gathers particles to measure.
+    fn measure(
+        &mut self,
+        measures: &mut Measures<D>,
+        what: Measurement,
+        t: f64,
+    ) -> SphResult<Partials> {
+        let h = self.host()?;
+        measures.partials(what, h.particles, h.particles.len(), t)
+    }
     /// With open boundaries: the fluid mass that has entered and left so far.
     fn open_flux(&self) -> Option<(f64, f64)> {
         None
@@ -365,9 +377,6 @@ pub fn run_simulation<const D: usize>(
     sim: &mut dyn Simulation<D>,
 ) -> SphResult<Summary> {
     let out = opts.out_dir.clone();
-    let (lo, hi) = scene
-        .bounds()
-        .ok_or_else(|| SphError::invalid("tank", "missing"))?;
     // a restart: the run loop's state at the checkpoint (the simulation has loaded its own)
     let resume = match opts.resume.take() {
         Some(mut r) => {
@@ -391,26 +400,15 @@ pub fn run_simulation<const D: usize>(
     if let Some(r) = &resume {
         profile_due.clone_from(&r.profile_due);
     }
-    let mut observer = Observer::<D> {
+    let mut measures = Measures::<D>::new(scene)?;
+    let mut observer = Observer {
         front: None,
         hydro: None,
         decay: None,
-        taylor_green: TaylorGreen::of(scene),
         profile: None,
         profile_due,
-        y_lo: lo[D - 1],
-        x_wall: lo[0],
-        centre: 0.5 * (lo[0] + hi[0]),
-        y_floor: lo[D - 1],
-        probe: ScaledKernel::new(scene.h()),
-        centerline: None,
         flux: None,
         flux_last: resume.as_ref().map_or((0.0, 0.0, 0.0), |r| r.flux_last),
-        profile_window: scene
-            .observables
-            .profile_window
-            .as_ref()
-            .map_or((f64::NEG_INFINITY, f64::INFINITY), |w| (w[0], w[1])),
     };
     if scene.observables.flux {
         observer.flux = Some(csv(
@@ -418,21 +416,10 @@ pub fn run_simulation<const D: usize>(
             &["t", "inflow", "outflow", "fluid_particles"],
         )?);
     }
-    if scene.observables.centerline {
-        let (mut blo, mut bhi) = (
-            Vector::<f64, D>::repeat(f64::INFINITY),
-            Vector::<f64, D>::repeat(f64::NEG_INFINITY),
-        );
-        for (lo, hi) in scene.fluid_extents() {
-            blo = blo.inf(&vec_of::<D>(&lo));
-            bhi = bhi.sup(&vec_of::<D>(&hi));
-        }
-        observer.centerline = Some((blo, bhi));
-    }
     if scene.observables.decay {
         observer.decay = Some(csv(
             "decay.csv",
-            if observer.taylor_green.is_some() {
+            if measures.taylor_green.is_some() {
                 &["t", "kinetic_energy", "max_speed", "l1"][..]
             } else {
                 &["t", "kinetic_energy", "max_speed"][..]
@@ -454,7 +441,6 @@ pub fn run_simulation<const D: usize>(
     let mut probes = crate::probes::Probes::<D>::new(
         scene,
         &out,
-        periodicity_of::<f64, D>(scene)?,
         &csv,
         resume.as_ref().map_or(0.0, |r| r.next_probe),
     )?;
@@ -479,14 +465,14 @@ pub fn run_simulation<const D: usize>(
         let [f, w, b] = r.counts.map(|c| c as usize);
         (f, w, b, r.mass0)
     } else {
-        let h = sim.host()?;
-        let fluid = h.particles.count(ParticleKind::Fluid);
-        let buffers = h.particles.count(ParticleKind::Buffer);
+        let t = sim
+            .measure(&mut measures, Measurement::Totals, sim.time())?
+            .totals();
         (
-            fluid,
-            h.particles.len() - fluid - buffers,
-            buffers,
-            h.particles.total_mass(ParticleKind::Fluid),
+            t.fluid,
+            t.particles - t.fluid - t.buffers,
+            t.buffers,
+            t.fluid_mass,
         )
     };
     let mut summary = Summary {
@@ -542,53 +528,51 @@ pub fn run_simulation<const D: usize>(
             let t = sim.time();
             let done = t >= scene.t_end;
             if observer.profile_wanted(t, done) {
-                let host = sim.host()?;
-                observer.observe_profile(host.particles, t, scene.dp, done)?;
+                let r = sim.measure(&mut measures, Measurement::Profile, t)?;
+                observer.write_profile(&measures, &r, t)?;
             }
             if probes.due(t) {
-                probes.sample(sim.host()?.particles, t)?;
+                let r = sim.measure(&mut measures, Measurement::Probes, t)?;
+                probes.write(&measures.places, &r.sums, t)?;
             }
             let obs_due = t >= next_obs - 1e-12;
             let frame_due = frames.is_some() && t >= next_frame - 1e-12;
             // a split run writes its frames as pieces, one per rank, without gathering them
             let in_pieces = frame_due && sim.frames_in_pieces();
-            if obs_due || (frame_due && !in_pieces) {
+            if obs_due {
                 let steps = sim.steps();
                 let flux_now = sim.open_flux();
-                let host = sim.host()?;
-                if obs_due {
-                    observer.observe(host.particles, t, scene)?;
-                    if let (Some(w), Some((fin, fout))) = (&mut observer.flux, flux_now) {
-                        let (t0, in0, out0) = observer.flux_last;
-                        if t > t0 {
-                            let fluid = host.particles.count(ParticleKind::Fluid) as f64;
-                            w.write_row(&[
-                                t,
-                                (fin - in0) / (t - t0),
-                                (fout - out0) / (t - t0),
-                                fluid,
-                            ])
-                            .map_err(io_err)?;
-                        }
-                        observer.flux_last = (t, fin, fout);
-                    }
-                    next_obs += scene.output.observe_interval;
-                    if let Some(cb) = opts.progress.as_mut() {
-                        let wall = start.elapsed().as_secs_f64().max(1e-9);
-                        cb(&Progress {
-                            time: t,
-                            t_end: scene.t_end,
-                            steps,
-                            particles: host.particles.len(),
-                            particle_steps_per_second: host.particles.len() as f64 * steps as f64
-                                / wall,
-                        });
-                    }
-                }
-                if let Some(fw) = frames.as_mut().filter(|_| frame_due && !in_pieces) {
-                    fw.write(&frame_of(host.particles, host.ids, t).map_err(io_err)?)
+                let r = sim.measure(&mut measures, Measurement::Observables, t)?;
+                let counts = observer.observe(&measures, &r, t)?;
+                if let (Some(w), Some((fin, fout))) = (&mut observer.flux, flux_now) {
+                    let (t0, in0, out0) = observer.flux_last;
+                    if t > t0 {
+                        w.write_row(&[
+                            t,
+                            (fin - in0) / (t - t0),
+                            (fout - out0) / (t - t0),
+                            counts.fluid as f64,
+                        ])
                         .map_err(io_err)?;
+                    }
+                    observer.flux_last = (t, fin, fout);
                 }
+                next_obs += scene.output.observe_interval;
+                if let Some(cb) = opts.progress.as_mut() {
+                    let wall = start.elapsed().as_secs_f64().max(1e-9);
+                    cb(&Progress {
+                        time: t,
+                        t_end: scene.t_end,
+                        steps,
+                        particles: counts.particles,
+                        particle_steps_per_second: counts.particles as f64 * steps as f64 / wall,
+                    });
+                }
+            }
+            if let Some(fw) = frames.as_mut().filter(|_| frame_due && !in_pieces) {
+                let host = sim.host()?;
+                fw.write(&frame_of(host.particles, host.ids, t).map_err(io_err)?)
+                    .map_err(io_err)?;
             }
             if let Some(fw) = frames.as_mut().filter(|_| in_pieces) {
                 sim.write_frame_pieces(fw, t)?;
@@ -597,9 +581,9 @@ pub fn run_simulation<const D: usize>(
                 next_frame += scene.output.frame_interval;
             }
             if done {
-                if observer.centerline.is_some() {
-                    let host = sim.host()?;
-                    observer.write_centerlines(host.particles, scene.dp, &out)?;
+                if measures.centerline.is_some() {
+                    let r = sim.measure(&mut measures, Measurement::Centerlines, t)?;
+                    observer.write_centerlines(&measures, &r, &out)?;
                 }
                 break;
             }
@@ -654,10 +638,10 @@ pub fn run_simulation<const D: usize>(
     summary.particle_steps_per_second = n * sim.steps() as f64 / wall.max(1e-9);
     summary.force_evaluations_per_second = n * sim.force_evaluations() as f64 / wall.max(1e-9);
     summary.set_extra("precision", sim.precision().as_str());
-    let mass = sim
-        .host()
-        .map(|h| h.particles.total_mass(ParticleKind::Fluid))
-        .unwrap_or(f64::NAN);
+    let totals = sim
+        .measure(&mut measures, Measurement::Totals, sim.time())
+        .map(|r| r.totals());
+    let mass = totals.as_ref().map_or(f64::NAN, |t| t.fluid_mass);
     // with open boundaries the fluid mass changes by what crossed them
     let (fin, fout) = sim.open_flux().unwrap_or((0.0, 0.0));
     summary.mass_error = ((mass - mass0 - fin + fout) / mass0).abs();
@@ -666,9 +650,7 @@ pub fn run_simulation<const D: usize>(
         summary.set_extra("outflow_mass", fout);
         summary.set_extra(
             "fluid_particles_end",
-            sim.host()
-                .map(|h| h.particles.count(ParticleKind::Fluid) as f64)
-                .unwrap_or(f64::NAN),
+            totals.as_ref().map_or(f64::NAN, |t| t.fluid as f64),
         );
     }
     match result {

@@ -588,7 +588,7 @@ fn a_rank_that_fails_in_the_middle_of_a_step_ends_every_rank_with_its_message() 
             let mut solver = solver.with_exchange(Box::new(failing)).unwrap();
             let out = dir(&format!("mid_step_{rank}"));
             std::fs::create_dir_all(&out).unwrap();
-            let r = run_distributed(&sc, RunOptions::new(&out), &mut solver, comm);
+            let r = run_distributed(&sc, RunOptions::new(&out), &mut solver, comm, true);
             let _ = tx.send((rank, r.map(|(s, _)| s), out));
         });
     }
@@ -644,4 +644,83 @@ fn four_strips_exchange_their_halos_with_their_neighbours_alone() {
         (exchanges - exchanges.round()).abs() < 1e-9,
         "{per_step} messages per rank and step: not 1.5 per exchange"
     );
+}
+
+/// The probe tank of `tests/probes.rs` (a box held by its wall shell, point and line probes, a
+/// gauge, the force on the box) with its water a column that collapses onto the box under
+/// g = 9.81, and every observable on: measured every way a scene can.
+fn measured_collapse() -> Scene {
+    let text = crate::probes::TANK
+        .replace(
+            "[[fluid]]\nmin = [0.0, 0.0]\nmax = [2.0, 0.9]",
+            "[[fluid]]\nmin = [0.0, 0.0]\nmax = [0.6, 0.9]",
+        )
+        .replace(
+            "[observables]\nhydrostatic = true",
+            "[observables]\nhydrostatic = true\nfront = true\ndecay = true\nprofile = true\n\
+             profile_times = [0.1, 0.2]\ncenterline = true",
+        );
+    assert!(text.contains("max = [0.6, 0.9]") && text.contains("centerline = true"));
+    let sets = [
+        "t_end=0.3",
+        "physics.gravity=[0.0,-9.81]",
+        "output.observe_interval=0.02",
+        "output.probe_interval=0.02",
+    ];
+    Scene::parse(&text, &sets.map(String::from)).unwrap()
+}
+
+/// Every measurement of a split run is reduced from each rank's share of its own particles,
+/// and no particle is gathered to measure: the CSV files of 2 and 3 ranks hold the one-rank
+/// values. Bound: the ranks' particles agree with one rank's to 1e-9 (the other tests here),
+/// the shares are summed in another order, and the MLS fits of the probes amplify both by
+/// their condition number (below 1e2 at these supports), so every value is within 1e-7 of the
+/// largest magnitude in its column; a share left out (a rank's particles missing from a
+/// sum) is of order one.
+#[test]
+fn measurements_of_a_split_run_are_the_ranks_shares_reduced() {
+    let sc = measured_collapse();
+    let files = [
+        "probes.csv",
+        "gauges.csv",
+        "forces.csv",
+        "front.csv",
+        "decay.csv",
+        "hydrostatic.csv",
+        "profile.csv",
+        "centerline_u.csv",
+        "centerline_v.csv",
+    ];
+    let run = |ranks: usize| {
+        let out = dir(&format!("measured_{ranks}"));
+        let (s, _) = run_ranks(ranks, "measured", &|| (sc.clone(), RunOptions::new(&out)));
+        let tables: Vec<_> = files
+            .iter()
+            .map(|f| sph_io::read_csv(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}")))
+            .collect();
+        let _ = std::fs::remove_dir_all(&out);
+        (s, tables)
+    };
+    let (_, one) = run(1);
+    for ranks in [2, 3] {
+        let (s, split) = run(ranks);
+        assert_eq!(s.extra["gathers"].as_f64(), Some(0.0), "{ranks} ranks");
+        for ((name, a), b) in files.iter().zip(&one).zip(&split) {
+            assert_eq!(a.header, b.header, "{name}");
+            assert_eq!(a.rows.len(), b.rows.len(), "{name} on {ranks} ranks");
+            assert!(!a.rows.is_empty(), "{name}: no rows");
+            for c in 0..a.header.len() {
+                let (ca, cb) = (a.column_at(c).unwrap(), b.column_at(c).unwrap());
+                let scale = ca.iter().fold(1e-30f64, |m, v| m.max(v.abs()));
+                for (k, (x, y)) in ca.iter().zip(&cb).enumerate() {
+                    // (no fluid at the floor probe yet: NaN, and a level of −∞, in both)
+                    assert!(
+                        x == y || (x - y).abs() <= 1e-7 * scale || (x.is_nan() && y.is_nan()),
+                        "{name} `{}` row {k} on {ranks} ranks: {y} against {x}",
+                        a.header[c]
+                    );
+                }
+            }
+        }
+    }
 }

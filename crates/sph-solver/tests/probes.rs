@@ -9,7 +9,7 @@ use sph_solver::{run_scene, RunOptions, Scene};
 /// The tank of `scenes/hydrostatic_2d.toml` (Lx = 2, H = 0.9, g = 1, ρ0 = 1000) on mDBC walls,
 /// started hydrostatic (no gravity ramp), with a box obstacle [0.8, 1.2] × [0.3, 0.5] held
 /// by the wall particles of its 3-layer shell.
-const TANK: &str = r#"
+pub(crate) const TANK: &str = r#"
 name = "probe_tank"
 dimension = 2
 dp = 0.05

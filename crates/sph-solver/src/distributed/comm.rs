@@ -7,7 +7,8 @@ use std::sync::{Arc, Barrier, Mutex};
 /// How [`Communicator::all_reduce`] combines the ranks' values, element by element.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Reduce {
-    /// Sum (the distributed run sums only counts, exact in f64 in any order).
+    /// Sum (of counts, exact in f64 in any order, and of the measurements' shares, whose
+    /// order is the ranks').
     Sum,
     /// Minimum.
     Min,

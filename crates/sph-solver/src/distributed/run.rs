@@ -4,6 +4,7 @@
 
 use super::{Communicator, Reduce};
 use crate::checkpoint::io_err;
+use crate::observe::{Measurement, Measures, Partials};
 use crate::run::{frame_of, run_simulation, HostState, RunOptions, Simulation};
 use crate::scene::Scene;
 use crate::state::{ParticleState, StateScratch};
@@ -21,19 +22,24 @@ enum Command {
     Stop = 3,
     Checkpoint = 4,
     Frame = 5,
+    Measure = 6,
 }
 
 /// Run `sim` (this rank's solver, already split by a [`Halo`](super::Halo)) as one rank of
-/// `comm`. Rank 0 writes every output file and returns the run's summary, with the rank count,
-/// each rank's particle count and the time spent in communication, and every rank's final
-/// particles ordered by id; the other ranks return the same summary fields and no particles,
-/// and write nothing. A rank whose step fails ends the run on every rank with its message
+/// `comm`. Rank 0 writes every output file except the frame pieces (each rank writes its own)
+/// and returns the run's summary, with the rank count, each rank's particle count and the time
+/// spent in communication, and, with `gather`, every rank's final particles ordered by id; the
+/// other ranks return the same summary fields and no particles. Observables, probes and the
+/// summary's totals are measured by every rank of its own particles and reduced
+/// ([`Simulation::measure`]): particles leave their rank only for a checkpoint and for the
+/// final `gather`. A rank whose step fails ends the run on every rank with its message
 /// (`rank k: …`) and a `failed` summary.
 pub fn run_distributed<const D: usize>(
     scene: &Scene,
     opts: RunOptions<'_>,
     sim: &mut dyn Simulation<D>,
     comm: Arc<dyn Communicator>,
+    gather: bool,
 ) -> SphResult<(Summary, Option<ParticleState<f64, D>>)> {
     let mut ranks = Ranks {
         sim,
@@ -41,8 +47,14 @@ pub fn run_distributed<const D: usize>(
         out: opts.out_dir.clone(),
         gathered: ParticleState::new(Particles::new()),
         scratch: StateScratch::default(),
+        measures: None,
+        gathers: 0,
     };
     if ranks.comm.rank() != 0 {
+        // what rank 0 measures, this rank measures of its own particles
+        let measures = Measures::new(scene);
+        let measures = ranks.agree(measures)?;
+        ranks.measures = Some(measures);
         // a failed step is rank 0's to report (its summary says failed): this rank ends
         // normally, so that `mpirun` does not abort rank 0 before it has written it
         let followed = ranks.follow();
@@ -55,9 +67,15 @@ pub fn run_distributed<const D: usize>(
         return Ok((summary, None));
     }
     let out = opts.out_dir.clone();
+    // the others build their measures now (run_simulation builds rank 0's): one agreement
+    ranks.agree(Ok(()))?;
     let result = run_simulation(scene, opts, &mut ranks);
-    ranks.command(Command::Gather);
-    let gathered = ranks.gather();
+    let gathered = if gather {
+        ranks.command(Command::Gather);
+        ranks.gather()
+    } else {
+        Ok(())
+    };
     ranks.command(Command::Stop);
     let mut summary = Summary::default();
     ranks.add_statistics(&mut summary);
@@ -67,7 +85,7 @@ pub fn run_distributed<const D: usize>(
     }
     s.write(&out).map_err(|e| SphError::Other(e.to_string()))?;
     gathered?;
-    Ok((s, Some(ranks.gathered)))
+    Ok((s, gather.then_some(ranks.gathered)))
 }
 
 struct Ranks<'s, const D: usize> {
@@ -78,6 +96,10 @@ struct Ranks<'s, const D: usize> {
     /// Rank 0: every rank's particles as of the last gather, by particle id.
     gathered: ParticleState<f64, D>,
     scratch: StateScratch<f64, D>,
+    /// The other ranks: what they measure of their own particles when rank 0 says so.
+    measures: Option<Measures<D>>,
+    /// Rank 0: how often the run loop asked for every particle ([`Simulation::host`]).
+    gathers: u64,
 }
 
 impl<const D: usize> Ranks<'_, D> {
@@ -107,6 +129,7 @@ impl<const D: usize> Ranks<'_, D> {
                     .sim
                     .save_checkpoint(&mut CheckpointWriter::new(8, D as u8)),
                 x if x == Command::Frame as u8 => self.frame_piece(None).map(|_| ()),
+                x if x == Command::Measure as u8 => self.measure_all(None).map(|_| ()),
                 _ => return failed,
             };
             if let Err(e) = r {
@@ -153,6 +176,48 @@ impl<const D: usize> Ranks<'_, D> {
         self.agree(piece)
     }
 
+    /// A measurement on every rank, each of its own particles, the shares reduced on every
+    /// rank (sums added, maxima the largest): rank 0 passes its measures, the measurement and
+    /// its time (and sends the last two), the others receive them and take their own measures.
+    /// A rank whose share fails fails every rank with its message.
+    fn measure_all(
+        &mut self,
+        mine: Option<(&mut Measures<D>, Measurement, f64)>,
+    ) -> SphResult<Partials> {
+        let mut msg = Vec::with_capacity(9);
+        if let Some((_, what, t)) = &mine {
+            msg.push(*what as u8);
+            msg.extend_from_slice(&t.to_le_bytes());
+        }
+        let msg = self.comm.broadcast(0, msg);
+        let Ranks {
+            sim,
+            measures,
+            comm,
+            ..
+        } = self;
+        let share = (|| {
+            let bad = || SphError::Other("a measure command of the wrong form".into());
+            let what = msg
+                .first()
+                .and_then(|&v| Measurement::from_u8(v))
+                .ok_or_else(bad)?;
+            let t = f64::from_le_bytes(msg.get(1..9).ok_or_else(bad)?.try_into().unwrap());
+            let m = match mine {
+                Some((m, ..)) => m,
+                None => measures.as_mut().ok_or_else(bad)?,
+            };
+            let (state, owned) = sim.particle_state().ok_or_else(|| {
+                SphError::Other("this simulation cannot run on several ranks".into())
+            })?;
+            m.partials(what, &state.particles, owned, t)
+        })();
+        let mut r = failure_agreement(&**comm, share)?;
+        comm.all_reduce(&mut r.sums, Reduce::Sum);
+        comm.all_reduce(&mut r.maxes, Reduce::Max);
+        Ok(r)
+    }
+
     /// [`failure_agreement`] over this run's ranks.
     fn agree<R>(&self, r: SphResult<R>) -> SphResult<R> {
         failure_agreement(&*self.comm, r)
@@ -180,7 +245,8 @@ impl<const D: usize> Ranks<'_, D> {
         Ok(())
     }
 
-    /// The rank count, each rank's particle count, and the exchange's cost (the largest
+    /// The rank count, each rank's particle count, how often rank 0 gathered every particle
+    /// during the run (`gathers`), and the exchange's cost (the largest
     /// communication time over the ranks, the mean halo, bytes and messages sent, the most
     /// neighbouring subdomains of a rank), into `summary`'s extra
     /// fields on every rank.
@@ -209,6 +275,9 @@ impl<const D: usize> Ranks<'_, D> {
         let steps = self.sim.steps().max(1) as f64;
         summary.set_extra("ranks", size as f64);
         summary.set_extra("rank_particles", counts);
+        // every measurement is reduced from the ranks' shares: 0 unless a simulation asks the
+        // run loop for its particles
+        summary.set_extra("gathers", self.gathers as f64);
         summary.set_extra("halo_particles_per_rank", sums[0] / size as f64);
         summary.set_extra(
             "bytes_sent_per_rank_per_step",
@@ -263,7 +332,17 @@ impl<const D: usize> Simulation<D> for Ranks<'_, D> {
             .map_err(io_err)?;
         Ok(())
     }
+    fn measure(
+        &mut self,
+        measures: &mut Measures<D>,
+        what: Measurement,
+        t: f64,
+    ) -> SphResult<Partials> {
+        self.command(Command::Measure);
+        self.measure_all(Some((measures, what, t)))
+    }
     fn host(&mut self) -> SphResult<HostState<'_, D>> {
+        self.gathers += 1;
         self.command(Command::Gather);
         self.gather()?;
         Ok(HostState {
