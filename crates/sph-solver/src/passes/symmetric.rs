@@ -196,7 +196,8 @@ pub(crate) fn symmetric_pairs<T, const D: usize, N, A, P, O>(
     }
     let block_len = pair_block_len(n);
     let nblocks = n.div_ceil(block_len);
-    debug_assert_eq!(outs.len(), nblocks, "one output item per block");
+    // a shorter `outs` would end the merge pass early (zip), leaving later blocks unmerged
+    assert_eq!(outs.len(), nblocks, "one output item per block");
     let nchunks = owned.div_ceil(SPILL_CHUNK);
     let blocks = &mut scratch.blocks;
     if blocks.len() < nblocks {
