@@ -1,6 +1,12 @@
 //! The observables of a run (`front.csv`, `hydrostatic.csv`, `decay.csv`, `profile.csv`, the
 //! cavity's centre lines) and the exact Taylor–Green vortex that is both an initial field and
 //! the reference of `decay.csv`'s `l1`.
+//!
+//! Every measurement is taken in two parts: [`Measures::partials`] sums (and takes maxima)
+//! over a set of particles, and the [`Observer`] (or [`Probes`](crate::probes::Probes)) writes
+//! the rows from the totals. A split run computes the first part on every rank, of its own
+//! particles, and adds the parts over the ranks, so no rank gathers the particles to measure;
+//! on one rank the sums are taken in the particles' order, as before the split.
 
 use crate::checkpoint::io_err;
 use crate::models::{InitialField, ViscosityName};
