@@ -89,7 +89,7 @@ pub(crate) fn summation_density<T: Real, const D: usize, K: Kernel, N: NeighborV
         |&(fluid_i, m_i, vol_i), j, _, r2, sum_i, sum_j| {
             let fluid_j = kind[j] == ParticleKind::Fluid;
             if !fluid_i && !fluid_j {
-                return;
+                return T::zero();
             }
             let w = k.w(r2.sqrt());
             if fluid_i {
@@ -100,6 +100,7 @@ pub(crate) fn summation_density<T: Real, const D: usize, K: Kernel, N: NeighborV
                 sum_j.mass += m_i * w;
                 sum_j.shepard += vol_i * w;
             }
+            T::zero()
         },
         outs,
         |first, sums, out| {

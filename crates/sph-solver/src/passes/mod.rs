@@ -19,18 +19,18 @@ pub(crate) mod timestep;
 pub(crate) mod walls;
 
 use density::DensitySums;
+use pairs::RateSums;
 use rayon::prelude::*;
 use sph_core::Real;
 use sph_operators::SupportSums;
-use sph_schemes::PairRates;
 use symmetric::SymmetricScratch;
 
 /// The buffers of the symmetric loops ([`symmetric::symmetric_pairs`]), kept between
 /// evaluations: each loop's per-particle sums and its blocks' spills.
 #[derive(Clone, Debug)]
 pub(crate) struct PairBuffers<T: Real, const D: usize> {
-    pub(crate) rates: Vec<PairRates<T, D>>,
-    pub(crate) rate_spill: SymmetricScratch<PairRates<T, D>>,
+    pub(crate) rates: Vec<RateSums<T, D>>,
+    pub(crate) rate_spill: SymmetricScratch<RateSums<T, D>>,
     pub(crate) support: Vec<SupportSums<T, D>>,
     pub(crate) support_spill: SymmetricScratch<SupportSums<T, D>>,
     pub(crate) density: Vec<DensitySums<T>>,

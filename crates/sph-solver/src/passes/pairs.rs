@@ -168,15 +168,31 @@ pub(crate) struct PairInputs<'a, T: Real, const D: usize, K: Kernel, S, N> {
     pub owned: usize,
 }
 
-/// The pair loop's sums ([`symmetric_pairs`]): a particle's rates, and the largest |μ_ij| of
-/// the pairs it owns.
-impl<T: Real, const D: usize> PairSum for PairRates<T, D> {
+/// A particle's rates as the pair loop sums them ([`symmetric_pairs`]): Dv/Dt, Dρ/Dt and
+/// dm/dt (the largest |μ_ij| is the loop's per-block maximum, not a per-particle sum).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RateSums<T: Real, const D: usize> {
+    acc: Vector<T, D>,
+    drho: T,
+    dmass: T,
+}
+
+impl<T: Real, const D: usize> Default for RateSums<T, D> {
+    fn default() -> Self {
+        Self {
+            acc: Vector::zeros(),
+            drho: T::zero(),
+            dmass: T::zero(),
+        }
+    }
+}
+
+impl<T: Real, const D: usize> PairSum for RateSums<T, D> {
     #[inline(always)]
     fn merge(&mut self, o: &Self) {
         self.acc += o.acc;
         self.drho += o.drho;
         self.dmass += o.dmass;
-        self.mu = self.mu.max(o.mu);
     }
 }
 
@@ -204,8 +220,8 @@ impl<T: Real, const D: usize> PairSum for PairRates<T, D> {
 pub(crate) fn pair_rates<T, const D: usize, K, S, N, const FORCES: bool>(
     inputs: &PairInputs<'_, T, D, K, S, N>,
     s: &mut ParticleState<T, D>,
-    rates: &mut Vec<PairRates<T, D>>,
-    scratch: &mut SymmetricScratch<PairRates<T, D>>,
+    rates: &mut Vec<RateSums<T, D>>,
+    scratch: &mut SymmetricScratch<RateSums<T, D>>,
 ) -> T
 where
     T: Real,
@@ -225,13 +241,13 @@ where
     let n = s.len();
     let (view, (acc_out, drho_out, dmass_out)) = split(s, scheme.transport(), drift_scale);
     let kind = &view.p.kind;
-    let zero = PairRates::default();
+    let zero = RateSums::default();
     let block_len = pair_block_len(n);
     let outs = acc_out
         .par_chunks_mut(block_len)
         .zip(drho_out.par_chunks_mut(block_len))
         .zip(dmass_out.par_chunks_mut(block_len));
-    symmetric_pairs(
+    let mu = symmetric_pairs(
         nb,
         &view.p.pos,
         owned,
@@ -243,7 +259,7 @@ where
         |&(i, fluid_i, ref pi), j, x_ij, r2, sum_i, sum_j| {
             let fluid_j = kind[j] == ParticleKind::Fluid;
             if !fluid_i && !fluid_j {
-                return;
+                return T::zero();
             }
             let f = kernel.f(r2.sqrt());
             let pair = view.pair(i, j, x_ij, r2, f, &up, (fluid_i, fluid_j));
@@ -291,11 +307,10 @@ where
                         rj,
                     )
                 }
-                (Buffer, _) => return,
+                (Buffer, _) => return T::zero(),
             };
             if FORCES {
                 sum_i.acc += ri.acc;
-                sum_i.mu = sum_i.mu.max(ri.mu);
                 sum_j.acc += rj.acc;
             }
             sum_i.drho += ri.drho;
@@ -303,6 +318,11 @@ where
             if S::EVOLVES_MASS {
                 sum_i.dmass += ri.dmass;
                 sum_j.dmass += rj.dmass;
+            }
+            if FORCES {
+                ri.mu
+            } else {
+                T::zero()
             }
         },
         outs,
@@ -316,11 +336,7 @@ where
             }
         },
     );
-    if FORCES {
-        rates[..owned].iter().fold(T::zero(), |mu, r| mu.max(r.mu))
-    } else {
-        T::zero()
-    }
+    mu
 }
 
 #[cfg(test)]

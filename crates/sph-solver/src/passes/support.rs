@@ -106,7 +106,7 @@ pub(crate) fn support_sums<T: Real, const D: usize, K: Kernel, N: NeighborVisito
         |&(i, fluid_i, wall_i, vol_i), j, x_ij, r2, sum_i, sum_j| {
             let fluid_j = kind[j] == ParticleKind::Fluid;
             if !fluid_i && !fluid_j {
-                return;
+                return T::zero();
             }
             let r = r2.sqrt();
             let pair = SupportPair {
@@ -120,6 +120,7 @@ pub(crate) fn support_sums<T: Real, const D: usize, K: Kernel, N: NeighborVisito
                 vel_ji: vel[j] - vel[i],
             };
             SupportSums::add_pair(fluid_i.then_some(sum_i), fluid_j.then_some(sum_j), &pair);
+            T::zero()
         },
         no_outputs(p.len()),
         |_, _, ()| {},

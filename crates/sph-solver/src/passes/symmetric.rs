@@ -81,6 +81,8 @@ pub(crate) struct Spill<A> {
     /// The chunks this block touched, in order of first touch (slot k is `touched[k]`).
     touched: Vec<u32>,
     sums: Vec<A>,
+    /// The largest value `visit` returned in this block (and 0).
+    largest: f64,
 }
 
 impl<A> Default for Spill<A> {
@@ -89,6 +91,7 @@ impl<A> Default for Spill<A> {
             chunk_of: Vec::new(),
             touched: Vec::new(),
             sums: Vec::new(),
+            largest: 0.0,
         }
     }
 }
@@ -159,7 +162,10 @@ impl<A> Default for SymmetricScratch<A> {
 /// The symmetric pair loop over the `owned` first particles of `pos` (a domain-decomposed run's
 /// halo follows them): for every pair (i, j) of neighbours with i < j and i < `owned`, once,
 /// `visit(&p_i, j, x_ij, r², sum_i, sum_j)` adds the pair's shares to particle i's and j's
-/// sums, where `p_i = particle(i)` is what the pairs of i read of it (gathered once per i).
+/// sums, where `p_i = particle(i)` is what the pairs of i read of it (gathered once per i),
+/// and returns a value of the pair whose largest over all pairs (and 0) the loop returns (the
+/// force evaluation's |μ_ij|; a pass without one returns 0). Kept per block, it takes no
+/// per-particle storage.
 /// Each particle's sum starts at `init(i)` (its self term, or `zero`, which adds nothing:
 /// [`PairSum::merge`]); a halo particle's share goes nowhere (its owner computes it), so its
 /// entry stays `init(i)`. Then `finish(first, sums, out)` runs once per block, in parallel,
@@ -180,10 +186,11 @@ pub(crate) fn symmetric_pairs<T, const D: usize, N, A, P, O>(
     zero: A,
     init: impl Fn(usize) -> A + Sync,
     particle: impl Fn(usize) -> P + Sync,
-    visit: impl Fn(&P, usize, Vector<T, D>, T, &mut A, &mut A) + Sync,
+    visit: impl Fn(&P, usize, Vector<T, D>, T, &mut A, &mut A) -> T + Sync,
     outs: O,
     finish: impl Fn(usize, &[A], O::Item) + Sync,
-) where
+) -> T
+where
     T: Real,
     N: NeighborVisitor<T, D>,
     A: PairSum,
@@ -211,6 +218,7 @@ pub(crate) fn symmetric_pairs<T, const D: usize, N, A, P, O>(
             *s = init(start + k);
         }
         spill.reset(nchunks);
+        let mut largest = T::zero();
         // a pair of two halo particles is its owners' (j > i, and the halo comes last)
         for i in start..end.min(owned) {
             let p_i = particle(i);
@@ -226,10 +234,11 @@ pub(crate) fn symmetric_pairs<T, const D: usize, N, A, P, O>(
                 } else {
                     spill.slot(j, zero)
                 };
-                visit(&p_i, j, x_ij, r2, &mut sum_i, sum_j);
+                largest = largest.max(visit(&p_i, j, x_ij, r2, &mut sum_i, sum_j));
             });
             own[i - start].merge(&sum_i);
         }
+        spill.largest = largest.to_f64();
     });
     // Each block adds what the blocks before it owe its particles, chunk by chunk, in block
     // order (the fixed summation order that makes the sums thread-count independent).
@@ -251,6 +260,8 @@ pub(crate) fn symmetric_pairs<T, const D: usize, N, A, P, O>(
         }
         finish(start, own, out);
     });
+    // f32 → f64 → f32 is exact, and max is exact in any order
+    T::lit(sources.iter().fold(0.0, |m, s| m.max(s.largest)))
 }
 
 /// One item per block of [`symmetric_pairs`] for a pass without block outputs.
@@ -280,7 +291,8 @@ mod tests {
     /// The symmetric loop gives every particle the sums of a per-particle loop over all its
     /// neighbours: the neighbour count (exact integers) and Σ_j f(r_ij) x_ij for an f that
     /// makes shares unequal (round-off: ~20 terms of size 1, 1e-12 relative); a halo particle's
-    /// entry is left as it was, and the owned ones still see their halo neighbours.
+    /// entry is left as it was, and the owned ones still see their halo neighbours; the value
+    /// the loop returns is the largest of the pairs' values.
     #[test]
     fn every_pair_reaches_both_particles_once() {
         let pos = cloud(40);
@@ -292,9 +304,10 @@ mod tests {
             let mut sums = Vec::new();
             let mut scratch = SymmetricScratch::default();
             let mut counts = vec![0.0; n];
+            let mut largest = 0.0;
             for _ in 0..2 {
                 // twice: the buffers of the first call are reused
-                symmetric_pairs(
+                largest = symmetric_pairs(
                     &nb,
                     &pos,
                     owned,
@@ -308,6 +321,7 @@ mod tests {
                         sj.0 += 1.0;
                         si.1 += x_ij * r2;
                         sj.1 -= x_ij * r2;
+                        r2
                     },
                     counts.par_chunks_mut(pair_block_len(n)),
                     |first, sums, out| {
@@ -318,6 +332,12 @@ mod tests {
                     },
                 );
             }
+            // the largest r² of the pairs an owned particle owns (j > i), exactly
+            let mut r2_max = 0.0f64;
+            for i in 0..owned {
+                nb.for_each_neighbor_after(&pos[i], i, |_, _, r2| r2_max = r2_max.max(r2));
+            }
+            assert_eq!(largest, r2_max, "{owned} owned");
             for i in 0..owned {
                 let (mut count, mut f) = (0.0, V2::zeros());
                 nb.for_each_neighbor(&pos[i], i, |_, x_ij, r2| {
@@ -369,6 +389,7 @@ mod tests {
                     |_, _, x_ij, r2, si, sj| {
                         *si += x_ij[0].sin() / (1.0 + r2);
                         *sj += x_ij[1].cos() / (3.0 + r2);
+                        0.0
                     },
                     no_outputs(pos.len()),
                     |_, _, ()| {},
