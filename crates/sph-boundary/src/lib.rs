@@ -168,13 +168,25 @@ pub fn lattice_box<T: Real, const D: usize>(
     max: Vector<T, D>,
     dp: T,
 ) -> Vec<Vector<T, D>> {
+    let mut out = Vec::new();
+    for_each_lattice_box(min, max, dp, |x| out.push(x));
+    out
+}
+
+/// Visit the points of [`lattice_box`] in its order, without storing them (a rank of a split
+/// run keeps only its share of a large block).
+pub fn for_each_lattice_box<T: Real, const D: usize>(
+    min: Vector<T, D>,
+    max: Vector<T, D>,
+    dp: T,
+    mut f: impl FnMut(Vector<T, D>),
+) {
     let mut counts = [0usize; D];
     for k in 0..D {
         let n = ((max[k] - min[k]) / dp + T::lit(1e-9)).floor().to_f64();
         counts[k] = if n > 0.0 { n as usize } else { 0 };
     }
     let total: usize = counts.iter().product();
-    let mut out = Vec::with_capacity(total);
     for mut idx in 0..total {
         let mut x = Vector::<T, D>::zeros();
         for k in 0..D {
@@ -182,9 +194,8 @@ pub fn lattice_box<T: Real, const D: usize>(
             idx /= counts[k];
             x[k] = min[k] + (T::lit(c as f64) + T::lit(0.5)) * dp;
         }
-        out.push(x);
+        f(x);
     }
-    out
 }
 
 /// Wall particles of an open-topped tank whose inner faces are the box [min, max] (the top face,

@@ -94,14 +94,19 @@ impl<const D: usize> Lattice<D> {
     /// surface belongs to the wall side, so a fluid fill and a wall shell of the same surface
     /// never share a point.
     pub fn inside(&self, shape: &Shape<D>) -> Vec<Vector<f64, D>> {
-        let (min, max) = shape.bounds();
         let mut out = Vec::new();
+        self.for_each_inside(shape, |x| out.push(x));
+        out
+    }
+
+    /// Visit the points of [`inside`](Self::inside) in its order, without storing them.
+    pub fn for_each_inside(&self, shape: &Shape<D>, mut f: impl FnMut(Vector<f64, D>)) {
+        let (min, max) = shape.bounds();
         self.for_each_in_box(&min, &max, |x| {
             if shape.signed_distance(&x) < 0.0 {
-                out.push(x);
+                f(x);
             }
         });
-        out
     }
 
     /// Wall particles of a shell of `layers` layers on `side` of the shape's surface: the

@@ -1,11 +1,11 @@
 //! From a scene to a running solver: the entry points, and the choice of the monomorphised
 //! solver (scheme family, kernel type, dimension) with the scene's models as run-time values.
 
-use crate::distributed::{run_distributed, Halo};
+use crate::distributed::{failure_agreement, run_distributed, Halo, Reduce};
 use crate::models::{Device, DiffusionName, Precision, RiemannName, SchemeName, ViscosityName};
 use crate::run::{run_simulation, RunOptions, Simulation, Widened};
 use crate::scene::Scene;
-use crate::setup::{build_particles, eos_of, solver_inputs, SolverInputs};
+use crate::setup::{build_particle_share, eos_of, solver_inputs, SolverInputs};
 use crate::solver::Solver;
 use sph_boundary::BoundaryModel;
 use sph_core::{ParticleKind, Particles, Real, SphError, SphResult};
@@ -349,24 +349,53 @@ where
     K: Kernel,
     S: FluidScheme<T, D>,
 {
+    let mut opts = opts;
+    let built = build_solver::<T, K, D, S>(kernel, scene, &mut opts, scheme);
+    let solver = match &opts.comm {
+        // a rank whose share did not build (an open boundary's check fails on the rank that
+        // holds the particle) stops every rank here, before the first exchange
+        Some(comm) => failure_agreement(&**comm, built)?,
+        None => built?,
+    };
+    T::run(scene, opts, solver, inspect)
+}
+
+/// The solver of `scene` (of this rank's share of it in a split run:
+/// [`build_particle_share`]), with its open boundaries, resumed from `opts.resume` if set.
+fn build_solver<T, K, const D: usize, S>(
+    kernel: K,
+    scene: &Scene,
+    opts: &mut RunOptions<'_>,
+    scheme: S,
+) -> SphResult<Solver<T, D, K, S>>
+where
+    T: RunFloat,
+    K: Kernel,
+    S: FluidScheme<T, D>,
+{
+    let (rank, ranks) = opts.comm.as_ref().map_or((0, 1), |c| (c.rank(), c.size()));
+    let share = build_particle_share::<D>(scene, rank, ranks)?;
+    let (ids, total, first_fluid_mass) = (share.ids, share.total, share.first_fluid_mass);
     let SolverInputs {
         particles,
         params,
         boundary,
         zones,
-    } = solver_inputs::<T, D>(scene, T::from_f64_particles(build_particles::<D>(scene)?))?;
+    } = solver_inputs::<T, D>(scene, T::from_f64_particles(share.particles))?;
     let buffers = particles.count(ParticleKind::Buffer);
     let mut solver =
         Solver::<T, D, K, S>::with_kernel(kernel, particles, params, scheme, boundary)?;
+    if ranks > 1 {
+        solver = solver.with_share(ids, total, T::lit(first_fluid_mass))?;
+    }
     if !zones.is_empty() {
         // an inlet can fill the domain by its own buffer before the outlet drains anything
         solver = solver.with_open_boundaries(zones, 2 * buffers)?;
     }
-    let mut opts = opts;
     if let Some(r) = opts.resume.as_mut() {
         solver.load_checkpoint(r)?;
     }
-    T::run(scene, opts, solver, inspect)
+    Ok(solver)
 }
 
 /// The scene's particles in float type `Self`, and how a built solver of that type runs: f64
@@ -397,22 +426,26 @@ impl RunFloat for f64 {
         if let Some(comm) = opts.comm.clone() {
             let radius = solver.kernel().radius();
             let p = solver.particles();
-            // mDBC: a wall's density comes from the fluid around its mirror point x + 2n
-            let wall_reach = if solver.boundary().ghost_nodes().is_some() {
+            // mDBC: a wall's density comes from the fluid around its mirror point x + 2n (the
+            // largest |n| over every rank's walls)
+            let mut wall_reach = [if solver.boundary().ghost_nodes().is_some() {
                 (0..p.len())
                     .filter(|&i| p.kind[i] == ParticleKind::Boundary)
                     .map(|i| p.normal[i].norm())
                     .fold(0.0, f64::max)
             } else {
                 0.0
-            };
+            }];
+            comm.all_reduce(&mut wall_reach, Reduce::Max);
+            let [wall_reach] = wall_reach;
             let halo = Halo::<D>::new(
                 comm.clone(),
                 radius,
                 Halo::<D>::width_for(radius, wall_reach),
                 solver.params().periodicity,
             )?;
-            solver = solver.with_exchange(Box::new(halo))?;
+            // a message that did not decode on one rank stops every rank here
+            solver = failure_agreement(&*comm, solver.with_exchange(Box::new(halo)))?;
             let (summary, gathered) =
                 run_distributed(scene, opts, &mut solver, comm, inspect.is_some())?;
             // rank 0 inspects every rank's particles, by id

@@ -41,7 +41,7 @@ pub use models::{
 pub use observe::{Measurement, Measures, Partials};
 pub use run::{prepare_restart, run_simulation, HostState, Progress, RunOptions, Simulation};
 pub use scene::{Scene, BUILTIN_SCENES};
-pub use setup::build_particles;
+pub use setup::{build_particle_share, build_particles, ParticleShare};
 pub use solver::{Solver, SolverParams};
 /// The lower crates' name enums that scenes hold directly (with their `serde` feature).
 pub use sph_kernels::KernelName;

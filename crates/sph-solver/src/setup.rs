@@ -27,6 +27,122 @@ pub(crate) fn real_vec_of<T: Real, const D: usize>(v: &[f64]) -> Vector<T, D> {
 
 /// Particles of the scene: fluid blocks (hydrostatic density if asked) and tank walls.
 pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64, D>> {
+    Ok(build_particle_share::<D>(scene, 0, 1)?.particles)
+}
+
+/// One rank's share of a scene's particles ([`build_particle_share`]): what a rank of a split
+/// run builds instead of the whole scene, to hand to [`Solver::with_share`](crate::Solver::with_share).
+#[derive(Clone, Debug)]
+pub struct ParticleShare<const D: usize> {
+    /// The particles of the share, in the order the scene builds them.
+    pub particles: Particles<f64, D>,
+    /// Each one's place in the whole scene's order: its particle id.
+    pub ids: Vec<u32>,
+    /// The particles of the whole scene.
+    pub total: usize,
+    /// The mass of the scene's first fluid particle, from which summation density's lattice
+    /// normalisation κ is computed (as a solver of the whole scene computes it).
+    pub first_fluid_mass: f64,
+}
+
+/// One particle of the scene as it is built.
+struct Built<const D: usize> {
+    x: Vector<f64, D>,
+    v: Vector<f64, D>,
+    rho: f64,
+    mass: f64,
+    kind: ParticleKind,
+    /// A wall particle's normal ([`Particles::normal`]).
+    normal: Option<Vector<f64, D>>,
+}
+
+/// Where the scene's particles go as they are built: every `ranks`-th one, from the
+/// `rank`-th, into this share. The fluid comes as this rank's points alone
+/// ([`Scene::geometry_share`]), the walls and buffers one by one.
+struct ShareBuilder<const D: usize> {
+    share: ParticleShare<D>,
+    rank: usize,
+    ranks: usize,
+    periodicity: Periodicity<f64, D>,
+}
+
+impl<const D: usize> ShareBuilder<D> {
+    /// The scene's next particle (`share.total` of them so far), kept if it is this rank's.
+    fn add(&mut self, b: Built<D>) -> SphResult<()> {
+        let k = self.share.total;
+        self.share.total += 1;
+        if k % self.ranks == self.rank {
+            self.keep(k, b)?;
+        }
+        Ok(())
+    }
+
+    /// [`add`](Self::add) a wall particle at rest density.
+    fn add_wall(
+        &mut self,
+        x: Vector<f64, D>,
+        v: Vector<f64, D>,
+        normal: Vector<f64, D>,
+        rho0: f64,
+        mass: f64,
+    ) -> SphResult<()> {
+        let (kind, normal) = (ParticleKind::Boundary, Some(normal));
+        self.add(Built {
+            x,
+            v,
+            rho: rho0,
+            mass,
+            kind,
+            normal,
+        })
+    }
+
+    /// The scene's particle `k`, this rank's.
+    fn keep(&mut self, k: usize, b: Built<D>) -> SphResult<()> {
+        if self.periodicity.wrap(&b.x) != b.x {
+            return Err(SphError::invalid(
+                "domain",
+                format!(
+                    "particle {k} at {:?} lies outside the periodic box",
+                    b.x.as_slice()
+                ),
+            ));
+        }
+        let id = u32::try_from(k)
+            .ok()
+            .filter(|&id| id < u32::MAX)
+            .ok_or_else(|| {
+                SphError::invalid("dp", "the scene holds more particles than ids (2^32 − 1)")
+            })?;
+        let p = &mut self.share.particles;
+        match b.normal {
+            Some(n) => p.push_wall(b.x, b.v, b.rho, b.mass, n),
+            None => p.push(b.x, b.v, b.rho, b.mass, b.kind),
+        }
+        self.share.ids.push(id);
+        Ok(())
+    }
+}
+
+/// Rank `rank`'s share of the scene's particles when `ranks` ranks split the run: every
+/// `ranks`-th particle in the order [`build_particles`] builds them (so each rank holds
+/// `total / ranks` of them, wherever the fluid is), with its index in that order as its id.
+/// Every rank walks the whole geometry, the fluid point by point, and stores only its share
+/// (and the obstacles' wall points, a surface's worth): a rank's memory is its share of the
+/// scene from the start, never the whole.
+/// The shares are then moved to their subdomains ([`Solver::with_share`](crate::Solver::with_share)
+/// and [`with_exchange`](crate::Solver::with_exchange)). One rank: the whole scene.
+pub fn build_particle_share<const D: usize>(
+    scene: &Scene,
+    rank: usize,
+    ranks: usize,
+) -> SphResult<ParticleShare<D>> {
+    if ranks == 0 || rank >= ranks {
+        return Err(SphError::invalid(
+            "ranks",
+            format!("rank {rank} of {ranks} ranks"),
+        ));
+    }
     let dp = scene.dp;
     let rho0 = scene.physics.rho0;
     let mass = rho0 * dp.powi(D as i32);
@@ -36,19 +152,14 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
         .physics
         .hydrostatic_init
         .unwrap_or(scene.physics.gravity_ramp.is_none());
-    let geom = scene.geometry::<D>()?;
+    let geom = scene.geometry_share::<D>(rank, ranks)?;
     // the top of the fluid as built: the boxes' upper faces (as before), and half a spacing
     // above the highest particle of any other shape
     let top = scene
         .fluid
         .iter()
         .filter_map(|f| f.box_corners().map(|(_, hi)| hi[D - 1]))
-        .chain(
-            geom.fluid
-                .iter()
-                .filter(|(n, _)| scene.fluid[*n].box_corners().is_none())
-                .map(|(_, x)| x[D - 1] + 0.5 * dp),
-        )
+        .chain((geom.shape_top > f64::NEG_INFINITY).then_some(geom.shape_top + 0.5 * dp))
         .fold(f64::NEG_INFINITY, f64::max);
     // the initial fields of each entry, compiled once
     struct Fields {
@@ -77,20 +188,32 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
             density: f.density.as_ref().map(|x| c("density", x)).transpose()?,
         });
     }
-    let mut p = Particles::<f64, D>::new();
-    // whether each fluid particle's density comes from an initial field (a formula of the
-    // scene, or the Taylor–Green vortex below)
-    let mut from_field = Vec::with_capacity(geom.fluid.len());
-    for (n, x) in &geom.fluid {
-        let f = &fields[*n];
-        from_field.push(f.pressure.is_some() || f.density.is_some());
-        let v = f
+    let mut out = ShareBuilder {
+        share: ParticleShare {
+            particles: Particles::new(),
+            ids: Vec::new(),
+            total: 0,
+            first_fluid_mass: mass,
+        },
+        rank,
+        ranks,
+        periodicity: periodicity_of::<f64, D>(scene)?,
+    };
+    let taylor_green = TaylorGreen::of(scene);
+    // a summed density ρ_i = κ Σ_j m_j W_ij keeps an initial density (pressure) field only in
+    // the masses: m_i = ρ_i V with the lattice volume V = dp^D. The hydrostatic initialisation
+    // keeps m = ρ0 dp^D (DualSPHysics' convention: the fluid's mass is ρ0 times its volume)
+    let summation = scene.physics.density == DensityMode::Summation;
+    // fluid particle i at x, of entry n: (velocity, density, mass)
+    let fluid_values = |i: usize, n: usize, x: &Vector<f64, D>| {
+        let f = &fields[n];
+        let mut v = f
             .velocity
             .as_ref()
             .map(|v| Vector::<f64, D>::from_fn(|k, _| v[k].at(x.as_slice())))
             .unwrap_or_else(Vector::zeros);
         // the equation of state carries the background pressure p0: invert p + p0
-        let rho = if let Some(pr) = &f.pressure {
+        let mut rho = if let Some(pr) = &f.pressure {
             eos.density(pr.at(x.as_slice()) + scene.physics.p0)
         } else if let Some(r) = &f.density {
             r.at(x.as_slice())
@@ -99,55 +222,68 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
         } else {
             rho0
         };
-        p.push(*x, v, rho, mass, ParticleKind::Fluid);
-    }
-    if let Some(i) = (0..p.len()).find(|&i| {
-        !(p.rho[i] > 0.0 && p.rho[i].is_finite()) || p.vel[i].iter().any(|v| !v.is_finite())
-    }) {
-        let n = geom.fluid[i].0;
+        if !(rho > 0.0 && rho.is_finite()) || v.iter().any(|v| !v.is_finite()) {
+            return Err(SphError::invalid(
+                format!("fluid[{n}]"),
+                format!(
+                    "the initial fields give particle {i} at {:?} the density {rho} and velocity \
+                     {:?}: densities must be positive and values finite",
+                    x.as_slice(),
+                    v.as_slice()
+                ),
+            ));
+        }
+        let mut from_field = f.pressure.is_some() || f.density.is_some();
+        if let Some(tg) = &taylor_green {
+            // the exact velocity and pressure at t = 0, the pressure turned into density by
+            // the equation of state
+            let (u, pr) = tg.at(x, 0.0);
+            v[0] = u[0];
+            v[1] = u[1];
+            rho = eos.density(pr + scene.physics.p0);
+            from_field = true;
+        }
+        let m = if summation && from_field {
+            rho * (mass / rho0)
+        } else {
+            mass
+        };
+        Ok((v, rho, m))
+    };
+    let Some((n0, x0)) = geom.first_fluid else {
         return Err(SphError::invalid(
-            format!("fluid[{n}]"),
-            format!(
-                "the initial fields give particle {i} at {:?} the density {} and velocity {:?}: \
-                 densities must be positive and values finite",
-                p.pos[i].as_slice(),
-                p.rho[i],
-                p.vel[i].as_slice()
-            ),
+            "fluid",
+            "the fluid blocks hold no particle at this dp",
         ));
+    };
+    out.share.first_fluid_mass = fluid_values(0, n0, &x0)?.2;
+    // this rank's fluid points: the k-th is the scene's fluid particle rank + k · ranks
+    for (k, (n, x)) in geom.fluid.iter().enumerate() {
+        let i = rank + k * ranks;
+        let (v, rho, m) = fluid_values(i, *n, x)?;
+        let (kind, normal) = (ParticleKind::Fluid, None);
+        out.keep(
+            i,
+            Built {
+                x: *x,
+                v,
+                rho,
+                mass: m,
+                kind,
+                normal,
+            },
+        )?;
     }
-    if let Some(tg) = TaylorGreen::of(scene) {
-        // the exact velocity and pressure at t = 0, the pressure turned into density by the
-        // equation of state
-        for i in 0..p.len() {
-            let (v, pr) = tg.at(&p.pos[i], 0.0);
-            p.vel[i][0] = v[0];
-            p.vel[i][1] = v[1];
-            p.rho[i] = eos.density(pr + scene.physics.p0);
-            from_field[i] = true;
-        }
-    }
-    if scene.physics.density == DensityMode::Summation {
-        // a summed density ρ_i = κ Σ_j m_j W_ij keeps an initial density (pressure) field only
-        // in the masses: m_i = ρ_i V with the lattice volume V = dp^D. The hydrostatic
-        // initialisation keeps m = ρ0 dp^D (DualSPHysics' convention: the fluid's mass is ρ0
-        // times its volume)
-        let volume = mass / rho0;
-        for (i, field) in from_field.iter().enumerate() {
-            if *field {
-                p.mass[i] = p.rho[i] * volume;
-            }
-        }
-    }
+    out.share.total = geom.fluid_total;
     if let Some(t) = &scene.tank {
         let (lo, hi) = (vec_of::<D>(&t.min), vec_of::<D>(&t.max));
         for x in tank_walls(lo, hi, dp, t.layers) {
             let n = tank_wall_normal(&x, &lo, &hi);
-            p.push_wall(x, Vector::zeros(), rho0, mass, n);
+            out.add_wall(x, Vector::zeros(), n, rho0, mass)?;
         }
     }
     for w in &geom.walls {
-        p.push_wall(w.x, Vector::zeros(), rho0, mass, w.normal);
+        out.add_wall(w.x, Vector::zeros(), w.normal, rho0, mass)?;
     }
     // the non-box fluid shapes, for the normals of `[[wall]]` boxes next to them
     let fluid_shapes: Vec<Option<sph_geometry::Shape<D>>> = if scene.wall.is_empty() {
@@ -199,7 +335,7 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
                 .chain(shapes.filter(|n| n.norm_squared() > 0.0))
                 .min_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared()))
                 .unwrap_or_else(Vector::zeros);
-            p.push_wall(x, v, rho0, mass, n);
+            out.add_wall(x, v, n, rho0, mass)?;
         }
     }
     for z in open_zones_of::<f64, D>(scene)? {
@@ -219,26 +355,18 @@ pub fn build_particles<const D: usize>(scene: &Scene) -> SphResult<Particles<f64
                 OpenPressure::Fixed(pg) => eos.density(pg + scene.physics.p0),
                 _ => rho0,
             };
-            p.push(x, v, rho, mass, ParticleKind::Buffer);
+            let (kind, normal) = (ParticleKind::Buffer, None);
+            out.add(Built {
+                x,
+                v,
+                rho,
+                mass,
+                kind,
+                normal,
+            })?;
         }
     }
-    let per = periodicity_of::<f64, D>(scene)?;
-    if let Some(i) = (0..p.len()).find(|&i| per.wrap(&p.pos[i]) != p.pos[i]) {
-        return Err(SphError::invalid(
-            "domain",
-            format!(
-                "particle {i} at {:?} lies outside the periodic box",
-                p.pos[i].as_slice()
-            ),
-        ));
-    }
-    if p.count(ParticleKind::Fluid) == 0 {
-        return Err(SphError::invalid(
-            "fluid",
-            "the fluid blocks hold no particle at this dp",
-        ));
-    }
-    Ok(p)
+    Ok(out.share)
 }
 
 /// The scene's `[[inlet]]` and `[[outlet]]` zones (validated by the scene), in float type `T`.

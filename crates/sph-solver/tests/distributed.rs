@@ -144,6 +144,13 @@ fn scene_agrees_on(sc: &Scene, name: &str, min_steps: u64, rank_counts: &[usize]
             p1.len(),
             "{name}: every particle on one rank"
         );
+        // every rank built its share of the scene, not the whole, and sent what it built of
+        // the other subdomains to their owners before the first step
+        let distributed = s.extra["distribution_bytes_per_rank"].as_f64().unwrap();
+        assert!(
+            ranks == 1 || distributed > 0.0,
+            "{name} on {ranks} ranks: {distributed} bytes distributed"
+        );
         last = s;
     }
     last
@@ -489,7 +496,7 @@ fn a_solver_is_send() {
 fn a_rank_that_fails_in_the_middle_of_a_step_ends_every_rank_with_its_message() {
     use super::neighbor_seam::{params, scheme, Scheme};
     use sph_solver::distributed::{
-        run_distributed, Communicator, Decomposition, DomainExchange, Halo, HaloStats,
+        run_distributed, Communicator, Decomposition, DomainExchange, Halo, HaloStats, Holding,
     };
     use sph_solver::state::{ParticleState, StateFields};
 
@@ -504,9 +511,9 @@ fn a_rank_that_fails_in_the_middle_of_a_step_ends_every_rank_with_its_message() 
         fn distribute(
             &mut self,
             s: &mut ParticleState<f64, 2>,
-            d: Option<&Decomposition>,
+            h: Holding<'_>,
         ) -> sph_core::SphResult<()> {
-            self.inner.distribute(s, d)
+            self.inner.distribute(s, h)
         }
         fn gather_owned(
             &self,
@@ -721,6 +728,47 @@ fn measurements_of_a_split_run_are_the_ranks_shares_reduced() {
                     );
                 }
             }
+        }
+    }
+}
+
+/// Every rank builds its own share of the scene (every other particle on 2 ranks), so a check
+/// of the particles can fail on one rank alone: here fluid particle 1201, the second of a
+/// block reaching into the outlet's buffer, is rank 1's. Every rank then ends with rank 1's
+/// message, and none waits for the others in the first exchange.
+#[test]
+fn a_share_that_fails_to_build_on_one_rank_ends_every_rank_with_its_message() {
+    let sc = scene(
+        "channel_inlet_outlet_2d",
+        &[
+            "fluid=[{ min = [0.0, 0.0], max = [3.0, 1.0], velocity = [1.0, 0.0] }, \
+             { min = [2.95, 0.5], max = [3.05, 0.55] }]",
+            "t_end=0.01",
+        ],
+    );
+    let out = dir("share_fails");
+    let (tx, rx) = std::sync::mpsc::channel();
+    for c in ThreadComm::world(2) {
+        let (sc, tx, out) = (sc.clone(), tx.clone(), out.clone());
+        std::thread::spawn(move || {
+            let rank = sph_solver::distributed::Communicator::rank(&c);
+            let mut opts = RunOptions::new(&out);
+            opts.comm = Some(Arc::new(c));
+            let r = sph_solver::run_scene(&sc, opts).map_err(|e| e.to_string());
+            let _ = tx.send((rank, r));
+        });
+    }
+    for _ in 0..2 {
+        let (rank, r) = rx
+            .recv_timeout(std::time::Duration::from_secs(120))
+            .expect("a rank hangs");
+        let e = r.expect_err("the share of rank 1 does not build");
+        assert!(
+            e.contains("fluid particle 1201") && e.contains("open boundary 1"),
+            "rank {rank}: {e}"
+        );
+        if rank == 0 {
+            assert!(e.starts_with("rank 1: "), "rank 0 names rank 1: {e}");
         }
     }
 }

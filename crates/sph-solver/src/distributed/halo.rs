@@ -1,6 +1,6 @@
 //! The halo and migration of a rank ([`Halo`], the [`DomainExchange`] of the CPU solver).
 
-use super::{Communicator, DomainExchange, Reduce, Subdomains};
+use super::{Communicator, DomainExchange, Holding, Reduce, Subdomains};
 use crate::checkpoint::{decode_state, encode_state, io_err};
 use crate::state::{ParticleState, StateFields, StateScratch};
 use sph_core::{Particles, SphError, SphResult, Vector};
@@ -32,8 +32,11 @@ pub struct HaloStats {
     /// halo messages went to ([`Subdomains::neighbors`]).
     pub peers_max: u64,
     /// Wall time in the exchange (encoding, messages, waiting for the other ranks, decoding;
-    /// not the re-sort).
+    /// not the re-sort), the first distribution included.
     pub comm_time: Duration,
+    /// Bytes this rank sent before the first step, to move its share of the scene to the
+    /// particles' owners ([`Holding::Share`]; not in the counts of the steps above).
+    pub distribution_bytes: u64,
 }
 
 /// How a run of several ranks was split when its checkpoint was written: the checkpoint's
@@ -80,6 +83,10 @@ impl Decomposition {
         }))
     }
 }
+
+/// The fewest particles a rank sends per round of the first distribution
+/// ([`Holding::Share`]).
+const DISTRIBUTION_ROUND: usize = 1 << 16;
 
 /// One rank's share of a domain-decomposed run: its subdomain (recursive coordinate
 /// bisection by particle count, cut anew when the largest rank holds more than `imbalance`
@@ -249,6 +256,67 @@ impl<const D: usize> Halo<D> {
         Ok(())
     }
 
+    /// [`DomainExchange::distribute`] from the ranks' shares of the scene: the bisection of
+    /// all of them together (the histograms summed over the ranks: integer counts, so the
+    /// cuts of the whole scene's bisection), every particle sent to its owner (all to all),
+    /// and the owned particles put in the order of their ids, which is the order of the whole
+    /// scene's particles that a rank holding all of them keeps: the run is the same.
+    fn gather_share(&mut self, state: &mut ParticleState<f64, D>) -> SphResult<()> {
+        self.peers_alive()?;
+        let start = Instant::now();
+        let (me, size) = (self.comm.rank(), self.comm.size());
+        let comm = self.comm.clone();
+        let d = Subdomains::bisect(
+            &state.particles.pos,
+            size,
+            self.periodicity,
+            &mut |v, op| comm.all_reduce(v, op),
+        );
+        // no peers yet: the migration goes all to all; the steps' counts leave it out
+        self.peers.clear();
+        let before = self.stats;
+        // in rounds of at most an eighth of the share per rank, so that the messages in
+        // flight (encoded, sent, received, decoded) stay a fraction of the share
+        let budget = (state.len() / 8).max(DISTRIBUTION_ROUND);
+        let mut out = vec![Vec::new(); size];
+        loop {
+            out.iter_mut().for_each(Vec::clear);
+            let mut sent = 0;
+            for (i, x) in state.particles.pos.iter().enumerate() {
+                let o = d.owner(x);
+                if o != me {
+                    out[o].push(i as u32);
+                    sent += 1;
+                    if sent == budget {
+                        break;
+                    }
+                }
+            }
+            let mut sending = [f64::from(u8::from(sent > 0))];
+            self.reduce(&mut sending, Reduce::Max);
+            if sending[0] == 0.0 {
+                break;
+            }
+            self.migrate(state, &out)?;
+            self.peers_alive()?;
+        }
+        self.stats = HaloStats {
+            distribution_bytes: self.stats.bytes_sent - before.bytes_sent,
+            comm_time: self.stats.comm_time,
+            ..before
+        };
+        self.domains = Some(d);
+        let mut order: Vec<u32> = (0..state.len() as u32).collect();
+        order.sort_unstable_by_key(|&i| state.ids[i as usize]);
+        state.permute(&order, &mut self.scratch)?;
+        // the arrays held the share and what arrived; keep room for a halo of half as many
+        state.shrink_to(state.len() / 2);
+        self.scratch = StateScratch::default();
+        self.owned = state.len();
+        self.stats.comm_time += start.elapsed();
+        Ok(())
+    }
+
     /// [`DomainExchange::distribute`] from a checkpoint of as many ranks: this rank's share
     /// of the checkpoint's particles, its subdomain and step count as they were.
     fn take_up(&mut self, state: &mut ParticleState<f64, D>, dec: &Decomposition) -> SphResult<()> {
@@ -300,9 +368,13 @@ impl<const D: usize> DomainExchange<f64, D> for Halo<D> {
     fn distribute(
         &mut self,
         state: &mut ParticleState<f64, D>,
-        resume: Option<&Decomposition>,
+        holding: Holding<'_>,
     ) -> SphResult<()> {
         let (me, size) = (self.comm.rank(), self.comm.size());
+        let resume = match holding {
+            Holding::Share => return self.gather_share(state),
+            Holding::Whole(resume) => resume,
+        };
         if let Some(dec) = resume.filter(|dec| dec.counts.len() == size) {
             return self.take_up(state, dec);
         }

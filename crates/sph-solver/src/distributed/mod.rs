@@ -19,24 +19,38 @@ mod run;
 
 pub use comm::{Communicator, Reduce, SingleRank, ThreadComm};
 pub use halo::{Decomposition, Halo, HaloStats};
+// (`Holding` is defined below, with the trait it is an argument of)
 pub use rcb::Subdomains;
+pub(crate) use run::failure_agreement;
 pub use run::run_distributed;
 
 use crate::state::{ParticleState, StateFields};
 use sph_core::{Real, SphResult};
 
+/// What every rank holds when a split run starts ([`DomainExchange::distribute`]).
+#[derive(Clone, Copy, Debug)]
+pub enum Holding<'a> {
+    /// Its share of the scene ([`build_particle_share`](crate::build_particle_share)):
+    /// together the ranks hold every particle once, each in ascending id.
+    Share,
+    /// The whole scene or checkpoint, the same on every rank, with the decomposition a
+    /// checkpoint of several ranks recorded.
+    Whole(Option<&'a Decomposition>),
+}
+
 /// What a solver running as one rank of several calls at the seams of its step. The state
 /// holds the rank's own particles first ([`owned`](Self::owned) of them) and its halo after.
 pub trait DomainExchange<T: Real, const D: usize>: Send {
-    /// Once, before the first step: `state` is the whole scene (every rank builds it, or
-    /// loads it from a checkpoint); cut it into the ranks' subdomains and keep this rank's
-    /// share. `resume` is the decomposition a checkpoint of several ranks recorded: on as many
-    /// ranks, each takes up its own share, subdomain and step count as they were (the run
-    /// continues bit for bit); on another rank count the state is cut anew.
+    /// Once, before the first step (collective): cut space into the ranks' subdomains and
+    /// leave this rank its particles. `holding` says what the ranks hold now: each its share
+    /// of the scene, which moves to its owners; or every rank the whole scene (or checkpoint),
+    /// of which each keeps its part. A checkpoint of several ranks records its decomposition:
+    /// on as many ranks, each takes up its own part, subdomain and step count as they were
+    /// (the run continues bit for bit); on another rank count the state is cut anew.
     fn distribute(
         &mut self,
         state: &mut ParticleState<T, D>,
-        resume: Option<&Decomposition>,
+        holding: Holding<'_>,
     ) -> SphResult<()>;
     /// Collective (every rank calls it): every rank's owned particles on rank 0, in rank order
     /// and in each rank's order, with the decomposition they came from (a checkpoint); `None`

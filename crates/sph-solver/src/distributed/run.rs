@@ -262,6 +262,7 @@ impl<const D: usize> Ranks<'_, D> {
             st.bytes_sent as f64,
             st.migrated as f64,
             st.messages as f64,
+            st.distribution_bytes as f64,
         ];
         self.comm.all_reduce(&mut sums, Reduce::Sum);
         let mut comm_time = [
@@ -284,6 +285,8 @@ impl<const D: usize> Ranks<'_, D> {
             sums[1] / size as f64 / steps,
         );
         summary.set_extra("migrated_particles", sums[2]);
+        // moving the ranks' shares of the scene to their subdomains, before the first step
+        summary.set_extra("distribution_bytes_per_rank", sums[4] / size as f64);
         summary.set_extra("messages_per_rank_per_step", sums[3] / size as f64 / steps);
         summary.set_extra("halo_peers_max", comm_time[2]);
         // the largest and the smallest over the ranks: waiting for a slower rank counts here,

@@ -118,16 +118,16 @@ pub(crate) fn summation_density<T: Real, const D: usize, K: Kernel, N: NeighborV
     );
 }
 
-/// κ of [`summation_density`] from the first fluid particle's mass (1 without fluid).
+/// κ of [`summation_density`] for fluid particles of mass `m` (1 without fluid): the lattice
+/// of spacing dp = (m/ρ0)^{1/D} summed with the kernel.
 pub(crate) fn lattice_kappa<T: Real, const D: usize, K: Kernel>(
     k: &ScaledKernel<K, T, D>,
-    p: &Particles<T, D>,
+    m: Option<T>,
     rho0: T,
 ) -> T {
-    let Some(i) = (0..p.len()).find(|&i| p.kind[i] == ParticleKind::Fluid) else {
+    let Some(m) = m else {
         return T::one();
     };
-    let m = p.mass[i];
     let dp = (m / rho0).powf(T::one() / T::lit(D as f64));
     let reach = (k.radius() / dp).ceil().to_f64() as i64;
     let mut sum = T::zero();

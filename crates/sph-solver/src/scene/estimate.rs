@@ -111,7 +111,7 @@ impl Scene {
         }
         if bound <= self.max_particles as f64 {
             if let Ok(g) = self.geometry::<D>() {
-                return (g.fluid.len() as f64, g.walls.len() as f64);
+                return (g.fluid_total as f64, g.walls.len() as f64);
             }
         }
         (fl, wl)

@@ -495,8 +495,15 @@ pub fn compile(key: &str, f: &Formula, constants: &BTreeMap<String, f64>) -> Sph
 
 /// The particles of the scene's shapes, on one lattice.
 pub struct SceneGeometry<const D: usize> {
-    /// Fluid points and the `[[fluid]]` entry each came from.
+    /// Fluid points and the `[[fluid]]` entry each came from (a share of them:
+    /// [`Scene::geometry_share`], the k-th of which is fluid point `rank + k · ranks`).
     pub fluid: Vec<(usize, Vector<f64, D>)>,
+    /// The fluid points of the whole scene.
+    pub fluid_total: usize,
+    /// The first fluid point of the whole scene and its entry.
+    pub first_fluid: Option<(usize, Vector<f64, D>)>,
+    /// The highest fluid point of the shapes other than boxes (−∞ without any).
+    pub shape_top: f64,
     /// Wall particles of the obstacles (normal: the vector to the nearest surface point).
     pub walls: Vec<WallPoint<D>>,
 }
@@ -539,6 +546,18 @@ impl Scene {
     /// dropped, and so is a point an earlier obstacle took; fluid points on the wall side of an
     /// obstacle's surface or closer than dp/2 to one of its wall particles are removed.
     pub fn geometry<const D: usize>(&self) -> SphResult<SceneGeometry<D>> {
+        self.geometry_share(0, 1)
+    }
+
+    /// [`geometry`](Self::geometry) with only every `ranks`-th fluid point, from the
+    /// `rank`-th (a rank's share of a split run: `crate::build_particle_share`); the
+    /// obstacles' walls whole. The fluid points are visited one by one and the others are not
+    /// kept.
+    pub fn geometry_share<const D: usize>(
+        &self,
+        rank: usize,
+        ranks: usize,
+    ) -> SphResult<SceneGeometry<D>> {
         let dp = self.dp;
         let lattice = self.lattice::<D>();
         let fluid_shapes = self.fluid_shapes::<D>()?;
@@ -583,17 +602,15 @@ impl Scene {
                     .is_some_and(|v| v.iter().any(|w| (w - x).norm() < 0.5 * dp))
             })
         };
-        let mut fluid = Vec::new();
+        let mut g = SceneGeometry {
+            fluid: Vec::new(),
+            walls: Vec::new(),
+            fluid_total: 0,
+            first_fluid: None,
+            shape_top: f64::NEG_INFINITY,
+        };
         for (n, (spec, shape)) in self.fluid.iter().zip(&fluid_shapes).enumerate() {
-            let pts = match spec.box_corners() {
-                Some((lo, hi)) => sph_boundary::lattice_box(
-                    Vector::<f64, D>::from_fn(|k, _| lo[k]),
-                    Vector::<f64, D>::from_fn(|k, _| hi[k]),
-                    dp,
-                ),
-                None => lattice.inside(shape),
-            };
-            for x in pts {
+            let mut visit = |x: Vector<f64, D>| {
                 let blocked = self.obstacle.iter().zip(&obstacles).any(|(o, s)| {
                     let phi = s.signed_distance(&x);
                     match o.side() {
@@ -601,12 +618,32 @@ impl Scene {
                         Side::Outside => phi >= 0.0,
                     }
                 });
-                if !blocked && (walls.is_empty() || !near_wall(&x)) {
-                    fluid.push((n, x));
+                if blocked || (!walls.is_empty() && near_wall(&x)) {
+                    return;
                 }
+                if g.fluid_total == 0 {
+                    g.first_fluid = Some((n, x));
+                }
+                if spec.box_corners().is_none() {
+                    g.shape_top = g.shape_top.max(x[D - 1]);
+                }
+                if g.fluid_total % ranks == rank {
+                    g.fluid.push((n, x));
+                }
+                g.fluid_total += 1;
+            };
+            match spec.box_corners() {
+                Some((lo, hi)) => sph_boundary::for_each_lattice_box(
+                    Vector::<f64, D>::from_fn(|k, _| lo[k]),
+                    Vector::<f64, D>::from_fn(|k, _| hi[k]),
+                    dp,
+                    &mut visit,
+                ),
+                None => lattice.for_each_inside(shape, &mut visit),
             }
         }
-        Ok(SceneGeometry { fluid, walls })
+        g.walls = walls;
+        Ok(g)
     }
 
     /// Check the shape entries: keys, values, formulas, meshes (closed, oriented, not

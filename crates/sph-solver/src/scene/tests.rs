@@ -425,6 +425,64 @@ fn riemann_scheme_error_lists_every_key_to_change() {
     assert!(dam(&sets).is_ok());
 }
 
+/// A rank's share of a scene ([`crate::build_particle_share`]) is every `ranks`-th particle of
+/// the whole scene, each with its place in the whole scene as its id and with every value the
+/// whole scene gives it; the shares of all ranks together are the whole scene, once. Every
+/// built-in scene (3D ones at twice their spacing), on 3 ranks.
+#[test]
+fn the_ranks_shares_are_the_whole_scene_once() {
+    fn check<const D: usize>(name: &str, s: &Scene) {
+        let whole = crate::setup::build_particles::<D>(s).unwrap();
+        let first_fluid = (0..whole.len())
+            .find(|&i| whole.kind[i] == sph_core::ParticleKind::Fluid)
+            .unwrap();
+        let ranks = 3;
+        let mut seen = vec![false; whole.len()];
+        for rank in 0..ranks {
+            let share = crate::setup::build_particle_share::<D>(s, rank, ranks).unwrap();
+            let p = &share.particles;
+            assert_eq!(share.total, whole.len(), "{name}");
+            assert_eq!(share.first_fluid_mass, whole.mass[first_fluid], "{name}");
+            assert_eq!(p.len(), share.ids.len(), "{name}");
+            assert_eq!(
+                p.len(),
+                (whole.len() + ranks - 1 - rank) / ranks,
+                "{name}: rank {rank} holds its share"
+            );
+            for (k, &id) in share.ids.iter().enumerate() {
+                let i = id as usize;
+                assert_eq!(i % ranks, rank, "{name}: particle {i} on rank {rank}");
+                assert!(!seen[i], "{name}: particle {i} twice");
+                seen[i] = true;
+                assert!(
+                    p.pos[k] == whole.pos[i]
+                        && p.vel[k] == whole.vel[i]
+                        && p.rho[k] == whole.rho[i]
+                        && p.mass[k] == whole.mass[i]
+                        && p.kind[k] == whole.kind[i]
+                        && p.normal[k] == whole.normal[i],
+                    "{name}: particle {i} differs from the whole scene's"
+                );
+            }
+        }
+        assert!(seen.iter().all(|&s| s), "{name}: a particle on no rank");
+    }
+    for (name, text) in BUILTIN_SCENES {
+        let s = Scene::parse(text, &[]).unwrap();
+        if s.dimension == 2 {
+            check::<2>(name, &s);
+        } else {
+            let coarse = Scene::parse(text, &[format!("dp={}", 2.0 * s.dp)]).unwrap();
+            check::<3>(name, &coarse);
+        }
+    }
+    let s = Scene::parse(BUILTIN_SCENES[0].1, &[]).unwrap();
+    assert!(
+        crate::setup::build_particle_share::<2>(&s, 3, 3).is_err(),
+        "rank 3 of 3"
+    );
+}
+
 /// The estimate counts exactly the particles `build_particles` makes (buffers before the
 /// water level: at least as many).
 #[test]

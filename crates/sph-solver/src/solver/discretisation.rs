@@ -37,7 +37,8 @@ pub(super) trait Discretisation<T: Real, const D: usize, N>: Sync {
     fn evolves_mass(&self) -> bool;
     fn dt_limit(&self) -> T;
     fn update_pressure(&self, p: &mut Particles<T, D>, sound: &mut [T]);
-    fn lattice_kappa(&self, p: &Particles<T, D>) -> T;
+    /// κ of summation density for fluid particles of mass `m` (`None`: no fluid).
+    fn lattice_kappa(&self, m: Option<T>) -> T;
     #[allow(clippy::too_many_arguments)]
     fn summation_density(
         &self,
@@ -143,8 +144,8 @@ where
     fn update_pressure(&self, p: &mut Particles<T, D>, sound: &mut [T]) {
         update_pressure(p, sound, self.scheme.eos());
     }
-    fn lattice_kappa(&self, p: &Particles<T, D>) -> T {
-        lattice_kappa(&self.kernel, p, self.scheme.eos().rho0())
+    fn lattice_kappa(&self, m: Option<T>) -> T {
+        lattice_kappa(&self.kernel, m, self.scheme.eos().rho0())
     }
     fn summation_density(
         &self,

@@ -16,7 +16,7 @@
 mod discretisation;
 
 use crate::checkpoint::{io_err, put_state, take_state};
-use crate::distributed::{Decomposition, DomainExchange};
+use crate::distributed::{Decomposition, DomainExchange, Holding};
 use crate::models::{DensityMode, Integrator, KernelCorrection, PressureOffset, WallVelocity};
 use crate::passes::checks::{check_state, At};
 use crate::passes::integrate::{self, StepStart, Update};
@@ -163,6 +163,8 @@ struct SolverCore<T: Real, const D: usize, N> {
     exchange: Option<Box<dyn DomainExchange<T, D>>>,
     /// How a checkpoint of several ranks was split, for the exchange a restart attaches.
     resumed_decomposition: Option<Decomposition>,
+    /// The state is this rank's share of the scene ([`Solver::with_share`]), not all of it.
+    holds_share: bool,
 }
 
 impl<T, const D: usize, K, S> Solver<T, D, K, S>
@@ -265,16 +267,57 @@ where
         Ok(self)
     }
 
+    /// Built from one rank's share of a split run's scene
+    /// ([`build_particle_share`](crate::build_particle_share)) rather than the whole scene:
+    /// `ids` are the particles' places in the whole scene, which holds `total` particles and
+    /// whose first fluid particle has the mass `first_fluid_mass`. The particles a run creates
+    /// are numbered after the whole scene's, and summation density's lattice normalisation κ is
+    /// the whole scene's, so the run is the one every rank building the whole scene would
+    /// make; [`with_exchange`](Self::with_exchange) then moves the shares to their subdomains.
+    pub fn with_share(
+        mut self,
+        ids: Vec<u32>,
+        total: usize,
+        first_fluid_mass: T,
+    ) -> SphResult<Self> {
+        let core = &mut self.core;
+        let n = core.state.len();
+        let ascending = ids.windows(2).all(|w| w[0] < w[1]);
+        let within = ids.last().is_none_or(|&last| (last as usize) < total);
+        if ids.len() != n || !ascending || !within || total >= u32::MAX as usize {
+            return Err(SphError::invalid(
+                "share",
+                format!(
+                    "{} ids for {n} particles must ascend below the scene's {total} particles",
+                    ids.len()
+                ),
+            ));
+        }
+        core.state.ids = ids;
+        core.open.next_id = total as u32;
+        core.summation_kappa =
+            Discretisation::<T, D, N>::lattice_kappa(&self.physics, Some(first_fluid_mass));
+        core.holds_share = true;
+        Ok(self)
+    }
+
     /// Run this solver as one rank of a domain-decomposed run: `exchange` moves particles
     /// between the ranks' subdomains and keeps this rank's halo current
-    /// ([`DomainExchange`]). Every rank builds its solver from the whole scene (or loads the
-    /// whole state of a checkpoint); this keeps the rank's own share
-    /// ([`DomainExchange::distribute`]).
+    /// ([`DomainExchange`]). Every rank builds its solver from its share of the scene
+    /// ([`with_share`](Self::with_share)), or from the whole scene, or loads the whole state of
+    /// a checkpoint; this moves the shares to their owners, or keeps the rank's own part of
+    /// the whole ([`DomainExchange::distribute`]; collective).
     pub fn with_exchange(mut self, exchange: Box<dyn DomainExchange<T, D>>) -> SphResult<Self> {
         let mut exchange = exchange;
         let core = &mut self.core;
         let resumed = core.resumed_decomposition.take();
-        exchange.distribute(&mut core.state, resumed.as_ref())?;
+        let holding = if core.holds_share {
+            Holding::Share
+        } else {
+            Holding::Whole(resumed.as_ref())
+        };
+        exchange.distribute(&mut core.state, holding)?;
+        core.holds_share = false;
         core.neighbors.rebuild(&core.state.particles.pos)?;
         core.exchange = Some(exchange);
         Ok(self)
@@ -443,7 +486,12 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
             state.mass_prev = state.particles.mass.clone();
         }
         let mut s = Self {
-            summation_kappa: m.lattice_kappa(&state.particles),
+            // from the first fluid particle's mass
+            summation_kappa: m.lattice_kappa(
+                (0..n)
+                    .find(|&i| state.particles.kind[i] == ParticleKind::Fluid)
+                    .map(|i| state.particles.mass[i]),
+            ),
             state,
             params,
             boundary,
@@ -463,6 +511,7 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
             up,
             exchange: None,
             resumed_decomposition: None,
+            holds_share: false,
         };
         s.update_pressure(m);
         // Probes and observers may query the neighbour structure before the first step.
@@ -633,6 +682,8 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         self.open.next_id = next_id;
         self.summation_kappa = T::lit(kappa);
         self.resumed_decomposition = decomposition;
+        // the whole checkpoint, whatever the solver was built from
+        self.holds_share = false;
         // probes and observers may query the neighbour structure before the next step
         self.neighbors.rebuild(&self.state.particles.pos)?;
         Ok(())
