@@ -19,7 +19,6 @@ mod run;
 
 pub use comm::{Communicator, Reduce, SingleRank, ThreadComm};
 pub use halo::{Decomposition, Halo, HaloStats};
-// (`Holding` is defined below, with the trait it is an argument of)
 pub use rcb::Subdomains;
 pub(crate) use run::failure_agreement;
 pub use run::run_distributed;

@@ -284,6 +284,12 @@ where
         let n = core.state.len();
         let ascending = ids.windows(2).all(|w| w[0] < w[1]);
         let within = ids.last().is_none_or(|&last| (last as usize) < total);
+        if core.exchange.is_some() {
+            return Err(SphError::invalid(
+                "share",
+                "a solver already split between ranks (with_exchange) holds no share of the scene",
+            ));
+        }
         if ids.len() != n || !ascending || !within || total >= u32::MAX as usize {
             return Err(SphError::invalid(
                 "share",
