@@ -110,7 +110,8 @@ impl Scene {
             wl += s.surface_measure() * pad / cell;
         }
         if bound <= self.max_particles as f64 {
-            if let Ok(g) = self.geometry::<D>() {
+            // counted, not stored: a share of every usize::MAX-th fluid point keeps the first
+            if let Ok(g) = self.geometry_share::<D>(0, usize::MAX) {
                 return (g.fluid_total as f64, g.walls.len() as f64);
             }
         }

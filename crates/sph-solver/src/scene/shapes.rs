@@ -552,7 +552,7 @@ impl Scene {
     /// [`geometry`](Self::geometry) with only every `ranks`-th fluid point, from the
     /// `rank`-th (a rank's share of a split run: `crate::build_particle_share`); the
     /// obstacles' walls whole. The fluid points are visited one by one and the others are not
-    /// kept.
+    /// kept (`ranks = usize::MAX` counts them and keeps the first alone).
     pub fn geometry_share<const D: usize>(
         &self,
         rank: usize,
