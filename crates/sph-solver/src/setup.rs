@@ -70,11 +70,17 @@ impl<const D: usize> ShareBuilder<D> {
     /// The scene's next particle (`share.total` of them so far), kept if it is this rank's.
     fn add(&mut self, b: Built<D>) -> SphResult<()> {
         let k = self.share.total;
+        let kept = self.next_is_kept();
         self.share.total += 1;
-        if k % self.ranks == self.rank {
+        if kept {
             self.keep(k, b)?;
         }
         Ok(())
+    }
+
+    /// Whether the scene's next particle is this rank's.
+    fn next_is_kept(&self) -> bool {
+        self.share.total % self.ranks == self.rank
     }
 
     /// [`add`](Self::add) a wall particle at rest density.
@@ -306,6 +312,11 @@ pub fn build_particle_share<const D: usize>(
             .map(|v| vec_of::<D>(v))
             .unwrap_or_else(Vector::zeros);
         for x in lattice_box(vec_of::<D>(&b.min), vec_of::<D>(&b.max), dp) {
+            if !out.next_is_kept() {
+                // another rank's: its normal is that rank's to find
+                out.share.total += 1;
+                continue;
+            }
             // the wall surface is the nearest face of the fluid the scene starts with (open
             // boundaries' buffers included: a plate alongside an inlet bounds its buffer too)
             let shapes = fluid_shapes.iter().map(|s| match s {
