@@ -110,18 +110,20 @@ fn lobovsky_2014_sensor_1_impact_time_and_mean_pressure() {
     );
 }
 
+// The coarsest run that resolves the box (dp = 0.055 m, 3 particles across its height) takes
+// 172 s alone on the 2 cores of the development machine (503 s beside other builds;
+// docs/accuracy.md), far beyond CI's budget: ignored in CI, so that it shows as not run rather
+// than as passed. `cargo test -p sph-solver --test integration kleefsman -- --ignored` runs it
+// at 0.055 m; `SPH_TEST2_DP` sets another dp.
 #[test]
+#[ignore = "SPHERIC Test 2 in 3D: 3 minutes on 2 cores (run with --ignored)"]
 fn kleefsman_2005_p1_p3_impact_time_and_plateau() {
     let (h, g, rho) = (0.55_f64, 9.81_f64, 1000.0);
     let (ts, ps) = ((h / g).sqrt(), rho * g * h);
-    // Gated by its size parameter: the coarsest run that resolves the box (dp = 0.055 m, 3
-    // particles across its height) took 503 s on the 2 shared cores of the development machine
-    // (docs/accuracy.md), far beyond CI's budget. `SPH_TEST2_DP=0.055 cargo test …` runs it.
-    let Ok(dp) = std::env::var("SPH_TEST2_DP") else {
-        eprintln!("spheric_test2_3d: skipped (set SPH_TEST2_DP, e.g. 0.055, to run it)");
-        return;
-    };
-    let dp = format!("dp={dp}");
+    let dp = format!(
+        "dp={}",
+        std::env::var("SPH_TEST2_DP").unwrap_or_else(|_| "0.055".into())
+    );
     let dir = run(
         "spheric_test2_3d",
         &[&dp, "t_end=1.0", "output.frame_interval=0"],
