@@ -111,12 +111,13 @@ fn lobovsky_2014_sensor_1_impact_time_and_mean_pressure() {
 }
 
 // The coarsest run that resolves the box (dp = 0.055 m, 3 particles across its height) takes
-// 172 s alone on the 2 cores of the development machine (503 s beside other builds;
-// docs/accuracy.md), far beyond CI's budget: ignored in CI, so that it shows as not run rather
-// than as passed. `cargo test -p sph-solver --test integration kleefsman -- --ignored` runs it
+// 54 s alone on the 2 cores of the development machine (25 Dec 2026; docs/accuracy.md), a
+// tenth of CI's whole budget; coarser runs do not converge towards anything (P1's plateau
+// 0.363 at dp = 0.07, 0.583 at 0.08), so none stands in for it. Ignored in CI, so that it
+// shows as not run rather than as passed. `cargo test -p sph-solver --test integration kleefsman -- --ignored` runs it
 // at 0.055 m; `SPH_TEST2_DP` sets another dp.
 #[test]
-#[ignore = "SPHERIC Test 2 in 3D: 3 minutes on 2 cores (run with --ignored)"]
+#[ignore = "SPHERIC Test 2 in 3D: about a minute on 2 cores (run with --ignored)"]
 fn kleefsman_2005_p1_p3_impact_time_and_plateau() {
     let (h, g, rho) = (0.55_f64, 9.81_f64, 1000.0);
     let (ts, ps) = ((h / g).sqrt(), rho * g * h);
