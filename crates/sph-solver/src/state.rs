@@ -68,7 +68,6 @@ trait Column: Send {
     fn len(&self) -> usize;
     fn retain(&mut self, keep: &[bool]);
     fn reserve_total(&mut self, n: usize);
-    fn shrink_total(&mut self, n: usize);
     fn truncate(&mut self, n: usize);
 }
 
@@ -83,10 +82,6 @@ impl<X: Send> Column for Vec<X> {
 
     fn reserve_total(&mut self, n: usize) {
         self.reserve(n.saturating_sub(Vec::len(self)));
-    }
-
-    fn shrink_total(&mut self, n: usize) {
-        self.shrink_to(n);
     }
 
     fn truncate(&mut self, n: usize) {
@@ -294,24 +289,6 @@ impl<T: Real, const D: usize> ParticleState<T, D> {
             if !optional || c.len() > 0 {
                 c.reserve_total(n);
             }
-        }
-    }
-
-    /// Give back the storage of every array beyond room for `extra` more particles (after a
-    /// split run's first distribution, whose arrays held a share of the whole scene and the
-    /// particles arriving from the other ranks).
-    pub fn shrink_to(&mut self, extra: usize) {
-        let n = self.len() + extra;
-        let p = &mut self.particles;
-        for v in [&mut p.rho, &mut p.mass, &mut p.pressure] {
-            v.shrink_to(n);
-        }
-        for v in [&mut p.pos, &mut p.vel, &mut p.normal] {
-            v.shrink_to(n);
-        }
-        p.kind.shrink_to(n);
-        for (_, _, c) in self.columns() {
-            c.shrink_total(n);
         }
     }
 

@@ -309,9 +309,6 @@ impl<const D: usize> Halo<D> {
         let mut order: Vec<u32> = (0..state.len() as u32).collect();
         order.sort_unstable_by_key(|&i| state.ids[i as usize]);
         state.permute(&order, &mut self.scratch)?;
-        // the arrays held the share and what arrived; keep room for a halo of half as many
-        state.shrink_to(state.len() / 2);
-        self.scratch = StateScratch::default();
         self.owned = state.len();
         self.stats.comm_time += start.elapsed();
         Ok(())

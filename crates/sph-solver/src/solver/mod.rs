@@ -13,10 +13,11 @@
 //! Each pass lives in its own module under `passes`; only the pair loops are generic over the
 //! scheme.
 
+mod checkpoint;
 mod discretisation;
+mod split;
 
-use crate::checkpoint::{io_err, put_state, take_state};
-use crate::distributed::{Decomposition, DomainExchange, Holding};
+use crate::distributed::{Decomposition, DomainExchange};
 use crate::models::{DensityMode, Integrator, KernelCorrection, PressureOffset, WallVelocity};
 use crate::passes::checks::{check_state, At};
 use crate::passes::integrate::{self, StepStart, Update};
@@ -28,7 +29,6 @@ use crate::state::{ParticleState, StateFields, StateScratch, NO_ZONE};
 use discretisation::{Discretisation, KernelScheme};
 use sph_boundary::{AnyBoundary, BoundaryModel, OpenBoundary};
 use sph_core::{Matrix, ParticleKind, Particles, Real, SphError, SphResult, Vector};
-use sph_io::{CheckpointReader, CheckpointWriter};
 use sph_kernels::{Kernel, ScaledKernel};
 use sph_neighbors::{CellLinkedList, NeighborVisitor, Periodicity};
 use sph_operators::{max_fluid_speed, FickianShift, Shift, SurfaceShifting};
@@ -267,87 +267,6 @@ where
         Ok(self)
     }
 
-    /// Built from one rank's share of a split run's scene
-    /// ([`build_particle_share`](crate::build_particle_share)) rather than the whole scene:
-    /// `ids` are the particles' places in the whole scene, which holds `total` particles and
-    /// whose first fluid particle has the mass `first_fluid_mass`. The particles a run creates
-    /// are numbered after the whole scene's, and summation density's lattice normalisation κ is
-    /// the whole scene's, so the run is the one every rank building the whole scene would
-    /// make; [`with_exchange`](Self::with_exchange) then moves the shares to their subdomains.
-    pub fn with_share(
-        mut self,
-        ids: Vec<u32>,
-        total: usize,
-        first_fluid_mass: T,
-    ) -> SphResult<Self> {
-        let core = &mut self.core;
-        let n = core.state.len();
-        let ascending = ids.windows(2).all(|w| w[0] < w[1]);
-        let within = ids.last().is_none_or(|&last| (last as usize) < total);
-        if core.exchange.is_some() {
-            return Err(SphError::invalid(
-                "share",
-                "a solver already split between ranks (with_exchange) holds no share of the scene",
-            ));
-        }
-        if ids.len() != n || !ascending || !within || total >= u32::MAX as usize {
-            return Err(SphError::invalid(
-                "share",
-                format!(
-                    "{} ids for {n} particles must ascend below the scene's {total} particles",
-                    ids.len()
-                ),
-            ));
-        }
-        core.state.ids = ids;
-        core.open.next_id = total as u32;
-        core.summation_kappa =
-            Discretisation::<T, D, N>::lattice_kappa(&self.physics, Some(first_fluid_mass));
-        core.holds_share = true;
-        Ok(self)
-    }
-
-    /// Run this solver as one rank of a domain-decomposed run: `exchange` moves particles
-    /// between the ranks' subdomains and keeps this rank's halo current
-    /// ([`DomainExchange`]). Every rank builds its solver from its share of the scene
-    /// ([`with_share`](Self::with_share)), or from the whole scene, or loads the whole state of
-    /// a checkpoint; this moves the shares to their owners, or keeps the rank's own part of
-    /// the whole ([`DomainExchange::distribute`]; collective).
-    pub fn with_exchange(mut self, exchange: Box<dyn DomainExchange<T, D>>) -> SphResult<Self> {
-        let mut exchange = exchange;
-        let core = &mut self.core;
-        let resumed = core.resumed_decomposition.take();
-        let holding = if core.holds_share {
-            Holding::Share
-        } else {
-            Holding::Whole(resumed.as_ref())
-        };
-        exchange.distribute(&mut core.state, holding)?;
-        core.holds_share = false;
-        core.neighbors.rebuild(&core.state.particles.pos)?;
-        core.exchange = Some(exchange);
-        Ok(self)
-    }
-
-    /// The halo's statistics when [`with_exchange`](Self::with_exchange) split the run.
-    pub fn exchange_stats(&self) -> Option<crate::distributed::HaloStats> {
-        self.core.exchange.as_ref().map(|e| e.stats())
-    }
-
-    /// The particles this rank owns: the first `owned_len()` of [`state`](Self::state) (all
-    /// of them unless [`with_exchange`](Self::with_exchange) split the run; the rest are the
-    /// halo).
-    pub fn owned_len(&self) -> usize {
-        self.core.owned()
-    }
-
-    /// Every rank's owned particles on rank 0, rank after rank and each in its rank's order,
-    /// with how the run is split ([`DomainExchange::gather_owned`]; collective: every rank of
-    /// a split run calls it, and the others get `None`). One rank: its whole state.
-    pub fn gather_owned(&self) -> SphResult<Option<(ParticleState<T, D>, Option<Decomposition>)>> {
-        self.core.gather_owned()
-    }
-
     /// Advance one time step; returns Δt. On instability the error names step, time and
     /// particle.
     pub fn step(&mut self) -> SphResult<T> {
@@ -418,29 +337,6 @@ where
     /// Fluid mass that has left through the outlets so far (net of back flow).
     pub fn outflow_mass(&self) -> T {
         self.core.open.outflow_mass
-    }
-
-    /// Append the solver's records to a checkpoint: every array of the [`ParticleState`], the
-    /// clock, the open-boundary counters (inflow and outflow masses, the next particle id) and
-    /// the summation-density κ of the initial lattice. With
-    /// [`load_checkpoint`](Self::load_checkpoint) on a solver built from the same scene, the
-    /// run continues bit for bit.
-    ///
-    /// One rank of several ([`with_exchange`](Self::with_exchange)): every rank calls it, and
-    /// rank 0's writer receives every rank's owned particles with the
-    /// [`Decomposition`] (the other ranks' writers get the
-    /// clock alone and are meant to be dropped). Such a checkpoint continues bit for bit on
-    /// as many ranks, and to round-off on any other count (one included).
-    pub fn save_checkpoint(&self, w: &mut CheckpointWriter) -> SphResult<()> {
-        self.core.save_checkpoint(w)
-    }
-
-    /// Replace the solver's state by the one [`save_checkpoint`](Self::save_checkpoint)
-    /// wrote (the solver must be built from the scene of the checkpoint: parameters, models
-    /// and open zones are not in it). Errors name the file and the record or array that does
-    /// not fit; the solver is unchanged then.
-    pub fn load_checkpoint(&mut self, r: &mut CheckpointReader) -> SphResult<()> {
-        self.core.load_checkpoint(r)
     }
 }
 
@@ -576,147 +472,11 @@ impl<T: Real, const D: usize, N: NeighborVisitor<T, D>> SolverCore<T, D, N> {
         Ok(())
     }
 
-    /// [`Solver::gather_owned`].
-    fn gather_owned(&self) -> SphResult<Option<(ParticleState<T, D>, Option<Decomposition>)>> {
-        match &self.exchange {
-            None => Ok(Some((self.state.clone(), None))),
-            Some(ex) => Ok(ex.gather_owned(&self.state)?.map(|(s, d)| (s, Some(d)))),
-        }
-    }
-
-    /// [`Solver::save_checkpoint`].
-    fn save_checkpoint(&self, w: &mut CheckpointWriter) -> SphResult<()> {
-        let mut decomposition = None;
-        match &self.exchange {
-            None => put_state(w, &self.state),
-            Some(_) => {
-                if let Some((all, d)) = self.gather_owned()? {
-                    put_state(w, &all);
-                    decomposition = d;
-                }
-            }
-        }
-        // No `..`: a clock field added and not saved does not compile.
-        let Clock {
-            time,
-            steps,
-            force_evaluations,
-            last_dt,
-            next_dt,
-            have_rates,
-            needs_resort,
-            halo_current: _,
-        } = self.clock;
-        w.f64s("clock", &[time, last_dt.to_f64(), next_dt.to_f64()]);
-        w.u64s(
-            "clock_counts",
-            &[
-                steps,
-                force_evaluations,
-                have_rates as u64,
-                needs_resort as u64,
-            ],
-        );
-        let o = &self.open;
-        w.f64s(
-            "open_masses",
-            &[o.inflow_mass.to_f64(), o.outflow_mass.to_f64()],
-        );
-        w.u64s("open_counts", &[o.next_id as u64, o.zones.len() as u64]);
-        w.f64s("summation_kappa", &[self.summation_kappa.to_f64()]);
-        if let Some(d) = decomposition {
-            d.put(w);
-        }
-        Ok(())
-    }
-
-    /// [`Solver::load_checkpoint`].
-    fn load_checkpoint(&mut self, r: &mut CheckpointReader) -> SphResult<()> {
-        if r.float_bytes() as usize != std::mem::size_of::<T>() || r.dimension() as usize != D {
-            return Err(io_err(r.error(format!(
-                "written by a {}-byte-float {}D solver, this one is {}-byte {D}D",
-                r.float_bytes(),
-                r.dimension(),
-                std::mem::size_of::<T>()
-            ))));
-        }
-        let state = take_state::<T, D>(r)?;
-        let [time, last_dt, next_dt] = r.f64_array::<3>("clock").map_err(io_err)?;
-        let counts = r.u64s("clock_counts").map_err(io_err)?;
-        let [steps, force_evaluations, have_rates, needs_resort] = counts[..] else {
-            return Err(io_err(r.error("record `clock_counts` must hold 4 values")));
-        };
-        let [inflow, outflow] = r.f64_array::<2>("open_masses").map_err(io_err)?;
-        let open = r.u64s("open_counts").map_err(io_err)?;
-        let [next_id, zones] = open[..] else {
-            return Err(io_err(r.error("record `open_counts` must hold 2 values")));
-        };
-        let [kappa] = r.f64_array::<1>("summation_kappa").map_err(io_err)?;
-        let decomposition = Decomposition::take(r)?;
-        if zones != self.open.zones.len() as u64 {
-            return Err(io_err(r.error(format!(
-                "{zones} open boundaries, the scene has {}",
-                self.open.zones.len()
-            ))));
-        }
-        let next_id = u32::try_from(next_id)
-            .map_err(|_| io_err(r.error(format!("next particle id {next_id} exceeds u32"))))?;
-        if self.open.is_open() == state.zone.is_empty() {
-            return Err(io_err(r.error(
-                "the open-boundary zones of the particles do not match the scene",
-            )));
-        }
-        let extra = if self.open.is_open() {
-            2 * state.particles.count(ParticleKind::Buffer)
-        } else {
-            0
-        };
-        self.state = state;
-        self.state.reserve(extra);
-        self.clock = Clock {
-            time,
-            steps,
-            force_evaluations,
-            last_dt: T::lit(last_dt),
-            next_dt: T::lit(next_dt),
-            have_rates: have_rates != 0,
-            needs_resort: needs_resort != 0,
-            halo_current: false,
-        };
-        self.open.inflow_mass = T::lit(inflow);
-        self.open.outflow_mass = T::lit(outflow);
-        self.open.next_id = next_id;
-        self.summation_kappa = T::lit(kappa);
-        self.resumed_decomposition = decomposition;
-        // the whole checkpoint, whatever the solver was built from
-        self.holds_share = false;
-        // probes and observers may query the neighbour structure before the next step
-        self.neighbors.rebuild(&self.state.particles.pos)?;
-        Ok(())
-    }
-
     fn at(&self) -> At<'_> {
         At {
             step: self.clock.steps,
             time: self.clock.time,
             ids: &self.state.ids,
-        }
-    }
-
-    /// The particles this rank owns: the first `owned()` of the state (all of them in a run of
-    /// one rank; the rest are the halo).
-    fn owned(&self) -> usize {
-        self.exchange
-            .as_ref()
-            .map_or(self.state.len(), |ex| ex.owned().min(self.state.len()))
-    }
-
-    /// A domain-decomposed run: the halo's values from their owners, after a pass that
-    /// changed a field the next pass reads of a neighbour.
-    fn sync_halo(&mut self, fields: StateFields) -> SphResult<()> {
-        match &mut self.exchange {
-            Some(ex) => ex.refresh_halo(&mut self.state, fields),
-            None => Ok(()),
         }
     }
 
